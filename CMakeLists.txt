@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)
+project(forcelab VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(FORCELAB_NATIVE "Tune for the build machine's CPU (-march=native)" OFF)
+option(FORCELAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+# Every dependency is a Debian package; nothing is downloaded.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(fmt REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(CLI11 REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(Catch2 2 REQUIRED)
+find_package(benchmark REQUIRED)
+
+add_library(forcelab_warnings INTERFACE)
+target_compile_options(forcelab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                                   -Wno-sign-conversion)
+if(FORCELAB_NATIVE)
+  target_compile_options(forcelab_warnings INTERFACE -march=native)
+endif()
+if(FORCELAB_SANITIZE)
+  target_compile_options(forcelab_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                                     -fno-sanitize-recover=undefined)
+  target_link_options(forcelab_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# The library: core, grid, models and integrators; each folder adds its own sources.
+add_library(forcelab_lib STATIC)
+target_include_directories(forcelab_lib PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(forcelab_lib PUBLIC Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus
+                                   PRIVATE forcelab_warnings)
+
+add_subdirectory(core)
+add_subdirectory(grid)
+add_subdirectory(models)
+add_subdirectory(integrators)
+add_subdirectory(apps)
+
+enable_testing()
+add_subdirectory(tests)
+add_subdirectory(bench)

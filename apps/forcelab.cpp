@@ -1,0 +1,192 @@
+// forcelab: the command line.
+//   forcelab list
+//   forcelab run SCENE.toml [--model NAME] [--integrator NAME] [--steps N] [--dt S] [--threads N]
+//                [--set KEY=VALUE]... [--init FILE.csv] [--diagnostics FILE.csv] [--dump FILE.csv]
+//                [--timing FILE.csv]
+// Exit codes: 0 success, 2 bad input (one line on stderr naming file, key and value), 3 numerical failure.
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+#include <omp.h>
+#include <CLI/CLI.hpp>
+
+#include "core/csv_io.h"
+#include "core/diagnostics.h"
+#include "core/error.h"
+#include "core/registry.h"
+#include "core/scene.h"
+
+namespace {
+
+using namespace forcelab;
+
+struct RunOptions {
+  std::string scene;
+  std::string model, integrator, steps, dt;
+  int threads = 0;
+  std::vector<std::string> sets;
+  std::string init, diagnostics, dump, timing;
+};
+
+template <class Entry>
+void list_entries(const char* kind, const std::vector<Entry>& entries) {
+  for (const auto& e : entries) {
+    fmt::print("{} {}: {}\n", kind, e.name, e.description);
+    for (const auto& p : e.parameters)
+      fmt::print("  {:<16} default {:<10g} {:<9} range {:<12} {}\n", p.name, p.default_value, p.unit,
+                 p.range_text(), p.description);
+  }
+}
+
+void list(const Registry& registry) {
+  list_entries("model", registry.models());
+  fmt::print("\n");
+  list_entries("integrator", registry.integrators());
+}
+
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+// Shows progress on a terminal, at most ten times a second.
+class Progress {
+ public:
+  explicit Progress(long total) : total_(total), enabled_(isatty(STDERR_FILENO) && total > 0) {}
+  void update(long done, double seconds) {
+    if (!enabled_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (done < total_ && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const int width = 30, filled = int(width * done / total_);
+    fmt::print(stderr, "\r[{}{}] {:3d}% step {}/{}  {:.2f} ms/step", std::string(filled, '#'),
+               std::string(width - filled, '.'), int(100 * done / total_), done, total_,
+               1e3 * seconds / double(done));
+    if (done == total_) fmt::print(stderr, "\n");
+  }
+
+ private:
+  long total_;
+  bool enabled_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+void summarise(const Simulation& sim, double seconds, const std::string& timing_path) {
+  const long steps = sim.steps_done();
+  const double per = steps > 0 ? 1e3 / double(steps) : 0.0;
+  fmt::print("{} steps of {} particles, model {}, integrator {}: {:.3f} ms/step ({:.3f} s)\n", steps,
+             sim.particles().size(), sim.model().name(), sim.integrator().name(), seconds * per, seconds);
+  double phased = 0.0;
+  for (const auto& ph : sim.profile().phases()) {
+    fmt::print("  {:<22} {:9.3f} ms/step  {:5.1f}%\n", ph.name, ph.seconds * per,
+               seconds > 0 ? 100.0 * ph.seconds / seconds : 0.0);
+    phased += ph.seconds;
+  }
+  if (!timing_path.empty()) {
+    std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(timing_path.c_str(), "w"), std::fclose);
+    if (!f) throw InputError(fmt::format("{}: cannot open for writing", timing_path));
+    fmt::print(f.get(), "model,integrator,particles,steps,phase,seconds,ms_per_step\n");
+    auto row = [&](const std::string& phase, double s) {
+      fmt::print(f.get(), "{},{},{},{},{},{:.9g},{:.9g}\n", sim.model().name(), sim.integrator().name(),
+                 sim.particles().size(), steps, phase, s, s * per);
+    };
+    for (const auto& ph : sim.profile().phases()) row(ph.name, ph.seconds);
+    row("other", seconds - phased);
+    row("total", seconds);
+  }
+}
+
+int run(const RunOptions& o, const Registry& registry) {
+  std::vector<std::string> overrides = o.sets;
+  if (!o.model.empty()) overrides.push_back("simulation.model=" + quoted(o.model));
+  if (!o.integrator.empty()) overrides.push_back("simulation.integrator=" + quoted(o.integrator));
+  if (!o.steps.empty()) overrides.push_back("simulation.steps=" + o.steps);
+  if (!o.dt.empty()) overrides.push_back("simulation.dt=" + o.dt);
+  const Scene scene = load_scene(o.scene, overrides, registry);
+  ParticleSet particles = o.init.empty() ? make_particles(scene) : read_particles_csv(o.init);
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+
+  Simulation sim = make_simulation(scene, registry, std::move(particles));
+  Progress progress(scene.steps);
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  std::optional<DiagnosticsWriter> diagnostics;
+  if (!o.diagnostics.empty()) {
+    diagnostics.emplace(o.diagnostics);
+    sim.evaluate();  // densities for row 0; the first step reuses this evaluation
+    diagnostics->write(0, 0.0, measure(sim.particles(), sim.model().particle_mass()));
+  }
+  for (long s = 1; s <= scene.steps; ++s) {
+    sim.step(scene.dt);
+    if (diagnostics) diagnostics->write(s, sim.time(), measure(sim.particles(), sim.model().particle_mass()));
+    progress.update(s, elapsed());
+  }
+  summarise(sim, elapsed(), o.timing);
+  if (!o.dump.empty()) {
+    sim.evaluate();  // a, density and pressure at the final state
+    write_state_csv(o.dump, sim.particles());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"forcelab: compare particle force models on one particle system, grid and integrator set"};
+  app.require_subcommand(1);
+  CLI::App* list_cmd = app.add_subcommand("list", "print every model and integrator with its parameters");
+  CLI::App* run_cmd = app.add_subcommand("run", "run a scene");
+  RunOptions o;
+  run_cmd->add_option("scene", o.scene, "scene file (TOML)")->required();
+  run_cmd->add_option("--model", o.model, "force model (overrides simulation.model)");
+  run_cmd->add_option("--integrator", o.integrator, "integrator (overrides simulation.integrator)");
+  run_cmd->add_option("--steps", o.steps, "number of steps (overrides simulation.steps)");
+  run_cmd->add_option("--dt", o.dt, "time step in s (overrides simulation.dt)");
+  run_cmd->add_option("--threads", o.threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+  run_cmd->add_option("--set", o.sets, "override a scene key: KEY=VALUE, VALUE in TOML (repeatable)");
+  run_cmd->add_option("--init", o.init,
+                      "initial particles from CSV (x,y,z[,vx,vy,vz]) instead of the blocks");
+  run_cmd->add_option("--diagnostics", o.diagnostics, "write one CSV row of observables per step");
+  run_cmd->add_option("--dump", o.dump, "write the final state as CSV, one row per particle in id order");
+  run_cmd->add_option("--timing", o.timing, "write the phase timings as CSV");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    fmt::print(stderr, "forcelab: {}\n", e.what());
+    return 2;
+  }
+  try {
+    const Registry registry = builtin_registry();
+    if (*list_cmd) list(registry);
+    if (*run_cmd) return run(o, registry);
+    return 0;
+  } catch (const InputError& e) {
+    fmt::print(stderr, "forcelab: {}\n", e.what());
+    return 2;
+  } catch (const NumericalError& e) {
+    fmt::print(stderr, "forcelab: {}\n", e.what());
+    return 3;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "forcelab: out of memory\n");
+    return 2;
+  }
+}

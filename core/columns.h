@@ -1,0 +1,30 @@
+#pragma once
+// Bulk column arithmetic for integrators and external accelerations: each thread takes one contiguous chunk
+// (a static schedule) and works on it through Eigen array maps, which the compiler vectorises. Results are
+// element-wise, so identical for any thread count.
+#include <cstddef>
+
+#include <omp.h>
+#include <Eigen/Core>
+
+namespace forcelab {
+
+using ColumnMap = Eigen::Map<Eigen::ArrayXf>;
+
+inline ColumnMap segment(float* column, std::size_t begin, std::size_t count) {
+  return ColumnMap(column + begin, static_cast<Eigen::Index>(count));
+}
+
+// Calls f(begin, count) on one chunk of [0, n) per thread.
+template <class F>
+void for_each_chunk(std::size_t n, F&& f) {
+#pragma omp parallel
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const auto threads = static_cast<std::size_t>(omp_get_num_threads());
+    const std::size_t begin = n * t / threads, end = n * (t + 1) / threads;
+    if (end > begin) f(begin, end - begin);
+  }
+}
+
+}  // namespace forcelab

@@ -1,0 +1,108 @@
+#include "core/csv_io.h"
+
+#include <array>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <vector>
+
+#include <fmt/core.h>
+
+#include "core/error.h"
+
+namespace forcelab {
+
+namespace {
+
+std::vector<std::string> split_fields(const std::string& line) {
+  std::vector<std::string> out;
+  std::size_t b = 0;
+  while (true) {
+    const std::size_t e = line.find(',', b);
+    std::string f = line.substr(b, e == std::string::npos ? std::string::npos : e - b);
+    const auto first = f.find_first_not_of(" \t\r"), last = f.find_last_not_of(" \t\r");
+    out.push_back(first == std::string::npos ? "" : f.substr(first, last - first + 1));
+    if (e == std::string::npos) return out;
+    b = e + 1;
+  }
+}
+
+std::FILE* open_for_writing(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw InputError(fmt::format("{}: cannot open for writing", path));
+  return f;
+}
+
+}  // namespace
+
+ParticleSet read_particles_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open the particle file", path));
+  std::string line;
+  if (!std::getline(in, line)) throw InputError(fmt::format("{}: empty file, expected a header x,y,z", path));
+  const auto header = split_fields(line);
+  const std::vector<std::string> pos = {"x", "y", "z"}, posvel = {"x", "y", "z", "vx", "vy", "vz"};
+  if (header != pos && header != posvel)
+    throw InputError(fmt::format("{}:1: header '{}': expected 'x,y,z' or 'x,y,z,vx,vy,vz'", path, line));
+  const std::size_t columns = header.size();
+
+  std::vector<std::array<float, 6>> rows;
+  for (long number = 2; std::getline(in, line); ++number) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto fields = split_fields(line);
+    if (fields.size() != columns)
+      throw InputError(fmt::format("{}:{}: {} values, expected {}", path, number, fields.size(), columns));
+    std::array<float, 6> row{};
+    for (std::size_t k = 0; k < columns; ++k) {
+      char* end = nullptr;
+      errno = 0;
+      const double v = std::strtod(fields[k].c_str(), &end);
+      if (fields[k].empty() || *end || errno == ERANGE || !std::isfinite(v))
+        throw InputError(
+            fmt::format("{}:{}: {} = '{}': expected a finite number", path, number, header[k], fields[k]));
+      row[k] = static_cast<float>(v);
+    }
+    rows.push_back(row);
+  }
+  if (in.bad()) throw InputError(fmt::format("{}: read error", path));
+  if (rows.empty()) throw InputError(fmt::format("{}: no particles after the header", path));
+
+  ParticleSet p(rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    p.x[i] = rows[i][0], p.y[i] = rows[i][1], p.z[i] = rows[i][2];
+    p.vx[i] = rows[i][3], p.vy[i] = rows[i][4], p.vz[i] = rows[i][5];
+  }
+  return p;
+}
+
+void write_state_csv(const std::string& path, const ParticleSet& p) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(open_for_writing(path), std::fclose);
+  const std::size_t hd = p.find_column("density"), hp = p.find_column("pressure");
+  fmt::print(f.get(), "id,x,y,z,vx,vy,vz,ax,ay,az,density,pressure\n");
+  for (std::uint32_t i : p.index_by_id()) {
+    const float rho = hd == ParticleSet::npos ? 0.0f : p.column(hd)[i];
+    const float pr = hp == ParticleSet::npos ? 0.0f : p.column(hp)[i];
+    // 9 significant digits round-trip a float exactly.
+    fmt::print(f.get(), "{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g}\n",
+               p.id[i], p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.ax[i], p.ay[i], p.az[i], rho,
+               pr);
+  }
+  if (std::ferror(f.get())) throw InputError(fmt::format("{}: write error", path));
+}
+
+DiagnosticsWriter::DiagnosticsWriter(const std::string& path)
+    : path_(path), file_(open_for_writing(path), std::fclose) {
+  fmt::print(file_.get(),
+             "step,time,kinetic_energy,momentum_x,momentum_y,momentum_z,max_speed,min_density,mean_density,"
+             "max_density\n");
+}
+
+void DiagnosticsWriter::write(long step, double time, const Diagnostics& d) {
+  fmt::print(file_.get(), "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.9g},{:.9g},{:.9g},{:.9g}\n", step,
+             time, d.kinetic_energy, d.momentum[0], d.momentum[1], d.momentum[2], d.max_speed, d.min_density,
+             d.mean_density, d.max_density);
+  if (std::ferror(file_.get())) throw InputError(fmt::format("{}: write error", path_));
+}
+
+}  // namespace forcelab

@@ -1,0 +1,30 @@
+#pragma once
+// CSV in and out: initial states (--init), per-step diagnostics (--diagnostics) and final states (--dump).
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "core/diagnostics.h"
+#include "core/particle_set.h"
+
+namespace forcelab {
+
+// Particles from a CSV with header "x,y,z" or "x,y,z,vx,vy,vz" (m, m/s). Throws InputError naming the file
+// and line on a missing file, a wrong header, a short row or a value that is not a finite number.
+ParticleSet read_particles_csv(const std::string& path);
+
+// One row per particle in id order: id,x,y,z,vx,vy,vz,ax,ay,az,density,pressure (0 where the model has none).
+void write_state_csv(const std::string& path, const ParticleSet& p);
+
+// step,time,kinetic_energy,momentum_x,momentum_y,momentum_z,max_speed,min_density,mean_density,max_density
+class DiagnosticsWriter {
+ public:
+  explicit DiagnosticsWriter(const std::string& path);
+  void write(long step, double time, const Diagnostics& d);
+
+ private:
+  std::string path_;
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file_;
+};
+
+}  // namespace forcelab

@@ -1,0 +1,24 @@
+#pragma once
+// External accelerations, added after the model's: uniform gravity, and the domain box's six walls as
+// penalty springs. A particle that has crossed a wall by depth d > 0 gets, along the wall's inward normal,
+//   a = k_w d - c_w v_n       (k_w: stiffness [1/s^2], c_w: damping [1/s], v_n: velocity along the normal)
+// Only the terms a scene enables do any work.
+#include "core/particle_set.h"
+#include "grid/uniform_grid.h"
+
+namespace forcelab {
+
+struct External {
+  Vec3f gravity{0.0f, 0.0f, 0.0f};  // m/s^2
+  bool walls = false;
+  float wall_stiffness = 0.0f;  // 1/s^2
+  float wall_damping = 0.0f;    // 1/s
+  Vec3f box_min{}, box_max{};   // m
+
+  bool has_gravity() const { return gravity[0] != 0.0f || gravity[1] != 0.0f || gravity[2] != 0.0f; }
+  bool active() const { return has_gravity() || walls; }
+};
+
+void add_external(ParticleSet& p, const External& e);
+
+}  // namespace forcelab

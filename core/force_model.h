@@ -1,0 +1,30 @@
+#pragma once
+// ForceModel: the interface every force model implements. It is called once per evaluation (a virtual call
+// per step or stage, never per pair); the pair loop lives inside compute() as an inlined template.
+#include <string_view>
+
+#include "core/particle_set.h"
+#include "core/profile.h"
+#include "grid/uniform_grid.h"
+
+namespace forcelab {
+
+class ForceModel {
+ public:
+  virtual ~ForceModel() = default;
+
+  virtual std::string_view name() const = 0;
+  // Mass of every particle [kg] (all particles are alike, as in the seed).
+  virtual double particle_mass() const = 0;
+  // Distance beyond which two particles do not interact [m]; 0 means the model needs no grid.
+  virtual float interaction_radius() const = 0;
+  // Registers the model's extra columns (density, pressure, ...) on the particle set.
+  virtual void attach(ParticleSet&) {}
+  // Overwrites ax, ay, az with the model's acceleration at the current positions and velocities. The grid
+  // was built from these positions. Each pass is timed into the profile under "<model>.<pass>".
+  virtual void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) = 0;
+  // Largest time step [s] at which an explicit integrator stays stable for this state.
+  virtual double max_stable_dt(const ParticleSet& p) const = 0;
+};
+
+}  // namespace forcelab

@@ -1,0 +1,27 @@
+#pragma once
+// Integrator: advances positions and velocities by one step. `evaluate` fills ax, ay, az for whatever state
+// the particles hold when it is called (it may reorder the particles: integrators keep any saved state in
+// registered columns, and never hold pointers into the columns across a call).
+#include <functional>
+#include <string_view>
+
+#include "core/particle_set.h"
+
+namespace forcelab {
+
+using Evaluate = std::function<void(ParticleSet&)>;
+
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+
+  virtual std::string_view name() const = 0;
+  // Registers the columns that hold stage states, if any.
+  virtual void attach(ParticleSet&) {}
+  // On entry ax, ay, az hold the acceleration at the current (x, v).
+  virtual void advance(ParticleSet& p, float dt, const Evaluate& evaluate) = 0;
+  // True when ax, ay, az on return hold the acceleration at the new state, so the next step reuses it.
+  virtual bool ends_with_current_acceleration() const { return false; }
+};
+
+}  // namespace forcelab

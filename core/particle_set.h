@@ -1,0 +1,58 @@
+#pragma once
+// ParticleSet: the simulation state as a structure of arrays. Core columns x y z vx vy vz ax ay az (float,
+// 4 bytes each per particle), a stable id (the particle's index in the initial set), and named extra columns
+// that models and integrators register (density, pressure, stage states). One permutation reorders every
+// column, so data registered by anyone follows the particles when the grid sorts them.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace forcelab {
+
+class ParticleSet {
+ public:
+  ParticleSet() = default;
+  explicit ParticleSet(std::size_t n);
+
+  std::size_t size() const { return id.size(); }
+
+  // Core columns, public for the hot loops; each holds size() values.
+  std::vector<float> x, y, z, vx, vy, vz, ax, ay, az;
+  std::vector<std::uint32_t> id;
+
+  // The three components of a vector column, for loops over axes. Valid until the next reorder().
+  std::array<float*, 3> position() { return {x.data(), y.data(), z.data()}; }
+  std::array<float*, 3> velocity() { return {vx.data(), vy.data(), vz.data()}; }
+  std::array<float*, 3> acceleration() { return {ax.data(), ay.data(), az.data()}; }
+
+  // Registers a zero-filled extra column and returns its handle; registering an existing name returns the
+  // existing handle, so a model and an integrator may share one.
+  std::size_t add_column(std::string_view name);
+  // Handle of a column, or npos if none has that name.
+  std::size_t find_column(std::string_view name) const;
+  static constexpr std::size_t npos = static_cast<std::size_t>(-1);
+
+  std::span<float> column(std::size_t handle) { return extra_[handle].data; }
+  std::span<const float> column(std::size_t handle) const { return extra_[handle].data; }
+
+  // Moves particle order[k] to position k in every column: new[k] = old[order[k]].
+  void reorder(std::span<const std::uint32_t> order);
+
+  // Index of every particle by id (inverse of the id column).
+  std::vector<std::uint32_t> index_by_id() const;
+
+ private:
+  struct Column {
+    std::string name;
+    std::vector<float> data;
+  };
+  std::vector<Column> extra_;
+  std::vector<float> scratch_;
+  std::vector<std::uint32_t> scratch_id_;
+};
+
+}  // namespace forcelab

@@ -1,0 +1,21 @@
+#include "core/profile.h"
+
+namespace forcelab {
+
+void Profile::add(std::string_view phase, double seconds) {
+  for (auto& p : phases_)
+    if (p.name == phase) {
+      p.seconds += seconds;
+      ++p.calls;
+      return;
+    }
+  phases_.push_back({std::string(phase), seconds, 1});
+}
+
+double Profile::seconds(std::string_view phase) const {
+  for (const auto& p : phases_)
+    if (p.name == phase) return p.seconds;
+  return 0.0;
+}
+
+}  // namespace forcelab

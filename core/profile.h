@@ -1,0 +1,45 @@
+#pragma once
+// Profile: wall time per named phase of a step (grid, each model pass, external, integrate), accumulated
+// over a run. A handful of phases, looked up by name once per phase per step: never inside a pair loop.
+#include <chrono>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace forcelab {
+
+class Profile {
+ public:
+  struct Phase {
+    std::string name;
+    double seconds = 0.0;
+    long calls = 0;
+  };
+
+  void add(std::string_view phase, double seconds);
+  const std::vector<Phase>& phases() const { return phases_; }
+  double seconds(std::string_view phase) const;  // 0 for a phase never timed
+  void clear() { phases_.clear(); }
+
+ private:
+  std::vector<Phase> phases_;  // in first-timed order
+};
+
+// Times a scope and adds it to a profile phase.
+class ScopedTimer {
+ public:
+  ScopedTimer(Profile& profile, std::string_view phase)
+      : profile_(profile), phase_(phase), start_(std::chrono::steady_clock::now()) {}
+  ~ScopedTimer() {
+    profile_.add(phase_, std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
+  }
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+
+ private:
+  Profile& profile_;
+  std::string_view phase_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace forcelab

@@ -1,0 +1,387 @@
+#include "core/scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include <fmt/core.h>
+#include <toml++/toml.h>
+
+#include "core/error.h"
+
+namespace forcelab {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr long kMaxParticles = 1L << 31;  // ids are 32-bit
+
+std::string text_of(const toml::node& node) {
+  std::ostringstream os;
+  node.visit([&](const auto& v) { os << v; });
+  return os.str();
+}
+
+// Reads one scene table by table, so every error can name its file, dotted key and value.
+class Reader {
+ public:
+  Reader(std::string source, std::set<std::string> overridden, const Registry& registry)
+      : source_(std::move(source)), overridden_(std::move(overridden)), registry_(registry) {}
+
+  [[noreturn]] void fail(const std::string& key, const toml::node* value, const std::string& what) const {
+    std::string where = overridden_.count(key) ? " (from the command line)" : "";
+    if (value) throw InputError(fmt::format("{}: {} = {}{}: {}", source_, key, text_of(*value), where, what));
+    throw InputError(fmt::format("{}: {}{}: {}", source_, key, where, what));
+  }
+
+  // Rejects keys of `table` that are not in `allowed`, suggesting the nearest.
+  void check_keys(const toml::table& table, const std::string& prefix,
+                  const std::vector<std::string>& allowed) const {
+    for (const auto& [k, v] : table) {
+      const std::string key(k.str());
+      if (std::find(allowed.begin(), allowed.end(), key) != allowed.end()) continue;
+      const std::string near = nearest_name(key, allowed);
+      fail(prefix + key, nullptr,
+           near.empty() ? "unknown key" : fmt::format("unknown key (did you mean '{}{}'?)", prefix, near));
+    }
+  }
+
+  const toml::table* table(const toml::table& root, const std::string& name, bool required) const {
+    const toml::node* n = root.get(name);
+    if (!n) {
+      if (required) fail("[" + name + "]", nullptr, "missing table");
+      return nullptr;
+    }
+    if (!n->is_table()) fail(name, n, "expected a table");
+    return n->as_table();
+  }
+
+  double number(const toml::table* t, const std::string& prefix, const ParamSpec& spec, bool required) const {
+    const std::string key = prefix + spec.name;
+    const toml::node* n = t ? t->get(spec.name) : nullptr;
+    if (!n) {
+      if (required) fail(key, nullptr, fmt::format("missing ({}, {})", spec.unit, spec.description));
+      return spec.default_value;
+    }
+    std::optional<double> v = n->is_number() ? n->value<double>() : std::nullopt;
+    if (!v) fail(key, n, fmt::format("expected a number in {}", spec.unit));
+    if (!spec.allows(*v)) fail(key, n, fmt::format("out of range {} {}", spec.range_text(), spec.unit));
+    return *v;
+  }
+
+  long integer(const toml::table* t, const std::string& prefix, const std::string& name, long fallback,
+               long min, long max = std::numeric_limits<long>::max()) const {
+    const toml::node* n = t ? t->get(name) : nullptr;
+    if (!n) return fallback;
+    if (!n->is_integer()) fail(prefix + name, n, "expected an integer");
+    const long v = n->value<long>().value();
+    if (v < min || v > max) fail(prefix + name, n, fmt::format("out of range [{}, {}]", min, max));
+    return v;
+  }
+
+  bool boolean(const toml::table* t, const std::string& prefix, const std::string& name,
+               bool fallback) const {
+    const toml::node* n = t ? t->get(name) : nullptr;
+    if (!n) return fallback;
+    if (!n->is_boolean()) fail(prefix + name, n, "expected true or false");
+    return n->value<bool>().value();
+  }
+
+  std::string string(const toml::table* t, const std::string& prefix, const std::string& name,
+                     const std::string* fallback) const {
+    const toml::node* n = t ? t->get(name) : nullptr;
+    if (!n) {
+      if (!fallback) fail(prefix + name, nullptr, "missing");
+      return *fallback;
+    }
+    if (!n->is_string()) fail(prefix + name, n, "expected a string");
+    return n->value<std::string>().value();
+  }
+
+  // A 3-vector of finite numbers; `fallback` null means required.
+  Vec3d vec3(const toml::table* t, const std::string& prefix, const std::string& name,
+             const Vec3d* fallback) const {
+    const toml::node* n = t ? t->get(name) : nullptr;
+    if (!n) {
+      if (!fallback) fail(prefix + name, nullptr, "missing (an array of 3 numbers)");
+      return *fallback;
+    }
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3) fail(prefix + name, n, "expected an array of 3 numbers");
+    Vec3d v{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      const toml::node& e = *a->get(k);
+      std::optional<double> x = e.is_number() ? e.value<double>() : std::nullopt;
+      if (!x || !std::isfinite(*x)) fail(prefix + name, n, "expected an array of 3 finite numbers");
+      v[k] = *x;
+    }
+    return v;
+  }
+
+  // A model's or integrator's parameter table: defaults, overridden by its scene table if present.
+  template <class Entry>
+  ParamValues parameters(const toml::table& root, const Entry& entry) const {
+    const toml::table* t = table(root, entry.name, false);
+    ParamValues values = defaults_of(entry.parameters);
+    if (!t) return values;
+    std::vector<std::string> names;
+    for (const auto& spec : entry.parameters) names.push_back(spec.name);
+    check_keys(*t, entry.name + ".", names);
+    for (const auto& spec : entry.parameters) values[spec.name] = number(t, entry.name + ".", spec, false);
+    return values;
+  }
+
+  Scene read(const toml::table& root) const;
+
+ private:
+  Block block(const toml::table& t, const std::string& prefix) const;
+
+  std::string source_;
+  std::set<std::string> overridden_;
+  const Registry& registry_;
+};
+
+Block Reader::block(const toml::table& t, const std::string& prefix) const {
+  check_keys(t, prefix, {"min", "max", "count", "spacing", "velocity"});
+  Block b;
+  const Vec3d zero{0.0, 0.0, 0.0};
+  b.min = vec3(&t, prefix, "min", nullptr);
+  b.spacing = number(&t, prefix, {"spacing", 0.0, "m", 0.0, kInf, true, "lattice spacing"}, true);
+  b.velocity = vec3(&t, prefix, "velocity", &zero);
+  const bool has_max = t.contains("max"), has_count = t.contains("count");
+  if (has_max == has_count) fail(prefix + "max", nullptr, "give exactly one of 'max' and 'count'");
+  if (has_max) {
+    const Vec3d max = vec3(&t, prefix, "max", nullptr);
+    for (int k = 0; k < 3; ++k) {
+      // Particles sit at min + (i + 1/2) spacing, all inside [min, max]; the tolerance keeps an exact
+      // multiple of the spacing from losing its last layer to rounding.
+      const double n = std::floor((max[k] - b.min[k]) / b.spacing * (1.0 + 1e-9));
+      b.count[k] = n > 0.0 ? static_cast<long>(std::min(n, double(kMaxParticles))) : 0;
+    }
+  } else {
+    const toml::node* n = t.get("count");
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3 || !a->is_homogeneous(toml::node_type::integer))
+      fail(prefix + "count", n, "expected an array of 3 integers");
+    for (std::size_t k = 0; k < 3; ++k) b.count[k] = a->get(k)->value<long>().value();
+    if (*std::min_element(b.count.begin(), b.count.end()) < 0)
+      fail(prefix + "count", n, "counts must be >= 0");
+  }
+  if (b.count[0] == 0 || b.count[1] == 0 || b.count[2] == 0)
+    fail(prefix.substr(0, prefix.size() - 1), nullptr,
+         fmt::format("the block holds no particles ({} x {} x {} at spacing {:g} m)", b.count[0], b.count[1],
+                     b.count[2], b.spacing));
+  if (double(b.count[0]) * double(b.count[1]) * double(b.count[2]) > double(kMaxParticles))
+    fail(prefix.substr(0, prefix.size() - 1), nullptr, "the block holds more than 2^31 particles");
+  return b;
+}
+
+Scene Reader::read(const toml::table& root) const {
+  std::vector<std::string> tables = {"simulation", "domain", "walls", "block"};
+  for (const auto& m : registry_.models()) tables.push_back(m.name);
+  for (const auto& i : registry_.integrators()) tables.push_back(i.name);
+  check_keys(root, "", tables);
+
+  Scene s;
+  s.source = source_;
+  const toml::table* sim = table(root, "simulation", true);
+  check_keys(*sim, "simulation.", {"model", "integrator", "dt", "steps"});
+  s.model = string(sim, "simulation.", "model", nullptr);
+  const std::string leapfrog = "leapfrog";
+  s.integrator = string(sim, "simulation.", "integrator", &leapfrog);
+  s.dt = number(sim, "simulation.", {"dt", 0.0, "s", 0.0, kInf, true, "time step"}, true);
+  s.steps = integer(sim, "simulation.", "steps", 100, 0);
+
+  std::vector<std::string> names;
+  for (const auto& m : registry_.models()) names.push_back(m.name);
+  const ModelEntry* model = registry_.find_model(s.model);
+  if (!model)
+    fail("simulation.model", sim->get("model"),
+         fmt::format("unknown model (did you mean '{}'?)", nearest_name(s.model, names)));
+  names.clear();
+  for (const auto& i : registry_.integrators()) names.push_back(i.name);
+  const IntegratorEntry* integrator = registry_.find_integrator(s.integrator);
+  if (!integrator)
+    fail("simulation.integrator", sim->get("integrator"),
+         fmt::format("unknown integrator (did you mean '{}'?)", nearest_name(s.integrator, names)));
+  // Every model's table is validated, so a scene may carry parameters for several models.
+  for (const auto& m : registry_.models()) {
+    ParamValues v = parameters(root, m);
+    if (&m == model) s.model_parameters = std::move(v);
+  }
+  for (const auto& i : registry_.integrators()) {
+    ParamValues v = parameters(root, i);
+    if (&i == integrator) s.integrator_parameters = std::move(v);
+  }
+
+  const toml::table* domain = table(root, "domain", true);
+  check_keys(*domain, "domain.", {"min", "max", "gravity"});
+  s.domain_min = vec3(domain, "domain.", "min", nullptr);
+  s.domain_max = vec3(domain, "domain.", "max", nullptr);
+  for (int k = 0; k < 3; ++k)
+    if (!(s.domain_max[k] > s.domain_min[k]))
+      fail("domain.max", domain->get("max"), fmt::format("must exceed domain.min on axis {}", "xyz"[k]));
+  const Vec3d down{0.0, 0.0, -9.81};
+  s.gravity = vec3(domain, "domain.", "gravity", &down);
+
+  const toml::table* walls = table(root, "walls", false);
+  if (walls) check_keys(*walls, "walls.", {"enabled", "stiffness", "damping"});
+  s.walls = boolean(walls, "walls.", "enabled", true);
+  s.wall_stiffness =
+      number(walls, "walls.",
+             {"stiffness", 1.0e6, "1/s^2", 0.0, kInf, false, "penalty acceleration per metre"}, false);
+  s.wall_damping =
+      number(walls, "walls.", {"damping", 100.0, "1/s", 0.0, kInf, false, "normal damping"}, false);
+
+  if (const toml::node* blocks = root.get("block")) {
+    const toml::array* a = blocks->as_array();
+    if (!a || !a->is_array_of_tables()) fail("block", blocks, "expected [[block]] tables");
+    long total = 0;
+    for (std::size_t b = 0; b < a->size(); ++b) {
+      s.blocks.push_back(block(*a->get(b)->as_table(), fmt::format("block.{}.", b)));
+      total += s.blocks.back().particles();
+      if (total > kMaxParticles) fail("block", nullptr, "the blocks hold more than 2^31 particles");
+    }
+  }
+  return s;
+}
+
+// Splits "a.b.c=value" and writes the value into the table, creating tables on the way; a numeric segment
+// indexes an array of tables ("block.0.spacing").
+std::string apply_override(toml::table& root, const std::string& source, const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError(fmt::format("{}: --set {}: expected KEY=VALUE", source, text));
+  const std::string key = text.substr(0, eq), value_text = text.substr(eq + 1);
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + value_text);
+  } catch (const toml::parse_error&) {
+    parsed = toml::table{{"v", value_text}};  // not TOML: a bare string such as a model name
+  }
+  std::vector<std::string> parts;
+  for (std::size_t b = 0, e; b <= key.size(); b = e + 1) {
+    e = std::min(key.find('.', b), key.size());
+    parts.push_back(key.substr(b, e - b));
+    if (parts.back().empty()) throw InputError(fmt::format("{}: --set {}: empty key segment", source, text));
+  }
+  toml::table* t = &root;
+  for (std::size_t k = 0; k + 1 < parts.size(); ++k) {
+    toml::node* next = t->get(parts[k]);
+    if (!next) next = t->insert(parts[k], toml::table{}).first->second.as_table();
+    if (toml::array* arr = next->as_array()) {
+      const std::string& idx = parts[++k];
+      char* end = nullptr;
+      const unsigned long i = std::strtoul(idx.c_str(), &end, 10);
+      if (idx.empty() || *end || i >= arr->size() || !arr->get(i)->is_table() || k + 1 >= parts.size())
+        throw InputError(fmt::format("{}: --set {}: '{}' is not an index into {} ({} entries)", source, text,
+                                     idx, parts[k - 1], arr->size()));
+      next = arr->get(i);
+    }
+    if (!next->is_table())
+      throw InputError(fmt::format("{}: --set {}: '{}' is not a table", source, text, parts[k]));
+    t = next->as_table();
+  }
+  parsed.get("v")->visit([&](const auto& v) { t->insert_or_assign(parts.back(), v); });
+  return key;
+}
+
+Scene read_table(toml::table root, const std::string& source, const std::vector<std::string>& overrides,
+                 const Registry& registry) {
+  std::set<std::string> overridden;
+  for (const auto& o : overrides) overridden.insert(apply_override(root, source, o));
+  return Reader(source, std::move(overridden), registry).read(root);
+}
+
+}  // namespace
+
+std::string nearest_name(const std::string& name, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  for (const auto& c : candidates) {
+    // Levenshtein distance, one row at a time.
+    std::vector<std::size_t> row(c.size() + 1);
+    for (std::size_t j = 0; j <= c.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= name.size(); ++i) {
+      std::size_t diag = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= c.size(); ++j) {
+        const std::size_t up = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (name[i - 1] == c[j - 1] ? 0 : 1)});
+        diag = up;
+      }
+    }
+    if (row[c.size()] < best_d) best_d = row[c.size()], best = c;
+  }
+  return best;
+}
+
+Scene parse_scene(const std::string& text, const std::string& source,
+                  const std::vector<std::string>& overrides, const Registry& registry) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, e.source().begin.line,
+                                 e.source().begin.column, e.description()));
+  }
+  return read_table(std::move(root), source, overrides, registry);
+}
+
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides,
+                 const Registry& registry) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(fmt::format("{}: cannot open the scene file", path));
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) throw InputError(fmt::format("{}: cannot read the scene file", path));
+  return parse_scene(buffer.str(), path, overrides, registry);
+}
+
+ParticleSet make_particles(const Scene& scene) {
+  long total = 0;
+  for (const auto& b : scene.blocks) total += b.particles();
+  if (total == 0)
+    throw InputError(fmt::format("{}: the scene has no [[block]] (and no --init file)", scene.source));
+  ParticleSet p(static_cast<std::size_t>(total));
+  std::size_t i = 0;
+  for (const auto& b : scene.blocks)
+    for (long kz = 0; kz < b.count[2]; ++kz)
+      for (long ky = 0; ky < b.count[1]; ++ky)
+        for (long kx = 0; kx < b.count[0]; ++kx, ++i) {
+          p.x[i] = float(b.min[0] + (double(kx) + 0.5) * b.spacing);
+          p.y[i] = float(b.min[1] + (double(ky) + 0.5) * b.spacing);
+          p.z[i] = float(b.min[2] + (double(kz) + 0.5) * b.spacing);
+          p.vx[i] = float(b.velocity[0]);
+          p.vy[i] = float(b.velocity[1]);
+          p.vz[i] = float(b.velocity[2]);
+        }
+  return p;
+}
+
+External external_of(const Scene& s) {
+  External e;
+  for (int k = 0; k < 3; ++k) {
+    e.gravity[k] = float(s.gravity[k]);
+    e.box_min[k] = float(s.domain_min[k]);
+    e.box_max[k] = float(s.domain_max[k]);
+  }
+  e.walls = s.walls;
+  e.wall_stiffness = float(s.wall_stiffness);
+  e.wall_damping = float(s.wall_damping);
+  return e;
+}
+
+Simulation make_simulation(const Scene& scene, const Registry& registry, ParticleSet particles) {
+  const ModelEntry* model = registry.find_model(scene.model);
+  const IntegratorEntry* integrator = registry.find_integrator(scene.integrator);
+  if (!model || !integrator)
+    throw InputError(fmt::format("{}: model or integrator not registered", scene.source));
+  return Simulation(std::move(particles), model->make(scene.model_parameters),
+                    integrator->make(scene.integrator_parameters), external_of(scene));
+}
+
+}  // namespace forcelab

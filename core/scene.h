@@ -1,0 +1,62 @@
+#pragma once
+// Scene: everything a run needs, read from TOML once and validated (units are SI; every key is documented in
+// the README's "Scene format"). Tables: [simulation], [domain], [walls], [[block]], and one table per model
+// or integrator named after it ([sph], [spring_mass]) holding that entry's parameters.
+#include <array>
+#include <string>
+#include <vector>
+
+#include "core/external.h"
+#include "core/parameters.h"
+#include "core/particle_set.h"
+#include "core/registry.h"
+#include "core/simulation.h"
+
+namespace forcelab {
+
+using Vec3d = std::array<double, 3>;
+
+// A lattice of count[0] x count[1] x count[2] particles at min + (i + 1/2) spacing, all with one velocity.
+struct Block {
+  Vec3d min{};
+  std::array<long, 3> count{};
+  double spacing = 0.0;
+  Vec3d velocity{};
+  long particles() const { return count[0] * count[1] * count[2]; }
+};
+
+struct Scene {
+  std::string source;  // the file it came from, for messages
+  std::string model;
+  std::string integrator;
+  double dt = 0.0;  // s
+  long steps = 0;
+  Vec3d domain_min{}, domain_max{};  // m
+  Vec3d gravity{};                   // m/s^2
+  bool walls = true;
+  double wall_stiffness = 0.0;  // 1/s^2
+  double wall_damping = 0.0;    // 1/s
+  std::vector<Block> blocks;
+  ParamValues model_parameters;       // the selected model's, defaults filled in
+  ParamValues integrator_parameters;  // the selected integrator's
+};
+
+// Reads and validates a scene. Each override is "dotted.key=TOML value" (e.g. "sph.gas_stiffness=3",
+// "domain.gravity=[0,0,0]", "block.0.spacing=0.01"); a value that is not TOML is taken as a string.
+// Throws InputError naming the file, key and value.
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides,
+                 const Registry& registry);
+Scene parse_scene(const std::string& text, const std::string& source,
+                  const std::vector<std::string>& overrides, const Registry& registry);
+
+// The particles of the scene's blocks, ids in block order. Throws InputError if there are none.
+ParticleSet make_particles(const Scene& scene);
+
+External external_of(const Scene& scene);
+
+Simulation make_simulation(const Scene& scene, const Registry& registry, ParticleSet particles);
+
+// The name in `candidates` closest to `name` by edit distance ("" when there are none).
+std::string nearest_name(const std::string& name, const std::vector<std::string>& candidates);
+
+}  // namespace forcelab

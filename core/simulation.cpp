@@ -1,0 +1,63 @@
+#include "core/simulation.h"
+
+#include <chrono>
+
+namespace forcelab {
+
+namespace {
+// A grid over an empty box (never searched) keeps compute()'s signature uniform for grid-free models.
+UniformGrid make_grid(const External& e, float radius) {
+  return radius > 0.0f ? UniformGrid(e.box_min, e.box_max, radius)
+                       : UniformGrid({0.0f, 0.0f, 0.0f}, {1.0f, 1.0f, 1.0f}, 1.0f);
+}
+}  // namespace
+
+Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
+                       std::unique_ptr<Integrator> integrator, const External& external)
+    : particles_(std::move(particles)),
+      model_(std::move(model)),
+      integrator_(std::move(integrator)),
+      external_(external),
+      grid_(make_grid(external, model_->interaction_radius())),
+      evaluate_([this](ParticleSet& p) { evaluate_into(p); }) {
+  model_->attach(particles_);
+  integrator_->attach(particles_);
+}
+
+void Simulation::evaluate_into(ParticleSet& p) {
+  if (model_->interaction_radius() > 0.0f) {
+    ScopedTimer t(profile_, "grid");
+    grid_.build(p);
+  }
+  model_->compute(p, grid_, profile_);
+  if (external_.active()) {
+    ScopedTimer t(profile_, "external");
+    add_external(p, external_);
+  }
+}
+
+void Simulation::evaluate() {
+  evaluate_into(particles_);
+  acceleration_current_ = true;
+}
+
+void Simulation::step(double dt) {
+  if (!acceleration_current_) evaluate();
+  // The integrator's own time is its total less the evaluations it called, which time themselves.
+  auto evaluated = [this] {
+    double s = 0.0;
+    for (const auto& ph : profile_.phases())
+      if (ph.name != "integrate") s += ph.seconds;
+    return s;
+  };
+  const double before = evaluated();
+  const auto start = std::chrono::steady_clock::now();
+  integrator_->advance(particles_, static_cast<float>(dt), evaluate_);
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  profile_.add("integrate", total - (evaluated() - before));
+  acceleration_current_ = integrator_->ends_with_current_acceleration();
+  time_ += dt;
+  ++steps_;
+}
+
+}  // namespace forcelab

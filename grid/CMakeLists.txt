@@ -1,0 +1,1 @@
+target_sources(forcelab_lib PRIVATE uniform_grid.cpp)

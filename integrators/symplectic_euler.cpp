@@ -1,0 +1,17 @@
+#include "integrators/symplectic_euler.h"
+
+#include "core/columns.h"
+
+namespace forcelab {
+
+void SymplecticEuler::advance(ParticleSet& p, float dt, const Evaluate&) {
+  const auto x = p.position(), v = p.velocity(), a = p.acceleration();
+  for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
+    for (int k = 0; k < 3; ++k) {
+      segment(v[k], b, m) += dt * segment(a[k], b, m);
+      segment(x[k], b, m) += dt * segment(v[k], b, m);
+    }
+  });
+}
+
+}  // namespace forcelab

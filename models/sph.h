@@ -1,0 +1,41 @@
+#pragma once
+// sph: the seed's two-pass SPH water model (Algorithm 12, Table 6.2).
+//
+// Pass 1, over all j with r = |x_i - x_j| < h, j = i included:
+//   rho_i = max(1, M * 315/(64 pi h^9) * sum_j (h^2 - r^2)^3),   p_i = p_rest + k_gas (rho_i - rho_rest)
+// Pass 2, over j != i with r < h:
+//   a_i = M sum_j [ (p_i/rho_i^2 + p_j/rho_j^2) 45/(pi h^6) (h - r)^2 (x_i - x_j)/r
+//                 + mu (v_j - v_i)/(rho_i rho_j) 45/(pi h^6) (h - r) ]
+// A pair closer than 1e-6 h adds no pressure term (its direction is undefined).
+#include <string_view>
+#include <vector>
+
+#include "core/force_model.h"
+#include "core/parameters.h"
+
+namespace forcelab {
+
+class Sph final : public ForceModel {
+ public:
+  static constexpr std::string_view kName = "sph";
+  static std::vector<ParamSpec> parameters();
+
+  explicit Sph(const ParamValues& values);
+
+  std::string_view name() const override { return kName; }
+  double particle_mass() const override { return mass_; }
+  float interaction_radius() const override { return h_; }
+  void attach(ParticleSet& p) override;
+  void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) override;
+  double max_stable_dt(const ParticleSet& p) const override;
+
+ private:
+  void density_pass(ParticleSet& p, const UniformGrid& grid) const;
+  template <bool kViscous>
+  void force_pass(ParticleSet& p, const UniformGrid& grid) const;
+
+  float mass_, rest_density_, rest_pressure_, gas_stiffness_, h_, viscosity_;
+  std::size_t density_ = ParticleSet::npos, pressure_ = ParticleSet::npos;
+};
+
+}  // namespace forcelab

@@ -1,0 +1,101 @@
+#include "models/spring_mass.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace forcelab {
+
+std::vector<ParamSpec> SpringMass::parameters() {
+  constexpr double inf = std::numeric_limits<double>::infinity();
+  return {
+      {"particle_mass", 0.00005, "kg", 0.0, inf, true,
+       "mass M of every particle (the SPH water's, Table 6.2)"},
+      {"particle_radius", 0.00182675, "m", 0.0, inf, true,
+       "contact radius; particles touch at d0 = 2 * radius (default: half the seed water's spacing)"},
+      {"stiffness", 50.0, "N/m", 0.0, inf, false, "spring constant k of the contact"},
+      {"damping", 0.01, "kg/s", 0.0, inf, false, "dashpot c on the relative velocity"},
+      {"shear", 0.005, "kg/s", 0.0, inf, false, "friction s on the tangential relative velocity; 0 skips it"},
+      {"attraction", 0.0, "N/m", 0.0, inf, false,
+       "cohesion alpha pulling touching particles together; 0 skips it"},
+  };
+}
+
+SpringMass::SpringMass(const ParamValues& v)
+    : mass_(float(param(v, "particle_mass"))),
+      radius_(float(param(v, "particle_radius"))),
+      stiffness_(float(param(v, "stiffness"))),
+      damping_(float(param(v, "damping"))),
+      shear_(float(param(v, "shear"))),
+      attraction_(float(param(v, "attraction"))) {}
+
+void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) {
+  ScopedTimer t(profile, "spring_mass.contact");
+  // Disabled terms are separate instantiations, chosen once per evaluation.
+  const bool shear = shear_ > 0.0f, attraction = attraction_ > 0.0f;
+  if (shear && attraction)
+    contact_pass<true, true>(p, grid);
+  else if (shear)
+    contact_pass<true, false>(p, grid);
+  else if (attraction)
+    contact_pass<false, true>(p, grid);
+  else
+    contact_pass<false, false>(p, grid);
+}
+
+// Per contact: one sqrt, one division, ~30 flops; loads x and v of j.
+template <bool kShear, bool kAttraction>
+void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) const {
+  const float d0 = 2.0f * radius_;
+  const float min_r2 = (1e-6f * d0) * (1e-6f * d0);
+  const float k = stiffness_, c = damping_, s = shear_, alpha = attraction_;
+  const float inv_m = 1.0f / mass_;
+  const float* vx = p.vx.data();
+  const float* vy = p.vy.data();
+  const float* vz = p.vz.data();
+  const auto n = static_cast<std::int64_t>(p.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const float vxi = vx[i], vyi = vy[i], vzi = vz[i];
+    float fx = 0, fy = 0, fz = 0;
+    grid.for_each_neighbour(p, std::uint32_t(i), d0 * d0,
+                            [&](std::uint32_t j, float dx, float dy, float dz, float r2) {
+                              if (r2 < min_r2) return;  // i itself, or a coincident particle
+                              const float d = std::sqrt(r2);
+                              const float inv_d = 1.0f / d;
+                              const float nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;
+                              const float rvx = vx[j] - vxi, rvy = vy[j] - vyi, rvz = vz[j] - vzi;
+                              const float spring = -k * (d0 - d);
+                              fx += spring * nx + c * rvx;
+                              fy += spring * ny + c * rvy;
+                              fz += spring * nz + c * rvz;
+                              if constexpr (kShear) {
+                                const float vn = rvx * nx + rvy * ny + rvz * nz;
+                                fx += s * (rvx - vn * nx);
+                                fy += s * (rvy - vn * ny);
+                                fz += s * (rvz - vn * nz);
+                              }
+                              if constexpr (kAttraction) {
+                                fx += alpha * dx;
+                                fy += alpha * dy;
+                                fz += alpha * dz;
+                              }
+                            });
+    p.ax[i] = fx * inv_m;
+    p.ay[i] = fy * inv_m;
+    p.az[i] = fz * inv_m;
+  }
+}
+
+// Central springs: the largest eigenvalue of a particle's contact stiffness is at most 4k in close packing
+// (12 contacts, sum of n n^T = 4 I), so omega_max^2 <= 2 * 4k / M over the pair's relative motion; explicit
+// schemes need dt < 2 / omega_max. The dashpots (c + s on at most the same 4 directions) add dt < M / (4 (c +
+// s)).
+double SpringMass::max_stable_dt(const ParticleSet&) const {
+  double dt = std::numeric_limits<double>::infinity();
+  if (stiffness_ > 0.0f) dt = 2.0 / std::sqrt(8.0 * stiffness_ / mass_);
+  if (damping_ + shear_ > 0.0f) dt = std::min(dt, double(mass_) / (4.0 * (damping_ + shear_)));
+  return dt;
+}
+
+}  // namespace forcelab
