@@ -164,6 +164,12 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--dump", o.dump, "write the final state as CSV, one row per particle in id order");
   run_cmd->add_option("--timing", o.timing, "write the phase timings as CSV");
 
+  const std::string first = argc > 1 ? argv[1] : "";
+  if (!first.empty() && first[0] != '-' && first != "list" && first != "run") {
+    fmt::print(stderr, "forcelab: unknown command '{}' (did you mean '{}'?)\n", first,
+               nearest_name(first, {"list", "run"}));
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <set>
@@ -333,6 +334,9 @@ Scene parse_scene(const std::string& text, const std::string& source,
 
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides,
                  const Registry& registry) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(fmt::format("{}: cannot read the scene file: it is a directory", path));
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(fmt::format("{}: cannot open the scene file", path));
   std::stringstream buffer;

@@ -23,8 +23,10 @@ UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float min_c
     if (!(extent > 0.0) || !std::isfinite(extent))
       throw InputError(fmt::format("domain: max must exceed min on every axis (axis {}: {} .. {})", "xyz"[a],
                                    box_min[a], box_max[a]));
-    // floor: the cell edge extent/n is never below the requested size.
-    const double n = std::max(1.0, std::floor(extent / min_cell_size));
+    // floor: the cell edge extent/n is never below the requested size (except on an axis narrower than one
+    // cell, where the single cell holds everything). The 1e-4 margin covers coord()'s float rounding, whose
+    // absolute error in cells grows with the coordinate: ~6e-8 n, below the margin for n < 1600 cells.
+    const double n = std::max(1.0, std::floor(extent / (double(min_cell_size) * (1.0 + 1e-4))));
     cells *= n;
     if (cells > kMaxCells)
       throw InputError(fmt::format("domain: {:g} m wide on axis {} needs too many grid cells of {:g} m",

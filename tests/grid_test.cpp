@@ -1,0 +1,99 @@
+// The grid's neighbour search against a brute-force oracle.
+#include <algorithm>
+#include <set>
+#include <utility>
+
+#include <catch2/catch.hpp>
+
+#include "grid/uniform_grid.h"
+#include "helpers.h"
+
+using namespace forcelab;
+
+namespace {
+
+using Pairs = std::set<std::pair<std::uint32_t, std::uint32_t>>;  // (id_i, id_j), i itself included
+
+// Every pair closer than the radius, by the same float expression the grid uses.
+Pairs brute_force(const ParticleSet& p, float radius) {
+  Pairs out;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      const float dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
+      if (dx * dx + dy * dy + dz * dz < radius * radius) out.insert({p.id[i], p.id[j]});
+    }
+  return out;
+}
+
+Pairs from_grid(const UniformGrid& g, const ParticleSet& p, float radius) {
+  Pairs out;
+  for (std::uint32_t i = 0; i < p.size(); ++i)
+    g.for_each_neighbour(p, i, radius * radius, [&](std::uint32_t j, float, float, float, float) {
+      REQUIRE(j < p.size());
+      out.insert({p.id[i], p.id[j]});
+    });
+  return out;
+}
+
+void check_against_oracle(ParticleSet p, const Vec3f& lo, const Vec3f& hi, float radius) {
+  // A column that must follow the particles through the reorder: its value is the particle's id.
+  const std::size_t tag = p.add_column("tag");
+  for (std::size_t i = 0; i < p.size(); ++i) p.column(tag)[i] = float(p.id[i]);
+  const float x0 = p.x[0];
+  UniformGrid g(lo, hi, radius);
+  g.build(p);
+  for (std::size_t i = 0; i < p.size(); ++i) REQUIRE(p.column(tag)[i] == float(p.id[i]));
+  REQUIRE(p.x[p.index_by_id()[0]] == x0);
+  // Memory order is (cell, id).
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    const auto ca = g.cell_of(p.x[i - 1], p.y[i - 1], p.z[i - 1]), cb = g.cell_of(p.x[i], p.y[i], p.z[i]);
+    REQUIRE((ca < cb || (ca == cb && p.id[i - 1] < p.id[i])));
+  }
+  const Pairs expected = brute_force(p, radius);
+  const Pairs found = from_grid(g, p, radius);
+  CHECK(found.size() == expected.size());
+  CHECK(found == expected);
+  CHECK(expected.size() > p.size());  // the set is dense enough that real pairs were checked
+}
+
+}  // namespace
+
+TEST_CASE("grid neighbours equal brute force on a random set", "[grid]") {
+  check_against_oracle(test::random_cloud(2000, 0.0f, 1.0f, 0.0f, 1), {0, 0, 0}, {1, 1, 1}, 0.07f);
+}
+
+TEST_CASE("grid neighbours equal brute force on a clustered set", "[grid]") {
+  // Three tight clusters, one of them inside a single cell, in a sparse background.
+  ParticleSet p = test::random_cloud(1500, 0.0f, 1.0f, 0.0f, 2);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  const float centres[3][3] = {{0.2f, 0.2f, 0.2f}, {0.5f, 0.55f, 0.5f}, {0.81f, 0.81f, 0.81f}};
+  const float widths[3] = {0.01f, 0.05f, 0.002f};
+  for (std::size_t i = 0; i < 1200; ++i) {
+    const auto c = i % 3;
+    p.x[i] = centres[c][0] + widths[c] * n(rng);
+    p.y[i] = centres[c][1] + widths[c] * n(rng);
+    p.z[i] = centres[c][2] + widths[c] * n(rng);
+  }
+  check_against_oracle(std::move(p), {0, 0, 0}, {1, 1, 1}, 0.05f);
+}
+
+TEST_CASE("grid neighbours are exact for particles on cell borders and outside the domain", "[grid]") {
+  const float cell = 0.1f;
+  ParticleSet p = test::random_cloud(1000, -0.3f, 1.3f, 0.0f, 4);  // a third of them outside [0, 1]^3
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> k(-2, 12);
+  for (std::size_t i = 0; i < 400; ++i) {  // exactly on cell faces, edges and corners (and beyond the box)
+    p.x[i] = float(k(rng)) * cell;
+    if (i % 2) p.y[i] = float(k(rng)) * cell;
+    if (i % 3) p.z[i] = float(k(rng)) * cell;
+  }
+  p.x[400] = 1e6f, p.y[401] = -1e6f, p.z[402] = 1e30f;  // far away: clamped into a border cell
+  check_against_oracle(std::move(p), {0, 0, 0}, {1, 1, 1}, cell);
+}
+
+TEST_CASE("grid cells are never smaller than the requested size", "[grid]") {
+  UniformGrid g({0, 0, 0}, {1.0f, 0.35f, 0.05f}, 0.1f);
+  CHECK(g.dims() == std::array<int, 3>{9, 3, 1});  // 10 cells of exactly 0.1 would leave no rounding margin
+  for (int a = 0; a < 3; ++a) CHECK((g.cell_size()[a] >= 0.1f || g.dims()[a] == 1));
+}

@@ -1,0 +1,48 @@
+#include "helpers.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace forcelab::test {
+
+namespace {
+std::string read_all(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::filesystem::path temp_dir() {
+  static const std::filesystem::path dir = [] {
+    auto d = std::filesystem::temp_directory_path() / ("forcelab_tests_" + std::to_string(::getpid()));
+    std::filesystem::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+}  // namespace
+
+std::string temp_file(const std::string& name, const std::string& text) {
+  const auto path = temp_dir() / name;
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+CommandResult run_forcelab(const std::string& args) {
+  static int counter = 0;
+  const std::string base = (temp_dir() / ("cmd" + std::to_string(++counter))).string();
+  // `timeout` turns a hang into a failure (exit 124) instead of a stuck test run.
+  const std::string command = "timeout 60 " + std::string(FORCELAB_EXE) + " " + args + " >" + base +
+                              ".out 2>" + base + ".err </dev/null";
+  const int status = std::system(command.c_str());
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  return {code, read_all(base + ".err"), read_all(base + ".out")};
+}
+
+}  // namespace forcelab::test

@@ -1,0 +1,40 @@
+#pragma once
+// Shared test fixtures: random particle clouds and a way to run the forcelab executable.
+#include <cstdint>
+#include <random>
+#include <string>
+
+#include "core/particle_set.h"
+#include "grid/uniform_grid.h"
+
+namespace forcelab::test {
+
+// n particles uniform in [lo, hi]^3 with velocities uniform in [-vmax, vmax]^3, from a fixed seed.
+inline ParticleSet random_cloud(std::size_t n, float lo, float hi, float vmax, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> pos(lo, hi), vel(-vmax, vmax);
+  ParticleSet p(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    p.x[i] = pos(rng), p.y[i] = pos(rng), p.z[i] = pos(rng);
+    p.vx[i] = vel(rng), p.vy[i] = vel(rng), p.vz[i] = vel(rng);
+  }
+  return p;
+}
+
+struct CommandResult {
+  int exit_code;
+  std::string err;
+  std::string out;
+};
+
+// Runs `forcelab ARGS` with a time limit, capturing stdout and stderr.
+CommandResult run_forcelab(const std::string& args);
+
+// Writes text to a fresh file in the temporary directory and returns its path.
+std::string temp_file(const std::string& name, const std::string& text);
+
+inline std::string source_path(const std::string& relative) {
+  return std::string(FORCELAB_SOURCE_DIR) + "/" + relative;
+}
+
+}  // namespace forcelab::test

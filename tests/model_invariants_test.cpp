@@ -1,0 +1,133 @@
+// Invariants that every registered model must keep; a newly registered model is checked here without a new
+// test. Each model sees a random cloud a few interaction radii wide, with velocities, no gravity, no walls.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <random>
+
+#include <omp.h>
+#include <catch2/catch.hpp>
+
+#include "core/registry.h"
+#include "core/simulation.h"
+#include "helpers.h"
+
+using namespace forcelab;
+
+namespace {
+
+// ~500 particles in a cube 5 radii wide: about 20 neighbours each within the radius.
+ParticleSet cloud_for(const ForceModel& m, std::uint32_t seed) {
+  const float r = m.interaction_radius();
+  return test::random_cloud(500, 0.0f, 5.0f * r, 0.05f, seed);
+}
+
+External no_external(const ForceModel& m) {
+  External e;
+  e.box_min = {0.0f, 0.0f, 0.0f};
+  const float w = 5.0f * m.interaction_radius();
+  e.box_max = {w, w, w};
+  return e;
+}
+
+Simulation simulation(const ModelEntry& entry, ParticleSet p, const char* integrator = "leapfrog") {
+  static const Registry reg = builtin_registry();
+  auto model = entry.make(defaults_of(entry.parameters));
+  const External e = no_external(*model);
+  return Simulation(std::move(p), std::move(model), reg.find_integrator(integrator)->make({}), e);
+}
+
+std::vector<float> by_id(const ParticleSet& p, const std::vector<float>& column) {
+  std::vector<float> out(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) out[p.id[i]] = column[i];
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("every model's internal forces sum to zero", "[models][invariants]") {
+  const Registry reg = builtin_registry();
+  for (const auto& entry : reg.models()) {
+    INFO("model " << entry.name);
+    auto probe = entry.make(defaults_of(entry.parameters));
+    Simulation sim = simulation(entry, cloud_for(*probe, 7));
+    sim.evaluate();
+    const auto& p = sim.particles();
+    const double m = sim.model().particle_mass();
+    double sum[3] = {0, 0, 0}, magnitude = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      sum[0] += m * p.ax[i], sum[1] += m * p.ay[i], sum[2] += m * p.az[i];
+      magnitude +=
+          m * std::sqrt(double(p.ax[i]) * p.ax[i] + double(p.ay[i]) * p.ay[i] + double(p.az[i]) * p.az[i]);
+    }
+    REQUIRE(magnitude > 0.0);  // the cloud is dense enough to interact
+    // Each pair term is computed twice, exactly negated; only the float rounding of each particle's sum of
+    // ~20 terms (at most ~20 * 6e-8 = 1.2e-6 of the terms' magnitudes) is left. Measured: ~5e-9 of sum |M a|
+    // for both models; the bound 1e-6 sits between, so a one-sided term (a pair counted once) fails it.
+    for (double s : sum) CHECK(std::abs(s) < 1e-6 * magnitude);
+  }
+}
+
+TEST_CASE("every model's results follow the particles when they are permuted in memory",
+          "[models][invariants]") {
+  const Registry reg = builtin_registry();
+  for (const auto& entry : reg.models()) {
+    INFO("model " << entry.name);
+    auto probe = entry.make(defaults_of(entry.parameters));
+    ParticleSet original = cloud_for(*probe, 11);
+    ParticleSet shuffled = original;
+    std::vector<std::uint32_t> order(original.size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::shuffle(order.begin(), order.end(), std::mt19937(12));
+    shuffled.reorder(order);  // ids travel with their particles
+
+    Simulation a = simulation(entry, std::move(original)), b = simulation(entry, std::move(shuffled));
+    for (int s = 0; s < 5; ++s) a.step(1e-5), b.step(1e-5);
+    a.evaluate(), b.evaluate();
+    // The grid orders particles by (cell, id) whatever order they came in, so every sum is taken in the same
+    // order: equal, not merely close.
+    const auto& pa = a.particles();
+    const auto& pb = b.particles();
+    for (auto col : {&ParticleSet::x, &ParticleSet::vx, &ParticleSet::ax, &ParticleSet::ay, &ParticleSet::az})
+      CHECK(by_id(pa, pa.*col) == by_id(pb, pb.*col));
+  }
+}
+
+TEST_CASE("every model and integrator gives bitwise identical results for 1 and 2 threads",
+          "[models][invariants]") {
+  const Registry reg = builtin_registry();
+  for (const auto& entry : reg.models())
+    for (const auto& integrator : reg.integrators()) {
+      INFO("model " << entry.name << ", integrator " << integrator.name);
+      auto probe = entry.make(defaults_of(entry.parameters));
+      std::vector<ParticleSet> results;
+      for (int threads : {1, 2}) {
+        omp_set_num_threads(threads);
+        Simulation sim = simulation(entry, cloud_for(*probe, 13), integrator.name.c_str());
+        for (int s = 0; s < 5; ++s) sim.step(1e-5);
+        sim.evaluate();
+        results.push_back(sim.particles());
+      }
+      omp_set_num_threads(2);
+      const auto& p1 = results[0];
+      const auto& p2 = results[1];
+      CHECK(p1.id == p2.id);
+      for (auto col : {&ParticleSet::x, &ParticleSet::y, &ParticleSet::z, &ParticleSet::vx, &ParticleSet::vy,
+                       &ParticleSet::vz, &ParticleSet::ax, &ParticleSet::ay, &ParticleSet::az})
+        CHECK(std::memcmp((p1.*col).data(), (p2.*col).data(), p1.size() * sizeof(float)) == 0);
+    }
+}
+
+TEST_CASE("every model reports a positive, finite stable time step", "[models][invariants]") {
+  const Registry reg = builtin_registry();
+  for (const auto& entry : reg.models()) {
+    INFO("model " << entry.name);
+    auto probe = entry.make(defaults_of(entry.parameters));
+    Simulation sim = simulation(entry, cloud_for(*probe, 17));
+    sim.evaluate();
+    const double dt = sim.model().max_stable_dt(sim.particles());
+    CHECK(dt > 0.0);
+    CHECK(std::isfinite(dt));
+  }
+}

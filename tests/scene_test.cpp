@@ -1,0 +1,83 @@
+// Scenes: every shipped scene loads, blocks give the particles they promise, overrides reach their keys.
+#include <filesystem>
+
+#include <catch2/catch.hpp>
+
+#include "core/error.h"
+#include "core/scene.h"
+#include "helpers.h"
+
+using namespace forcelab;
+
+TEST_CASE("every shipped scene loads with every model it carries parameters for", "[scene]") {
+  const Registry reg = builtin_registry();
+  int scenes = 0;
+  for (const auto& f : std::filesystem::recursive_directory_iterator(test::source_path("scenes"))) {
+    if (f.path().extension() != ".toml") continue;
+    INFO(f.path());
+    const Scene s = load_scene(f.path().string(), {}, reg);
+    CHECK(make_particles(s).size() > 0);
+    ++scenes;
+  }
+  CHECK(scenes >= 3);
+}
+
+TEST_CASE("the seed scene holds exactly 524,288 particles with Table 6.2", "[scene]") {
+  const Registry reg = builtin_registry();
+  const Scene s = load_scene(test::source_path("scenes/seed_water.toml"), {}, reg);
+  CHECK(make_particles(s).size() == 524288);
+  CHECK(s.model == "sph");
+  CHECK(s.dt == 0.0005);
+  CHECK(param(s.model_parameters, "particle_mass") == 0.00005);
+  CHECK(param(s.model_parameters, "rest_density") == 1000.0);
+  CHECK(param(s.model_parameters, "rest_pressure") == 0.0);
+  CHECK(param(s.model_parameters, "gas_stiffness") == 1.5);
+  CHECK(param(s.model_parameters, "kernel_length") == 0.00641);
+  // The same water for the other model: the spring_mass table is there and selectable.
+  const Scene spring =
+      load_scene(test::source_path("scenes/seed_water.toml"), {"simulation.model=\"spring_mass\""}, reg);
+  CHECK(spring.model == "spring_mass");
+  CHECK(make_particles(spring).size() == 524288);
+}
+
+TEST_CASE("block lattices: max and count agree, particles sit at half spacings", "[scene]") {
+  const Registry reg = builtin_registry();
+  const std::string base = R"(
+[simulation]
+model = "sph"
+dt = 0.001
+[domain]
+min = [0, 0, 0]
+max = [1, 1, 1]
+)";
+  const Scene a = parse_scene(
+      base + "[[block]]\nmin = [0.1, 0.2, 0.3]\nmax = [0.4, 0.5, 0.6]\nspacing = 0.1\n", "a", {}, reg);
+  const Scene b = parse_scene(base + "[[block]]\nmin = [0.1, 0.2, 0.3]\ncount = [3, 3, 3]\nspacing = 0.1\n",
+                              "b", {}, reg);
+  REQUIRE(a.blocks.size() == 1);
+  CHECK(a.blocks[0].count == std::array<long, 3>{3, 3, 3});  // 0.3 / 0.1 is 2.9999999999999996 in double
+  const ParticleSet pa = make_particles(a), pb = make_particles(b);
+  CHECK(pa.x == pb.x);
+  CHECK(pa.x[0] == Approx(0.15f));
+  CHECK(pa.z.back() == Approx(0.55f));
+}
+
+TEST_CASE("overrides set nested keys, array entries and bare strings", "[scene]") {
+  const Registry reg = builtin_registry();
+  const Scene s = load_scene(test::source_path("scenes/dam_break.toml"),
+                             {"sph.gas_stiffness=3", "domain.gravity=[0,0,0]", "walls.enabled=false",
+                              "block.0.spacing=0.01", "simulation.integrator=rk4"},
+                             reg);
+  CHECK(param(s.model_parameters, "gas_stiffness") == 3.0);
+  CHECK(s.gravity == Vec3d{0, 0, 0});
+  CHECK_FALSE(s.walls);
+  CHECK(s.blocks[0].spacing == 0.01);
+  CHECK(s.integrator == "rk4");
+  CHECK_THROWS_AS(load_scene(test::source_path("scenes/dam_break.toml"), {"block.3.spacing=1"}, reg),
+                  InputError);
+}
+
+TEST_CASE("nearest names are suggested by edit distance", "[scene]") {
+  CHECK(nearest_name("gas_stifness", {"rest_density", "gas_stiffness", "viscosity"}) == "gas_stiffness");
+  CHECK(nearest_name("rk5", {"leapfrog", "rk4"}) == "rk4");
+}

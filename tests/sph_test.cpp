@@ -1,0 +1,110 @@
+// The SPH model on hand-built particle sets, against values computed by hand and, independently, in double
+// straight from the equations in models/sph.h.
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "core/parameters.h"
+#include "core/profile.h"
+#include "models/sph.h"
+
+using namespace forcelab;
+
+namespace {
+
+const double kM = 0.00005, kH = 0.00641, kRho0 = 1000.0, kGas = 1.5, kMu = 0.1;
+
+struct Evaluated {
+  ParticleSet p;
+  std::size_t density, pressure;
+  std::vector<std::uint32_t> at;  // index by id
+};
+
+Evaluated evaluate(ParticleSet p, const ParamValues& values) {
+  Sph model(values);
+  model.attach(p);
+  UniformGrid grid({-0.02f, -0.02f, -0.02f}, {0.05f, 0.05f, 0.05f}, model.interaction_radius());
+  grid.build(p);
+  Profile profile;
+  model.compute(p, grid, profile);
+  const auto at = p.index_by_id();
+  const std::size_t density = p.find_column("density"), pressure = p.find_column("pressure");
+  return {std::move(p), density, pressure, at};
+}
+
+}  // namespace
+
+TEST_CASE("an isolated SPH particle has the self-density M 315/(64 pi h^3)", "[sph]") {
+  ParticleSet p(1);
+  const auto e = evaluate(std::move(p), defaults_of(Sph::parameters()));
+  // By hand: 315/(64 pi) = 1.566681, h^3 = 2.633747e-7 m^3, so rho = 5e-5 * 5.948495e6 = 297.4247 kg/m^3,
+  // p = 1.5 * (297.4247 - 1000) = -1053.863 Pa.
+  CHECK(e.p.column(e.density)[0] == Approx(297.4247).epsilon(1e-6));
+  CHECK(e.p.column(e.pressure)[0] == Approx(-1053.863).epsilon(1e-6));
+  CHECK(e.p.ax[0] == 0.0f);
+  CHECK(e.p.ay[0] == 0.0f);
+  CHECK(e.p.az[0] == 0.0f);
+}
+
+TEST_CASE("SPH density, pressure and acceleration of three particles match the equations", "[sph]") {
+  const std::array<std::array<double, 3>, 3> x = {{{0, 0, 0}, {0.3 * kH, 0, 0}, {0, 0.5 * kH, 0.1 * kH}}};
+  const std::array<std::array<double, 3>, 3> v = {{{0, 0, 0}, {0.1, 0, 0}, {0, -0.2, 0.05}}};
+  ParticleSet p(3);
+  for (int i = 0; i < 3; ++i) {
+    p.x[i] = float(x[i][0]), p.y[i] = float(x[i][1]), p.z[i] = float(x[i][2]);
+    p.vx[i] = float(v[i][0]), p.vy[i] = float(v[i][1]), p.vz[i] = float(v[i][2]);
+  }
+  ParamValues values = defaults_of(Sph::parameters());
+  values["viscosity"] = kMu;
+  const auto e = evaluate(std::move(p), values);
+
+  auto dist = [&](int i, int j) {
+    return std::sqrt(std::pow(x[i][0] - x[j][0], 2) + std::pow(x[i][1] - x[j][1], 2) +
+                     std::pow(x[i][2] - x[j][2], 2));
+  };
+  double rho[3], pr[3];
+  for (int i = 0; i < 3; ++i) {
+    double s = 0.0;
+    for (int j = 0; j < 3; ++j) s += std::pow(kH * kH - dist(i, j) * dist(i, j), 3);
+    rho[i] = std::max(1.0, kM * 315.0 / (64.0 * std::numbers::pi * std::pow(kH, 9)) * s);
+    pr[i] = kGas * (rho[i] - kRho0);
+  }
+  const double c = 45.0 / (std::numbers::pi * std::pow(kH, 6));
+  for (int i = 0; i < 3; ++i) {
+    const std::uint32_t k = e.at[i];
+    CHECK(e.p.column(e.density)[k] == Approx(rho[i]).epsilon(1e-5));
+    CHECK(e.p.column(e.pressure)[k] == Approx(pr[i]).epsilon(1e-5));
+    double a[3] = {0, 0, 0};
+    for (int j = 0; j < 3; ++j) {
+      if (j == i) continue;
+      const double r = dist(i, j);
+      for (int d = 0; d < 3; ++d)
+        a[d] += kM * ((pr[i] / (rho[i] * rho[i]) + pr[j] / (rho[j] * rho[j])) * c * std::pow(kH - r, 2) *
+                          (x[i][d] - x[j][d]) / r +
+                      kMu * (v[j][d] - v[i][d]) / (rho[i] * rho[j]) * c * (kH - r));
+    }
+    const double scale = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    REQUIRE(scale > 0.0);
+    // float arithmetic over a few terms: 1e-5 of the magnitude
+    CHECK(std::abs(e.p.ax[k] - a[0]) < 1e-5 * scale);
+    CHECK(std::abs(e.p.ay[k] - a[1]) < 1e-5 * scale);
+    CHECK(std::abs(e.p.az[k] - a[2]) < 1e-5 * scale);
+  }
+}
+
+TEST_CASE("the seed water's lattice spacing gives the rest density inside the block", "[sph]") {
+  // scenes/seed_water.toml places particles 3.6535 mm apart so a particle inside a perfect lattice has the
+  // rest density; a particle two spacings from the edge already sees the whole kernel (h < 2 spacings).
+  const int n = 7;
+  const float s = 0.0036535f;
+  ParticleSet p(n * n * n);
+  for (int i = 0, k = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int l = 0; l < n; ++l, ++k) p.x[k] = float(i) * s, p.y[k] = float(j) * s, p.z[k] = float(l) * s;
+  const auto e = evaluate(std::move(p), defaults_of(Sph::parameters()));
+  const std::uint32_t centre = e.at[(3 * n + 3) * n + 3];
+  CHECK(e.p.column(e.density)[centre] == Approx(1000.0).epsilon(1e-4));
+}
