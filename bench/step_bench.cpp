@@ -44,21 +44,16 @@ void BM_Step(benchmark::State& state, const std::string& model) {
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_Step, sph, std::string("sph"))
-    ->ArgName("particles")
-    ->Arg(16384)
-    ->Arg(65536)
-    ->Arg(262144)
-    ->Arg(524288)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-BENCHMARK_CAPTURE(BM_Step, spring_mass, std::string("spring_mass"))
-    ->ArgName("particles")
-    ->Arg(16384)
-    ->Arg(65536)
-    ->Arg(262144)
-    ->Arg(524288)
-    ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
-
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  for (const char* model : {"sph", "spring_mass"}) {
+    auto* b =
+        benchmark::RegisterBenchmark((std::string("BM_Step/") + model).c_str(), BM_Step, std::string(model));
+    b->ArgName("particles")->Unit(benchmark::kMillisecond)->UseRealTime();
+    for (long n : {16384, 65536, 262144, 524288}) b->Arg(n);
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

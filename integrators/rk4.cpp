@@ -14,16 +14,19 @@ void Rk4::attach(ParticleSet& p) {
   }
 }
 
+Rk4::Saved Rk4::saved(ParticleSet& p, int k) const {
+  return {p.column(x0_[k]).data(), p.column(v0_[k]).data(), p.column(sum_x_[k]).data(),
+          p.column(sum_v_[k]).data()};
+}
+
 void Rk4::stage(ParticleSet& p, float w, float c, bool first) const {
   const auto x = p.position(), v = p.velocity(), a = p.acceleration();
   for (int k = 0; k < 3; ++k) {
-    float* x0 = p.column(x0_[k]).data();
-    float* v0 = p.column(v0_[k]).data();
-    float* sx = p.column(sum_x_[k]).data();
-    float* sv = p.column(sum_v_[k]).data();
+    const Saved s = saved(p, k);
     for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
       auto X = segment(x[k], b, m), V = segment(v[k], b, m), A = segment(a[k], b, m);
-      auto X0 = segment(x0, b, m), V0 = segment(v0, b, m), SX = segment(sx, b, m), SV = segment(sv, b, m);
+      auto X0 = segment(s.x0, b, m), V0 = segment(s.v0, b, m), SX = segment(s.sum_x, b, m),
+           SV = segment(s.sum_v, b, m);
       if (first) {
         X0 = X;
         V0 = V;
@@ -51,13 +54,10 @@ void Rk4::advance(ParticleSet& p, float dt, const Evaluate& evaluate) {
   const float sixth = dt / 6.0f;
   const auto x = p.position(), v = p.velocity(), a = p.acceleration();
   for (int k = 0; k < 3; ++k) {
-    float* x0 = p.column(x0_[k]).data();
-    float* v0 = p.column(v0_[k]).data();
-    float* sx = p.column(sum_x_[k]).data();
-    float* sv = p.column(sum_v_[k]).data();
+    const Saved s = saved(p, k);
     for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
-      segment(x[k], b, m) = segment(x0, b, m) + sixth * (segment(sx, b, m) + segment(v[k], b, m));
-      segment(v[k], b, m) = segment(v0, b, m) + sixth * (segment(sv, b, m) + segment(a[k], b, m));
+      segment(x[k], b, m) = segment(s.x0, b, m) + sixth * (segment(s.sum_x, b, m) + segment(v[k], b, m));
+      segment(v[k], b, m) = segment(s.v0, b, m) + sixth * (segment(s.sum_v, b, m) + segment(a[k], b, m));
     });
   }
 }

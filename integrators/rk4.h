@@ -18,6 +18,11 @@ class Rk4 final : public Integrator {
   void advance(ParticleSet& p, float dt, const Evaluate& evaluate) override;
 
  private:
+  // Axis k of y0 and of the running sums of the stages' (v, a). Valid until the next evaluation.
+  struct Saved {
+    float *x0, *v0, *sum_x, *sum_v;
+  };
+  Saved saved(ParticleSet& p, int k) const;
   // Adds w * (v, a) to the sums, then moves to y0 + c * (v, a).
   void stage(ParticleSet& p, float w, float c, bool first) const;
 
