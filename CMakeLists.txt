@@ -18,23 +18,25 @@ find_package(tomlplusplus REQUIRED)
 find_package(Catch2 2 REQUIRED)
 find_package(benchmark REQUIRED)
 
-add_library(forcelab_warnings INTERFACE)
-target_compile_options(forcelab_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-                                                   -Wno-sign-conversion)
+# Flags for every forcelab target: warnings, and -fno-math-errno so that std::sqrt in the pair loops
+# vectorises (nothing here reads errno after a math function).
+add_library(forcelab_flags INTERFACE)
+target_compile_options(forcelab_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                                                -Wno-sign-conversion -fno-math-errno)
 if(FORCELAB_NATIVE)
-  target_compile_options(forcelab_warnings INTERFACE -march=native)
+  target_compile_options(forcelab_flags INTERFACE -march=native)
 endif()
 if(FORCELAB_SANITIZE)
-  target_compile_options(forcelab_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+  target_compile_options(forcelab_flags INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                      -fno-sanitize-recover=undefined)
-  target_link_options(forcelab_warnings INTERFACE -fsanitize=address,undefined)
+  target_link_options(forcelab_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
 # The library: core, grid, models and integrators; each folder adds its own sources.
 add_library(forcelab_lib STATIC)
 target_include_directories(forcelab_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(forcelab_lib PUBLIC Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus
-                                   PRIVATE forcelab_warnings)
+                                   PRIVATE forcelab_flags)
 
 add_subdirectory(core)
 add_subdirectory(grid)

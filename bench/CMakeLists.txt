@@ -1,5 +1,5 @@
 add_executable(forcelab_bench step_bench.cpp)
-target_link_libraries(forcelab_bench PRIVATE forcelab_lib benchmark::benchmark forcelab_warnings)
+target_link_libraries(forcelab_bench PRIVATE forcelab_lib benchmark::benchmark forcelab_flags)
 target_compile_definitions(forcelab_bench PRIVATE FORCELAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Smoke test: the benchmarks build and one short one runs in `make test`.

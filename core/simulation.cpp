@@ -6,19 +6,19 @@ namespace forcelab {
 
 namespace {
 // A grid over an empty box (never searched) keeps compute()'s signature uniform for grid-free models.
-UniformGrid make_grid(const External& e, float radius) {
-  return radius > 0.0f ? UniformGrid(e.box_min, e.box_max, radius)
+UniformGrid make_grid(const External& e, float radius, float skin) {
+  return radius > 0.0f ? UniformGrid(e.box_min, e.box_max, radius, skin * radius)
                        : UniformGrid({0.0f, 0.0f, 0.0f}, {1.0f, 1.0f, 1.0f}, 1.0f);
 }
 }  // namespace
 
 Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
-                       std::unique_ptr<Integrator> integrator, const External& external)
+                       std::unique_ptr<Integrator> integrator, const External& external, float skin)
     : particles_(std::move(particles)),
       model_(std::move(model)),
       integrator_(std::move(integrator)),
       external_(external),
-      grid_(make_grid(external, model_->interaction_radius())),
+      grid_(make_grid(external, model_->interaction_radius(), skin)),
       evaluate_([this](ParticleSet& p) { evaluate_into(p); }) {
   model_->attach(particles_);
   integrator_->attach(particles_);
@@ -27,7 +27,7 @@ Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
 void Simulation::evaluate_into(ParticleSet& p) {
   if (model_->interaction_radius() > 0.0f) {
     ScopedTimer t(profile_, "grid");
-    grid_.build(p);
+    grid_.update(p);
   }
   model_->compute(p, grid_, profile_);
   if (external_.active()) {

@@ -20,8 +20,9 @@ namespace forcelab {
 
 class Simulation {
  public:
+  // skin: the grid's Verlet skin as a fraction of the model's interaction radius (0: rebuild every evaluation).
   Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model, std::unique_ptr<Integrator> integrator,
-             const External& external);
+             const External& external, float skin = 0.0f);
 
   void step(double dt);
   // Fills the acceleration (and model columns such as density) at the current state.
@@ -31,6 +32,7 @@ class Simulation {
   const ForceModel& model() const { return *model_; }
   const Integrator& integrator() const { return *integrator_; }
   const Profile& profile() const { return profile_; }
+  const UniformGrid& grid() const { return grid_; }
   double time() const { return time_; }
   long steps_done() const { return steps_; }
 

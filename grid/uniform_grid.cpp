@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <fmt/core.h>
+#include <omp.h>
 
 #include "core/error.h"
 
@@ -12,11 +13,18 @@ namespace forcelab {
 namespace {
 // 2^28 cells is 1 GiB of offsets: far beyond any sensible domain-to-radius ratio.
 constexpr double kMaxCells = 268435456.0;
+
+// The t-th of `parts` near-equal chunks of [0, n).
+std::pair<std::size_t, std::size_t> chunk(std::size_t n, int t, int parts) {
+  return {n * std::size_t(t) / std::size_t(parts), n * std::size_t(t + 1) / std::size_t(parts)};
+}
 }  // namespace
 
-UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float min_cell_size) : min_(box_min) {
-  if (!(min_cell_size > 0.0f) || !std::isfinite(min_cell_size))
-    throw InputError(fmt::format("grid cell size must be positive and finite, got {}", min_cell_size));
+UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin)
+    : min_(box_min), skin_(skin) {
+  const float min_cell_size = radius + skin;
+  if (!(radius > 0.0f) || !std::isfinite(min_cell_size) || !(skin >= 0.0f))
+    throw InputError(fmt::format("grid: radius must be positive and the skin non-negative, got {} and {}", radius, skin));
   double cells = 1.0;
   for (int a = 0; a < 3; ++a) {
     const double extent = double(box_max[a]) - double(box_min[a]);
@@ -29,47 +37,100 @@ UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float min_c
     const double n = std::max(1.0, std::floor(extent / (double(min_cell_size) * (1.0 + 1e-4))));
     cells *= n;
     if (cells > kMaxCells)
-      throw InputError(fmt::format("domain: {:g} m wide on axis {} needs too many grid cells of {:g} m",
-                                   extent, "xyz"[a], min_cell_size));
+      throw InputError(fmt::format("domain: {:g} m wide on axis {} needs too many grid cells of {:g} m", extent,
+                                   "xyz"[a], min_cell_size));
     n_[a] = static_cast<int>(n);
     inv_[a] = static_cast<float>(n / extent);
   }
   cell_start_.assign(static_cast<std::size_t>(cells) + 1, 0u);
 }
 
+bool UniformGrid::update(ParticleSet& p) {
+  bool stale = skin_ == 0.0f || builds_ == 0 || built_x_.size() != p.size();
+  if (!stale) {
+    const float limit2 = 0.25f * skin_ * skin_;  // (skin/2)^2
+    const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
+    const float *bx = built_x_.data(), *by = built_y_.data(), *bz = built_z_.data();
+    const auto n = static_cast<std::int64_t>(p.size());
+    int moved = 0;
+#pragma omp parallel for simd schedule(static) reduction(| : moved)
+    for (std::int64_t i = 0; i < n; ++i) {
+      const float dx = x[i] - bx[i], dy = y[i] - by[i], dz = z[i] - bz[i];
+      // !(d2 <= limit2) also catches NaN, which must not keep stale cells
+      moved |= !(dx * dx + dy * dy + dz * dz <= limit2);
+    }
+    stale = moved != 0;
+  }
+  if (stale) build(p);
+  return stale;
+}
+
+// A parallel counting sort that is stable in memory order, so its result does not depend on the thread
+// count: thread t histograms its chunk of particles, the offsets of (cell c, thread t) are the prefix sum
+// over c-major, t-minor order, and each thread scatters its chunk from its own offsets.
 void UniformGrid::build(ParticleSet& p) {
-  const std::size_t n = p.size();
-  const std::size_t ncell = cell_count();
+  const std::size_t n = p.size(), ncell = cell_count();
+  const int threads = omp_get_max_threads();
   cell_.resize(n);
   order_.resize(n);
-
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) cell_[i] = cell_of(p.x[i], p.y[i], p.z[i]);
-
-  // Counting sort, stable in memory order: histogram, exclusive prefix sum, scatter.
-  std::fill(cell_start_.begin(), cell_start_.end(), 0u);
-  for (std::size_t i = 0; i < n; ++i) ++cell_start_[cell_[i] + 1];
-  for (std::size_t c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  cursor_.assign(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) order_[cursor_[cell_[i]]++] = static_cast<std::uint32_t>(i);
-
-  // Ties by id: within a cell, insertion sort (cells hold a handful of particles, nearly sorted already
-  // because the previous build left memory in (cell, id) order). This makes the order, and so every
-  // floating-point sum, independent of the order the particles came in.
+  particle_cell_.resize(n);
+  counts_.resize(std::size_t(threads) * ncell);
+  chunk_total_.resize(std::size_t(threads));
   const std::uint32_t* ids = p.id.data();
-#pragma omp parallel for schedule(static)
-  for (std::size_t c = 0; c < ncell; ++c) {
-    for (std::uint32_t k = cell_start_[c] + 1; k < cell_start_[c + 1]; ++k) {
-      const std::uint32_t moving = order_[k];
-      std::uint32_t m = k;
-      while (m > cell_start_[c] && ids[order_[m - 1]] > ids[moving]) {
-        order_[m] = order_[m - 1];
-        --m;
+
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+    std::uint32_t* mine = counts_.data() + std::size_t(t) * ncell;
+    std::fill(mine, mine + ncell, 0u);
+    const auto [pb, pe] = chunk(n, t, nt);
+    for (std::size_t i = pb; i < pe; ++i) {
+      const std::uint32_t c = cell_of(p.x[i], p.y[i], p.z[i]);
+      cell_[i] = c;
+      ++mine[c];
+    }
+#pragma omp barrier
+    const auto [cb, ce] = chunk(ncell, t, nt);
+    std::uint32_t total = 0;
+    for (std::size_t c = cb; c < ce; ++c)
+      for (int u = 0; u < nt; ++u) total += counts_[std::size_t(u) * ncell + c];
+    chunk_total_[std::size_t(t)] = total;
+#pragma omp barrier
+    std::uint32_t offset = 0;
+    for (int u = 0; u < t; ++u) offset += chunk_total_[std::size_t(u)];
+    for (std::size_t c = cb; c < ce; ++c) {
+      cell_start_[c] = offset;
+      for (int u = 0; u < nt; ++u) {
+        std::uint32_t& k = counts_[std::size_t(u) * ncell + c];
+        const std::uint32_t count = k;
+        k = offset;  // from here on: thread u's scatter cursor in cell c
+        offset += count;
       }
-      order_[m] = moving;
+    }
+    if (t == nt - 1) cell_start_[ncell] = static_cast<std::uint32_t>(n);
+#pragma omp barrier
+    for (std::size_t i = pb; i < pe; ++i) order_[mine[cell_[i]]++] = static_cast<std::uint32_t>(i);
+#pragma omp barrier
+    // Ties by id: insertion sort within each cell (a handful of particles, nearly sorted already since the
+    // previous build left memory in (cell, id) order). This makes the order, and so every floating-point
+    // sum, independent of the order the particles came in.
+    for (std::size_t c = cb; c < ce; ++c) {
+      const std::uint32_t first = cell_start_[c], last = cell_start_[c + 1];
+      for (std::uint32_t k = first + 1; k < last; ++k) {
+        const std::uint32_t moving = order_[k];
+        std::uint32_t m = k;
+        while (m > first && ids[order_[m - 1]] > ids[moving]) {
+          order_[m] = order_[m - 1];
+          --m;
+        }
+        order_[m] = moving;
+      }
+      for (std::uint32_t k = first; k < last; ++k) particle_cell_[k] = static_cast<std::uint32_t>(c);
     }
   }
   p.reorder(order_);
+  if (skin_ > 0.0f) built_x_ = p.x, built_y_ = p.y, built_z_ = p.z;
+  ++builds_;
 }
 
 }  // namespace forcelab

@@ -1,12 +1,17 @@
 #pragma once
-// UniformGrid: a regular lattice of cubic-ish cells over the domain box, cell edge >= the interaction radius,
-// so every neighbour of a particle lies in its own cell or one of the 26 around it.
+// UniformGrid: a regular lattice of cells over the domain box, cell edge >= the interaction radius plus the
+// Verlet skin, so every neighbour of a particle lies in its own cell or one of the 26 around it.
 //
 // build() computes each particle's cell, counting-sorts the particles by cell (ties by id, so the order is
 // canonical whatever the input order) and reorders every ParticleSet column by that one permutation. The
-// result is the seed's F and L arrays: cell c holds particles first(c) .. last(c), contiguous in memory, and
-// since cells are numbered x fastest, the three cells of a row along x are one contiguous range too: a
+// result is the seed's F and L arrays: cell c holds particles first(c) .. end(c) - 1, contiguous in memory,
+// and since cells are numbered x fastest, the three cells of a row along x are one contiguous range too: a
 // neighbour search visits 9 ranges, not 27 cells.
+//
+// update() rebuilds only when needed: with a skin s > 0, the cells stay valid until some particle has moved
+// more than s/2 since the last build (two particles then close by less than the radius were less than
+// radius + s apart at the build, so in adjacent cells). Each particle searches around the cell it was
+// binned into, not the one it has drifted to.
 //
 // A particle outside the box is binned into the nearest border cell. Clamping is non-expanding, so two
 // particles closer than a cell edge still land in the same or adjacent cells: the search stays exact and
@@ -15,6 +20,8 @@
 #include <cstdint>
 #include <span>
 #include <vector>
+
+#include <omp.h>
 
 #include "core/particle_set.h"
 
@@ -25,14 +32,19 @@ using Vec3f = std::array<float, 3>;
 class UniformGrid {
  public:
   // Throws InputError when the box is empty or would need an unreasonable number of cells.
-  UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float min_cell_size);
+  UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin = 0.0f);
 
   // Sorts the particles into cells; afterwards their memory order is (cell, id).
   void build(ParticleSet& p);
+  // Builds if the particles have moved too far for the current cells (always when the skin is 0); returns
+  // whether it did.
+  bool update(ParticleSet& p);
+  long builds() const { return builds_; }
 
   std::array<int, 3> dims() const { return n_; }
   std::size_t cell_count() const { return cell_start_.size() - 1; }
   Vec3f cell_size() const { return {1.0f / inv_[0], 1.0f / inv_[1], 1.0f / inv_[2]}; }
+  float skin() const { return skin_; }
 
   // Cell coordinate along one axis, clamped to the grid (NaN goes to cell 0).
   int coord(float v, int axis) const {
@@ -43,38 +55,66 @@ class UniformGrid {
   std::uint32_t cell_index(int cx, int cy, int cz) const {
     return static_cast<std::uint32_t>((cz * n_[1] + cy) * n_[0] + cx);
   }
-  std::uint32_t cell_of(float x, float y, float z) const {
-    return cell_index(coord(x, 0), coord(y, 1), coord(z, 2));
-  }
+  std::uint32_t cell_of(float x, float y, float z) const { return cell_index(coord(x, 0), coord(y, 1), coord(z, 2)); }
 
   // The seed's F and L: particles of cell c are [first(c), end(c)), last(c) = end(c) - 1.
   std::uint32_t first(std::uint32_t c) const { return cell_start_[c]; }
   std::uint32_t end(std::uint32_t c) const { return cell_start_[c + 1]; }
+  // The cell particle i was binned into at the last build.
+  std::uint32_t cell_of_particle(std::uint32_t i) const { return particle_cell_[i]; }
 
-  // Calls range(begin, end) for the (up to) 9 contiguous index ranges covering the 27 cells around the cell
-  // that holds point (x, y, z).
+  // Calls range(begin, end) for the (up to) 9 contiguous index ranges covering the 27 cells around cell c.
   template <class Range>
-  inline void for_each_neighbour_range(float x, float y, float z, Range&& range) const {
-    const int cx = coord(x, 0), cy = coord(y, 1), cz = coord(z, 2);
-    const int x0 = cx > 0 ? cx - 1 : 0, x1 = cx + 1 < n_[0] ? cx + 1 : cx;
-    const int y0 = cy > 0 ? cy - 1 : 0, y1 = cy + 1 < n_[1] ? cy + 1 : cy;
-    const int z0 = cz > 0 ? cz - 1 : 0, z1 = cz + 1 < n_[2] ? cz + 1 : cz;
+  inline void for_each_cell_neighbour_range(std::uint32_t c, Range&& range) const {
+    const int nx = n_[0], ny = n_[1], nz = n_[2];
+    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
+    const int cz = int(c / std::uint32_t(nx * ny));
+    const int x0 = cx > 0 ? cx - 1 : 0, x1 = cx + 1 < nx ? cx + 1 : cx;
+    const int y0 = cy > 0 ? cy - 1 : 0, y1 = cy + 1 < ny ? cy + 1 : cy;
+    const int z0 = cz > 0 ? cz - 1 : 0, z1 = cz + 1 < nz ? cz + 1 : cz;
     for (int gz = z0; gz <= z1; ++gz)
       for (int gy = y0; gy <= y1; ++gy) {
         const std::uint32_t row = cell_index(0, gy, gz);
         range(cell_start_[row + x0], cell_start_[row + x1 + 1]);
       }
   }
+  // The same for the cell particle i was binned into.
+  template <class Range>
+  inline void for_each_neighbour_range(std::uint32_t i, Range&& range) const {
+    for_each_cell_neighbour_range(particle_cell_[i], range);
+  }
+
+  // Calls visit(thread, c, begin, end) for every non-empty cell c, holding particles [begin, end), from
+  // inside an OpenMP parallel region. The threads split the particles, not the cells, into equal static
+  // chunks (a cell goes to the thread whose chunk holds its first particle), so the work is balanced
+  // however the particles fill the box.
+  template <class Visit>
+  void for_each_cell(Visit&& visit) const {
+    const std::size_t n = particle_cell_.size();
+#pragma omp parallel
+    {
+      const int t = omp_get_thread_num(), nt = omp_get_num_threads();
+      const std::size_t pb = n * std::size_t(t) / std::size_t(nt), pe = n * std::size_t(t + 1) / std::size_t(nt);
+      std::size_t k = pb;
+      if (k > 0 && k < n && particle_cell_[k] == particle_cell_[k - 1]) k = end(particle_cell_[k]);
+      while (k < pe) {
+        const std::uint32_t c = particle_cell_[k], e = end(c);
+        visit(t, c, std::uint32_t(k), e);
+        k = e;
+      }
+    }
+  }
 
   // Calls f(j, dx, dy, dz, r2) for every particle j (i itself included) with r2 = |x_j - x_i|^2 < radius2,
-  // where (dx, dy, dz) = x_j - x_i. Inlined into each model's pair loop: no indirect call per pair.
+  // where (dx, dy, dz) = x_j - x_i. Inlined into the caller: no indirect call per pair. (The models' hot
+  // passes use for_each_neighbour_range with branch-free inner loops instead, which vectorise.)
   template <class F>
   inline void for_each_neighbour(const ParticleSet& p, std::uint32_t i, float radius2, F&& f) const {
     const float xi = p.x[i], yi = p.y[i], zi = p.z[i];
     const float* px = p.x.data();
     const float* py = p.y.data();
     const float* pz = p.z.data();
-    for_each_neighbour_range(xi, yi, zi, [&](std::uint32_t begin, std::uint32_t end) {
+    for_each_neighbour_range(i, [&](std::uint32_t begin, std::uint32_t end) {
       for (std::uint32_t j = begin; j < end; ++j) {
         const float dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
         const float r2 = dx * dx + dy * dy + dz * dz;
@@ -87,10 +127,16 @@ class UniformGrid {
   Vec3f min_;
   Vec3f inv_;  // cells per metre along each axis
   std::array<int, 3> n_;
-  std::vector<std::uint32_t> cell_start_;  // cell_count() + 1 offsets; the seed's F, with L = next F - 1
-  std::vector<std::uint32_t> cell_;        // scratch: cell of each particle before sorting
-  std::vector<std::uint32_t> order_;       // scratch: the sorting permutation
-  std::vector<std::uint32_t> cursor_;      // scratch: next free slot of each cell while scattering
+  float skin_;
+  long builds_ = 0;
+  std::vector<std::uint32_t> cell_start_;     // cell_count() + 1 offsets; the seed's F, with L = next F - 1
+  std::vector<std::uint32_t> particle_cell_;  // cell of each particle, in memory order, at the last build
+  std::vector<float> built_x_, built_y_, built_z_;  // positions at the last build (only with a skin)
+  // build() scratch, kept to avoid reallocating every step:
+  std::vector<std::uint32_t> cell_;    // cell of each particle in its pre-sort order
+  std::vector<std::uint32_t> order_;   // the sorting permutation
+  std::vector<std::uint32_t> counts_;  // per-thread histograms, then per-thread scatter cursors
+  std::vector<std::uint32_t> chunk_total_;
 };
 
 }  // namespace forcelab

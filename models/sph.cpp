@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 
+#include <omp.h>
+
+#include "grid/neighbour_tile.h"
 #include "models/sph_kernels.h"
 
 namespace forcelab {
@@ -48,70 +51,96 @@ void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) {
     force_pass<false>(p, grid);
 }
 
-// Pass 1. Loads 3 floats per candidate pair, 1 compare, 4 flops per neighbour; writes rho_i, p_i once.
-void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) const {
+// Pass 1. Per candidate: 9 flops on x, y, z from the cell's tile, no branch (outside the kernel the factor
+// is 0), so the loop vectorises. Writes rho_i, p_i, and for pass 2 p_i/rho_i^2 and 1/rho_i.
+void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
   const float h2 = h_ * h_;
   const float scale = float(mass_ * kernels::poly6_coefficient(h_));
+  const std::size_t n = p.size();
+  pressure_term_.resize(n);
+  inv_density_.resize(n);
+  tiles_.resize(std::size_t(omp_get_max_threads()));
   float* rho = p.column(density_).data();
   float* pr = p.column(pressure_).data();
-  const auto n = static_cast<std::int64_t>(p.size());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    float sum = 0.0f;
-    grid.for_each_neighbour(p, std::uint32_t(i), h2, [&](std::uint32_t, float, float, float, float r2) {
-      sum += kernels::poly6_factor(h2, r2);
-    });
-    const float d = std::max(1.0f, scale * sum);
-    rho[i] = d;
-    pr[i] = rest_pressure_ + gas_stiffness_ * (d - rest_density_);
-  }
+  const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
+  grid.for_each_cell([&, h2](int t, std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
+    NeighbourTile& tile = tiles_[std::size_t(t)];
+    tile.gather(grid, c, {px, py, pz});
+    const float *tx = tile.column(0), *ty = tile.column(1), *tz = tile.column(2);
+    const std::size_t m = tile.size();
+    for (std::uint32_t i = begin; i < end; ++i) {
+      const float xi = px[i], yi = py[i], zi = pz[i];
+      float sum = 0.0f;
+#pragma omp simd reduction(+ : sum)
+      for (std::size_t j = 0; j < m; ++j) {
+        const float dx = tx[j] - xi, dy = ty[j] - yi, dz = tz[j] - zi;
+        sum += kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
+      }
+      const float d = std::max(1.0f, scale * sum);
+      const float pi = rest_pressure_ + gas_stiffness_ * (d - rest_density_);
+      rho[i] = d;
+      pr[i] = pi;
+      pressure_term_[i] = pi / (d * d);
+      inv_density_[i] = 1.0f / d;
+    }
+  });
 }
 
-// Pass 2. Per neighbour: one sqrt, one division, ~25 flops; loads x, rho, p (and v when viscous).
+// Pass 2. Per candidate: x, y, z, p/rho^2 (and 1/rho, v when viscous) from the cell's tile; one sqrt, one
+// division, ~25 flops, no branch: r is floored at 1e-6 h (the pressure term of a closer pair is masked off)
+// and the kernel factors are 0 outside the kernel, so the loop vectorises.
 template <bool kViscous>
-void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) const {
-  const float h = h_, h2 = h_ * h_;
-  const float min_r2 = (1e-6f * h) * (1e-6f * h);
-  const float scale =
-      float(mass_ * kernels::spiky_gradient_coefficient(h_));  // = M 45/(pi h^6), both kernels
-  const float* rho = p.column(density_).data();
-  const float* pr = p.column(pressure_).data();
-  const float* vx = p.vx.data();
-  const float* vy = p.vy.data();
-  const float* vz = p.vz.data();
+void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) {
+  const float h = h_, min_r2 = (1e-6f * h) * (1e-6f * h);
+  const float scale = float(mass_ * kernels::spiky_gradient_coefficient(h_));  // = M 45/(pi h^6), both kernels
+  const float* pt = pressure_term_.data();
+  const float* inv_rho = inv_density_.data();
+  const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
+  const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   const float mu = viscosity_;
-  const auto n = static_cast<std::int64_t>(p.size());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    const float pi_term = pr[i] / (rho[i] * rho[i]);
-    const float vxi = vx[i], vyi = vy[i], vzi = vz[i], rhoi = rho[i];
-    float fx = 0, fy = 0, fz = 0;  // pressure sum, along (x_i - x_j)
-    float gx = 0, gy = 0, gz = 0;  // viscosity sum
-    grid.for_each_neighbour(
-        p, std::uint32_t(i), h2, [&](std::uint32_t j, float dx, float dy, float dz, float r2) {
-          const float r = std::sqrt(r2);
-          if (r2 >= min_r2) {
-            const float s = (pi_term + pr[j] / (rho[j] * rho[j])) * kernels::spiky_gradient_factor(h, r) / r;
-            fx -= s * dx;  // (dx, dy, dz) = x_j - x_i
-            fy -= s * dy;
-            fz -= s * dz;
-          }
-          if constexpr (kViscous) {
-            const float w = kernels::viscosity_laplacian_factor(h, r) / (rhoi * rho[j]);
-            gx += w * (vx[j] - vxi);
-            gy += w * (vy[j] - vyi);
-            gz += w * (vz[j] - vzi);
-          }
-        });
-    if constexpr (kViscous) {
-      fx += mu * gx;
-      fy += mu * gy;
-      fz += mu * gz;
+  // The pair loops read only locals of the lambda: a scalar reached through the closure could alias the
+  // reduction's private copies, and the loop would not vectorise.
+  grid.for_each_cell([&, h, min_r2](int t, std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
+    NeighbourTile& tile = tiles_[std::size_t(t)];
+    if constexpr (kViscous)
+      tile.gather(grid, c, {px, py, pz, pt, inv_rho, vx, vy, vz});
+    else
+      tile.gather(grid, c, {px, py, pz, pt});
+    const float *tx = tile.column(0), *ty = tile.column(1), *tz = tile.column(2), *tp = tile.column(3);
+    const float *tr = kViscous ? tile.column(4) : nullptr, *tvx = kViscous ? tile.column(5) : nullptr,
+                *tvy = kViscous ? tile.column(6) : nullptr, *tvz = kViscous ? tile.column(7) : nullptr;
+    const std::size_t m = tile.size();
+    for (std::uint32_t i = begin; i < end; ++i) {
+      const float xi = px[i], yi = py[i], zi = pz[i], pti = pt[i];
+      const float vxi = vx[i], vyi = vy[i], vzi = vz[i];
+      float fx = 0, fy = 0, fz = 0;  // pressure sum
+      float gx = 0, gy = 0, gz = 0;  // viscosity sum
+#pragma omp simd reduction(+ : fx, fy, fz, gx, gy, gz)
+      for (std::size_t j = 0; j < m; ++j) {
+        const float dx = tx[j] - xi, dy = ty[j] - yi, dz = tz[j] - zi;  // x_j - x_i
+        const float r2 = dx * dx + dy * dy + dz * dz;
+        const float r = std::sqrt(std::max(r2, min_r2));
+        const float near = r2 >= min_r2 ? 1.0f : 0.0f;  // masks the pressure term of a coincident pair
+        const float s = near * (pti + tp[j]) * kernels::spiky_gradient_factor(h, r) / r;
+        fx -= s * dx;  // along x_i - x_j
+        fy -= s * dy;
+        fz -= s * dz;
+        if constexpr (kViscous) {
+          const float w = kernels::viscosity_laplacian_factor(h, r) * tr[j];  // (h - r) / rho_j
+          gx += w * (tvx[j] - vxi);
+          gy += w * (tvy[j] - vyi);
+          gz += w * (tvz[j] - vzi);
+        }
+      }
+      if constexpr (kViscous) {
+        const float w = mu * inv_rho[i];
+        fx += w * gx, fy += w * gy, fz += w * gz;
+      }
+      p.ax[i] = scale * fx;
+      p.ay[i] = scale * fy;
+      p.az[i] = scale * fz;
     }
-    p.ax[i] = scale * fx;
-    p.ay[i] = scale * fy;
-    p.az[i] = scale * fz;
-  }
+  });
 }
 
 // Three explicit limits (Monaghan 1992; Mueller et al. 2003), the smallest wins:

@@ -12,6 +12,7 @@
 
 #include "core/force_model.h"
 #include "core/parameters.h"
+#include "grid/neighbour_tile.h"
 
 namespace forcelab {
 
@@ -30,12 +31,16 @@ class Sph final : public ForceModel {
   double max_stable_dt(const ParticleSet& p) const override;
 
  private:
-  void density_pass(ParticleSet& p, const UniformGrid& grid) const;
+  void density_pass(ParticleSet& p, const UniformGrid& grid);
   template <bool kViscous>
-  void force_pass(ParticleSet& p, const UniformGrid& grid) const;
+  void force_pass(ParticleSet& p, const UniformGrid& grid);
 
   float mass_, rest_density_, rest_pressure_, gas_stiffness_, h_, viscosity_;
   std::size_t density_ = ParticleSet::npos, pressure_ = ParticleSet::npos;
+  // Written by pass 1 for pass 2, in the particles' order (4 bytes per particle each).
+  std::vector<float> pressure_term_;  // p_i / rho_i^2
+  std::vector<float> inv_density_;    // 1 / rho_i
+  std::vector<NeighbourTile> tiles_;  // one per thread
 };
 
 }  // namespace forcelab

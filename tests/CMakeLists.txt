@@ -11,7 +11,7 @@ add_executable(forcelab_tests
   scene_test.cpp
   sph_test.cpp
   spring_pair_test.cpp)
-target_link_libraries(forcelab_tests PRIVATE forcelab_lib Catch2::Catch2 forcelab_warnings)
+target_link_libraries(forcelab_tests PRIVATE forcelab_lib Catch2::Catch2 forcelab_flags)
 target_compile_definitions(forcelab_tests PRIVATE FORCELAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   FORCELAB_EXE="$<TARGET_FILE:forcelab>")
 add_dependencies(forcelab_tests forcelab)
