@@ -19,10 +19,9 @@ class NeighbourTile {
   static constexpr std::size_t kPad = 16;  // one AVX-512 vector of floats; a multiple of narrower ones
   static constexpr float kFar = 1e18f;     // |dx|^2 = 1e36 stays finite in float
 
-  // Gathers the neighbourhood of cell c from the given columns (the first three are x, y, z). Padding holds
-  // kFar in the positions and 0 elsewhere.
+  // Gathers the neighbourhood of cell c from the given columns (the first three are x, y, z): a short
+  // memcpy per range and column. Padding holds kFar in the positions and 0 elsewhere.
   void gather(const UniformGrid& grid, std::uint32_t c, std::initializer_list<const float*> sources) {
-    // The 9 ranges, then one pass per column: each range is a short memcpy.
     std::uint32_t begin[9], count[9];
     int ranges = 0;
     std::size_t total = 0;
@@ -35,13 +34,14 @@ class NeighbourTile {
     std::size_t k = 0;
     for (const float* src : sources) {
       std::vector<float>& col = columns_[k];
-      if (col.size() < padded) col.resize(2 * padded);
+      if (col.size() < padded + kPad) col.resize(2 * padded + kPad);
       float* dst = col.data();
       for (int r = 0; r < ranges; ++r) {
         std::memcpy(dst, src + begin[r], count[r] * sizeof(float));
         dst += count[r];
       }
-      std::fill(dst, col.data() + padded, k < 3 ? kFar : 0.0f);
+      const float pad = k < 3 ? kFar : 0.0f;
+      for (std::size_t q = 0; q < kPad; ++q) dst[q] = pad;  // covers [total, padded)
       ++k;
     }
     size_ = padded;

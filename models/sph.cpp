@@ -100,7 +100,7 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) {
   const float mu = viscosity_;
   // The pair loops read only locals of the lambda: a scalar reached through the closure could alias the
   // reduction's private copies, and the loop would not vectorise.
-  grid.for_each_cell([&, h, min_r2](int t, std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
+  grid.for_each_cell([&, h, min_r2, mu](int t, std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
     NeighbourTile& tile = tiles_[std::size_t(t)];
     if constexpr (kViscous)
       tile.gather(grid, c, {px, py, pz, pt, inv_rho, vx, vy, vz});
@@ -113,9 +113,10 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) {
     for (std::uint32_t i = begin; i < end; ++i) {
       const float xi = px[i], yi = py[i], zi = pz[i], pti = pt[i];
       const float vxi = vx[i], vyi = vy[i], vzi = vz[i];
-      float fx = 0, fy = 0, fz = 0;  // pressure sum
-      float gx = 0, gy = 0, gz = 0;  // viscosity sum
-#pragma omp simd reduction(+ : fx, fy, fz, gx, gy, gz)
+      const float mi = kViscous ? mu * inv_rho[i] : 0.0f;  // mu / rho_i
+      // Pressure and viscosity in one sum: three accumulators, so three horizontal reductions per particle.
+      float fx = 0, fy = 0, fz = 0;
+#pragma omp simd reduction(+ : fx, fy, fz)
       for (std::size_t j = 0; j < m; ++j) {
         const float dx = tx[j] - xi, dy = ty[j] - yi, dz = tz[j] - zi;  // x_j - x_i
         const float r2 = dx * dx + dy * dy + dz * dz;
@@ -126,15 +127,11 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) {
         fy -= s * dy;
         fz -= s * dz;
         if constexpr (kViscous) {
-          const float w = kernels::viscosity_laplacian_factor(h, r) * tr[j];  // (h - r) / rho_j
-          gx += w * (tvx[j] - vxi);
-          gy += w * (tvy[j] - vyi);
-          gz += w * (tvz[j] - vzi);
+          const float w = mi * kernels::viscosity_laplacian_factor(h, r) * tr[j];  // mu (h - r) / (rho_i rho_j)
+          fx += w * (tvx[j] - vxi);
+          fy += w * (tvy[j] - vyi);
+          fz += w * (tvz[j] - vzi);
         }
-      }
-      if constexpr (kViscous) {
-        const float w = mu * inv_rho[i];
-        fx += w * gx, fy += w * gy, fz += w * gz;
       }
       p.ax[i] = scale * fx;
       p.ay[i] = scale * fy;
