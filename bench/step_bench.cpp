@@ -1,56 +1,114 @@
-// Full steps of each model on the seed scene (scenes/seed_water.toml) at several particle counts: the block
-// shrinks inside the same box, at the same spacing. Counter: particles/s (particle-steps per second).
-#include <array>
+// forcelab's benchmarks: full steps of each model on the seed scene, with the time of each phase, at every
+// particle count and for 1 and 2 threads, side by side with the straightforward Algorithm 12 baseline.
+//
+// Counters (per second of wall time): particles/s (particle-steps), pairs/s (neighbour pairs, r < radius,
+// summed over passes), candidates/s (pairs examined, the padded tiles or the baseline's 27 cells), and the
+// mean ms per step of each phase (grid, each model pass, external, integrate) from the run's own profile.
+// sim_s_cost_ms: ms of wall time per simulated second at the model's own largest stable dt.
+#include <fstream>
 #include <string>
 
 #include <benchmark/benchmark.h>
+#include <omp.h>
 
-#include "core/scene.h"
+#include "baseline_sph.h"
+#include "grid/neighbour_tile.h"
+#include "seed_scene.h"
 
 using namespace forcelab;
+using namespace forcelab::bench;
 
 namespace {
 
-Simulation seed_simulation(const std::string& model, const std::array<int, 3>& shape) {
-  const Registry reg = builtin_registry();
-  const Scene scene = load_scene(std::string(FORCELAB_SOURCE_DIR) + "/scenes/seed_water.toml",
-                                 {"simulation.model=\"" + model + "\"",
-                                  "block.0.count=[" + std::to_string(shape[0]) + "," +
-                                      std::to_string(shape[1]) + "," + std::to_string(shape[2]) + "]"},
-                                 reg);
-  return make_simulation(scene, reg, make_particles(scene));
+constexpr double kDt = 0.0005;  // Table 6.2
+
+struct Work {
+  double pairs = 0, candidates = 0;  // per pass
+};
+
+// Neighbour pairs and tiled candidates of one pass over the particles as the grid holds them.
+Work count_work(const Simulation& sim) {
+  const ParticleSet& p = sim.particles();
+  const UniformGrid& g = sim.grid();
+  const float r = sim.model().interaction_radius(), r2 = r * r;
+  Work w;
+  for (std::uint32_t i = 0; i < p.size(); ++i) {
+    g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) { w.pairs += j != i; });
+    std::size_t tile = 0;
+    g.for_each_neighbour_range(i, [&](std::uint32_t b, std::uint32_t e) { tile += e - b; });
+    w.candidates += double((tile + NeighbourTile::kPad - 1) / NeighbourTile::kPad * NeighbourTile::kPad);
+  }
+  return w;
 }
 
-std::array<int, 3> shape_of(long n) {
-  switch (n) {
-    case 16384:
-      return {32, 16, 32};
-    case 65536:
-      return {64, 16, 64};
-    case 262144:
-      return {128, 32, 64};
-    default:
-      return {128, 64, 64};  // 524,288: the seed scene
+void report(benchmark::State& state, const Simulation& sim, const Profile& before, double passes, const Work& w,
+            double stable_dt) {
+  const double steps = double(state.iterations());
+  const double n = double(sim.particles().size());
+  state.counters["particles/s"] = benchmark::Counter(n * steps, benchmark::Counter::kIsRate);
+  state.counters["pairs/s"] = benchmark::Counter(w.pairs * passes * steps, benchmark::Counter::kIsRate);
+  state.counters["candidates/s"] = benchmark::Counter(w.candidates * passes * steps, benchmark::Counter::kIsRate);
+  double total = 0.0;
+  for (const auto& ph : sim.profile().phases()) {
+    const double s = ph.seconds - before.seconds(ph.name);
+    state.counters[ph.name + "_ms"] = 1e3 * s / steps;
+    total += s;
+  }
+  if (stable_dt > 0.0) {
+    state.counters["stable_dt_ms"] = 1e3 * stable_dt;
+    state.counters["sim_s_cost_ms"] = 1e3 * total / steps / stable_dt;
   }
 }
 
 void BM_Step(benchmark::State& state, const std::string& model) {
-  Simulation sim = seed_simulation(model, shape_of(state.range(0)));
-  sim.step(0.0005);  // warm-up: the first evaluation and every allocation
-  for (auto _ : state) sim.step(0.0005);
-  state.counters["particles/s"] = benchmark::Counter(
-      double(sim.particles().size()) * double(state.iterations()), benchmark::Counter::kIsRate);
+  omp_set_num_threads(int(state.range(1)));
+  const Scene scene = seed_scene(model, state.range(0));
+  Simulation sim = make_simulation(scene, builtin_registry(), make_particles(scene));
+  for (int s = 0; s < 2; ++s) sim.step(kDt);  // warm-up: the first evaluation and every allocation
+  const Profile before = sim.profile();
+  for (auto _ : state) sim.step(kDt);
+  const double stable_dt = sim.model().max_stable_dt(sim.particles());
+  report(state, sim, before, model == "sph" ? 2.0 : 1.0, count_work(sim), stable_dt);
+}
+
+void BM_BaselineStep(benchmark::State& state) {
+  omp_set_num_threads(int(state.range(1)));
+  const Scene scene = seed_scene("sph", state.range(0));
+  const External e = external_of(scene);
+  auto model = std::make_unique<BaselineSph>(scene.model_parameters, e.box_min, e.box_max);
+  Simulation sim(make_particles(scene), std::move(model), builtin_registry().find_integrator("leapfrog")->make({}),
+                 e);
+  for (int s = 0; s < 2; ++s) sim.step(kDt);
+  const Profile before = sim.profile();
+  for (auto _ : state) sim.step(kDt);
+  report(state, sim, before, 2.0, Work{}, 0.0);
+}
+
+std::string cpu_name() {
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown";
+}
+
+// Every run starts from the scene's initial state and times the same steps (3 to 12), so runs and
+// repetitions measure the same work: the water compresses as it falls, and its neighbour counts with it.
+void configure(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"particles", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(10);
+  for (long n : particle_counts()) b->Args({n, 1})->Args({n, 2});
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   for (const char* model : {"sph", "spring_mass"}) {
-    auto* b =
-        benchmark::RegisterBenchmark((std::string("BM_Step/") + model).c_str(), BM_Step, std::string(model));
-    b->ArgName("particles")->Unit(benchmark::kMillisecond)->UseRealTime();
-    for (long n : {16384, 65536, 262144, 524288}) b->Arg(n);
+    auto* b = benchmark::RegisterBenchmark((std::string("BM_Step/") + model).c_str(), BM_Step, std::string(model));
+    configure(b);
   }
+  configure(benchmark::RegisterBenchmark("BM_BaselineStep/sph", BM_BaselineStep));
+
+  benchmark::AddCustomContext("cpu_model", cpu_name());
+  benchmark::AddCustomContext("omp_max_threads", std::to_string(omp_get_max_threads()));
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -21,28 +21,38 @@ std::pair<std::size_t, std::size_t> chunk(std::size_t n, int t, int parts) {
 }  // namespace
 
 UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin)
-    : min_(box_min), skin_(skin) {
-  const float min_cell_size = radius + skin;
-  if (!(radius > 0.0f) || !std::isfinite(min_cell_size) || !(skin >= 0.0f))
+    : box_min_(box_min), box_max_(box_max), cell_size_(radius + skin), skin_(skin) {
+  if (!(radius > 0.0f) || !std::isfinite(cell_size_) || !(skin >= 0.0f))
     throw InputError(fmt::format("grid: radius must be positive and the skin non-negative, got {} and {}", radius, skin));
-  double cells = 1.0;
-  for (int a = 0; a < 3; ++a) {
-    const double extent = double(box_max[a]) - double(box_min[a]);
-    if (!(extent > 0.0) || !std::isfinite(extent))
+  for (int a = 0; a < 3; ++a)
+    if (!(double(box_max[a]) - double(box_min[a]) > 0.0) || !std::isfinite(box_max[a] - box_min[a]))
       throw InputError(fmt::format("domain: max must exceed min on every axis (axis {}: {} .. {})", "xyz"[a],
                                    box_min[a], box_max[a]));
+  // The grid never covers more than the domain, so this bounds every later fit.
+  double cells = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    cells *= std::max(1.0, std::floor((double(box_max[a]) - double(box_min[a])) / cell_size_));
+    if (cells > kMaxCells)
+      throw InputError(fmt::format("domain: {:g} m wide on axis {} needs too many grid cells of {:g} m",
+                                   double(box_max[a]) - double(box_min[a]), "xyz"[a], cell_size_));
+  }
+  fit(box_min, box_max);
+}
+
+void UniformGrid::fit(const Vec3f& lo, const Vec3f& hi) {
+  std::size_t cells = 1;
+  for (int a = 0; a < 3; ++a) {
+    const double extent = std::max(double(hi[a]) - double(lo[a]), double(cell_size_));
     // floor: the cell edge extent/n is never below the requested size (except on an axis narrower than one
     // cell, where the single cell holds everything). The 1e-4 margin covers coord()'s float rounding, whose
     // absolute error in cells grows with the coordinate: ~6e-8 n, below the margin for n < 1600 cells.
-    const double n = std::max(1.0, std::floor(extent / (double(min_cell_size) * (1.0 + 1e-4))));
-    cells *= n;
-    if (cells > kMaxCells)
-      throw InputError(fmt::format("domain: {:g} m wide on axis {} needs too many grid cells of {:g} m", extent,
-                                   "xyz"[a], min_cell_size));
+    const double n = std::max(1.0, std::floor(extent / (double(cell_size_) * (1.0 + 1e-4))));
+    min_[a] = lo[a];
     n_[a] = static_cast<int>(n);
     inv_[a] = static_cast<float>(n / extent);
+    cells *= std::size_t(n);
   }
-  cell_start_.assign(static_cast<std::size_t>(cells) + 1, 0u);
+  cell_start_.resize(cells + 1);
 }
 
 bool UniformGrid::update(ParticleSet& p) {
@@ -69,6 +79,28 @@ bool UniformGrid::update(ParticleSet& p) {
 // count: thread t histograms its chunk of particles, the offsets of (cell c, thread t) are the prefix sum
 // over c-major, t-minor order, and each thread scatters its chunk from its own offsets.
 void UniformGrid::build(ParticleSet& p) {
+  // Cover only the particles' bounding box (within the domain): cells where no particle is cost memory and
+  // time in every pass over the cells. Min and max are exact, so the fit is the same for any thread count.
+  Vec3f lo = box_max_, hi = box_min_;
+  {
+    const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
+    const auto n = static_cast<std::int64_t>(p.size());
+    float lx = lo[0], ly = lo[1], lz = lo[2], hx = hi[0], hy = hi[1], hz = hi[2];
+#pragma omp parallel for schedule(static) reduction(min : lx, ly, lz) reduction(max : hx, hy, hz)
+    for (std::int64_t i = 0; i < n; ++i) {
+      // written so that NaN changes nothing (coord() bins it into cell 0)
+      lx = x[i] < lx ? x[i] : lx, ly = y[i] < ly ? y[i] : ly, lz = z[i] < lz ? z[i] : lz;
+      hx = x[i] > hx ? x[i] : hx, hy = y[i] > hy ? y[i] : hy, hz = z[i] > hz ? z[i] : hz;
+    }
+    lo = {lx, ly, lz}, hi = {hx, hy, hz};
+  }
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::max(lo[a], box_min_[a]);
+    hi[a] = std::min(hi[a], box_max_[a]);
+    if (!(hi[a] >= lo[a])) lo[a] = box_min_[a], hi[a] = box_max_[a];  // no particle inside on this axis
+  }
+  fit(lo, hi);
+
   const std::size_t n = p.size(), ncell = cell_count();
   const int threads = omp_get_max_threads();
   cell_.resize(n);

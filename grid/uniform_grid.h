@@ -13,7 +13,8 @@
 // radius + s apart at the build, so in adjacent cells). Each particle searches around the cell it was
 // binned into, not the one it has drifted to.
 //
-// A particle outside the box is binned into the nearest border cell. Clamping is non-expanding, so two
+// The cells cover the particles' bounding box at the last build (clipped to the domain box), not the whole
+// domain. A particle outside the cells is binned into the nearest border cell. Clamping is non-expanding, so two
 // particles closer than a cell edge still land in the same or adjacent cells: the search stays exact and
 // never indexes outside the grid.
 #include <array>
@@ -124,8 +125,13 @@ class UniformGrid {
   }
 
  private:
-  Vec3f min_;
-  Vec3f inv_;  // cells per metre along each axis
+  // Lays the cells over [lo, hi] (a part of the domain), cells no smaller than cell_size_.
+  void fit(const Vec3f& lo, const Vec3f& hi);
+
+  Vec3f box_min_, box_max_;  // the domain
+  float cell_size_;          // radius + skin
+  Vec3f min_;                // the cells' origin: the particles' bounding box at the last build
+  Vec3f inv_;                // cells per metre along each axis
   std::array<int, 3> n_;
   float skin_;
   long builds_ = 0;

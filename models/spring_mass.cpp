@@ -43,44 +43,46 @@ void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profi
     contact_pass<false, false>(p, grid);
 }
 
-// Per candidate: loads x, y, z, vx, vy, vz of j; one sqrt, one division, ~35 flops, no branch: a pair out of
-// contact (or closer than 1e-6 d0, i itself included) gets weight 0, so the loop vectorises.
+// Per candidate: loads x, y, z of j and one compare; per contact one sqrt, one division, ~30 flops and the
+// velocity of j. At cell = d0 a cell holds about one particle, so the nine ranges are ~3 candidates long:
+// too short for a vector loop to pay; the scalar loop with a branch is faster here (bench/).
 template <bool kShear, bool kAttraction>
 void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) const {
-  const float d0 = 2.0f * radius_, d02 = d0 * d0;
+  const float d0 = 2.0f * radius_;
   const float min_r2 = (1e-6f * d0) * (1e-6f * d0);
   const float k = stiffness_, c = damping_, s = shear_, alpha = attraction_;
   const float inv_m = 1.0f / mass_;
-  const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
-  const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
+  const float* vx = p.vx.data();
+  const float* vy = p.vy.data();
+  const float* vz = p.vz.data();
   const auto n = static_cast<std::int64_t>(p.size());
 #pragma omp parallel for schedule(static)
   for (std::int64_t i = 0; i < n; ++i) {
-    const float xi = px[i], yi = py[i], zi = pz[i];
     const float vxi = vx[i], vyi = vy[i], vzi = vz[i];
     float fx = 0, fy = 0, fz = 0;
-    grid.for_each_neighbour_range(std::uint32_t(i), [&](std::uint32_t b, std::uint32_t e) {
-#pragma omp simd reduction(+ : fx, fy, fz)
-      for (std::uint32_t j = b; j < e; ++j) {
-        const float dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;  // x_j - x_i
-        const float r2 = dx * dx + dy * dy + dz * dz;
-        const float touching = (r2 < d02 && r2 >= min_r2) ? 1.0f : 0.0f;
-        const float d = std::sqrt(std::max(r2, min_r2));
-        const float inv_d = 1.0f / d;
-        const float nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;
-        const float rvx = vx[j] - vxi, rvy = vy[j] - vyi, rvz = vz[j] - vzi;
-        const float spring = -k * (d0 - d);
-        float ex = spring * nx + c * rvx, ey = spring * ny + c * rvy, ez = spring * nz + c * rvz;
-        if constexpr (kShear) {
-          const float vn = rvx * nx + rvy * ny + rvz * nz;
-          ex += s * (rvx - vn * nx), ey += s * (rvy - vn * ny), ez += s * (rvz - vn * nz);
-        }
-        if constexpr (kAttraction) ex += alpha * dx, ey += alpha * dy, ez += alpha * dz;
-        fx += touching * ex;
-        fy += touching * ey;
-        fz += touching * ez;
-      }
-    });
+    grid.for_each_neighbour(p, std::uint32_t(i), d0 * d0,
+                            [&](std::uint32_t j, float dx, float dy, float dz, float r2) {
+                              if (r2 < min_r2) return;  // i itself, or a coincident particle
+                              const float d = std::sqrt(r2);
+                              const float inv_d = 1.0f / d;
+                              const float nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;
+                              const float rvx = vx[j] - vxi, rvy = vy[j] - vyi, rvz = vz[j] - vzi;
+                              const float spring = -k * (d0 - d);
+                              fx += spring * nx + c * rvx;
+                              fy += spring * ny + c * rvy;
+                              fz += spring * nz + c * rvz;
+                              if constexpr (kShear) {
+                                const float vn = rvx * nx + rvy * ny + rvz * nz;
+                                fx += s * (rvx - vn * nx);
+                                fy += s * (rvy - vn * ny);
+                                fz += s * (rvz - vn * nz);
+                              }
+                              if constexpr (kAttraction) {
+                                fx += alpha * dx;
+                                fy += alpha * dy;
+                                fz += alpha * dz;
+                              }
+                            });
     p.ax[i] = fx * inv_m;
     p.ay[i] = fy * inv_m;
     p.az[i] = fz * inv_m;
