@@ -44,7 +44,8 @@ void BaselineSph::sort(ParticleSet& p) {
     ++count[cell_[i] + 1];
   }
   for (std::size_t c = 0; c < ncell; ++c) count[c + 1] += count[c];
-  for (std::size_t c = 0; c < ncell; ++c) first_[c] = std::int32_t(count[c]), last_[c] = std::int32_t(count[c + 1]) - 1;
+  for (std::size_t c = 0; c < ncell; ++c)
+    first_[c] = std::int32_t(count[c]), last_[c] = std::int32_t(count[c + 1]) - 1;
   for (std::size_t i = 0; i < n; ++i) order_[count[cell_[i]]++] = std::uint32_t(i);
   p.reorder(order_);
 }

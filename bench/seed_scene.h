@@ -18,12 +18,18 @@ inline const std::vector<long>& particle_counts() {
 // Block shape (x, y, z particles) for a count; 128 x 64 x 64 is the seed scene itself.
 inline std::array<int, 3> block_shape(long n) {
   switch (n) {
-    case 16384: return {32, 16, 32};
-    case 65536: return {64, 16, 64};
-    case 262144: return {128, 32, 64};
-    case 524288: return {128, 64, 64};
-    case 1048576: return {256, 64, 64};  // the box's whole floor
-    default: throw std::invalid_argument("no block shape for " + std::to_string(n) + " particles");
+    case 16384:
+      return {32, 16, 32};
+    case 65536:
+      return {64, 16, 64};
+    case 262144:
+      return {128, 32, 64};
+    case 524288:
+      return {128, 64, 64};
+    case 1048576:
+      return {256, 64, 64};  // the box's whole floor
+    default:
+      throw std::invalid_argument("no block shape for " + std::to_string(n) + " particles");
   }
 }
 
@@ -32,7 +38,8 @@ inline Scene seed_scene(const std::string& model, long n, std::vector<std::strin
   overrides.push_back("simulation.model=\"" + model + "\"");
   overrides.push_back("block.0.count=[" + std::to_string(s[0]) + "," + std::to_string(s[1]) + "," +
                       std::to_string(s[2]) + "]");
-  return load_scene(std::string(FORCELAB_SOURCE_DIR) + "/scenes/seed_water.toml", overrides, builtin_registry());
+  return load_scene(std::string(FORCELAB_SOURCE_DIR) + "/scenes/seed_water.toml", overrides,
+                    builtin_registry());
 }
 
 }  // namespace forcelab::bench

@@ -12,7 +12,6 @@
 #include <omp.h>
 
 #include "baseline_sph.h"
-#include "grid/neighbour_tile.h"
 #include "seed_scene.h"
 
 using namespace forcelab;
@@ -26,28 +25,30 @@ struct Work {
   double pairs = 0, candidates = 0;  // per pass
 };
 
-// Neighbour pairs and tiled candidates of one pass over the particles as the grid holds them.
-Work count_work(const Simulation& sim) {
+// Neighbour pairs and examined candidates of one pass over the particles as the grid holds them: whole
+// blocks of lanes for a vectorised pass (sph), the candidates themselves for a scalar one (spring_mass).
+Work count_work(const Simulation& sim, bool vector_lanes) {
   const ParticleSet& p = sim.particles();
   const UniformGrid& g = sim.grid();
   const float r = sim.model().interaction_radius(), r2 = r * r;
   Work w;
   for (std::uint32_t i = 0; i < p.size(); ++i) {
     g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) { w.pairs += j != i; });
-    std::size_t tile = 0;
-    g.for_each_neighbour_range(i, [&](std::uint32_t b, std::uint32_t e) { tile += e - b; });
-    w.candidates += double((tile + NeighbourTile::kPad - 1) / NeighbourTile::kPad * NeighbourTile::kPad);
+    g.for_each_neighbour_block(i, [&](std::uint32_t, std::uint32_t lanes) {
+      w.candidates += vector_lanes ? UniformGrid::kLanes : std::min(lanes, UniformGrid::kLanes);
+    });
   }
   return w;
 }
 
-void report(benchmark::State& state, const Simulation& sim, const Profile& before, double passes, const Work& w,
-            double stable_dt) {
+void report(benchmark::State& state, const Simulation& sim, const Profile& before, double passes,
+            const Work& w, double stable_dt) {
   const double steps = double(state.iterations());
   const double n = double(sim.particles().size());
   state.counters["particles/s"] = benchmark::Counter(n * steps, benchmark::Counter::kIsRate);
   state.counters["pairs/s"] = benchmark::Counter(w.pairs * passes * steps, benchmark::Counter::kIsRate);
-  state.counters["candidates/s"] = benchmark::Counter(w.candidates * passes * steps, benchmark::Counter::kIsRate);
+  state.counters["candidates/s"] =
+      benchmark::Counter(w.candidates * passes * steps, benchmark::Counter::kIsRate);
   double total = 0.0;
   for (const auto& ph : sim.profile().phases()) {
     const double s = ph.seconds - before.seconds(ph.name);
@@ -68,7 +69,8 @@ void BM_Step(benchmark::State& state, const std::string& model) {
   const Profile before = sim.profile();
   for (auto _ : state) sim.step(kDt);
   const double stable_dt = sim.model().max_stable_dt(sim.particles());
-  report(state, sim, before, model == "sph" ? 2.0 : 1.0, count_work(sim), stable_dt);
+  const bool sph = model == "sph";
+  report(state, sim, before, sph ? 2.0 : 1.0, count_work(sim, sph), stable_dt);
 }
 
 void BM_BaselineStep(benchmark::State& state) {
@@ -76,8 +78,8 @@ void BM_BaselineStep(benchmark::State& state) {
   const Scene scene = seed_scene("sph", state.range(0));
   const External e = external_of(scene);
   auto model = std::make_unique<BaselineSph>(scene.model_parameters, e.box_min, e.box_max);
-  Simulation sim(make_particles(scene), std::move(model), builtin_registry().find_integrator("leapfrog")->make({}),
-                 e);
+  Simulation sim(make_particles(scene), std::move(model),
+                 builtin_registry().find_integrator("leapfrog")->make({}), e);
   for (int s = 0; s < 2; ++s) sim.step(kDt);
   const Profile before = sim.profile();
   for (auto _ : state) sim.step(kDt);
@@ -102,7 +104,8 @@ void configure(benchmark::internal::Benchmark* b) {
 
 int main(int argc, char** argv) {
   for (const char* model : {"sph", "spring_mass"}) {
-    auto* b = benchmark::RegisterBenchmark((std::string("BM_Step/") + model).c_str(), BM_Step, std::string(model));
+    auto* b =
+        benchmark::RegisterBenchmark((std::string("BM_Step/") + model).c_str(), BM_Step, std::string(model));
     configure(b);
   }
   configure(benchmark::RegisterBenchmark("BM_BaselineStep/sph", BM_BaselineStep));

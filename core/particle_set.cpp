@@ -4,13 +4,23 @@
 
 namespace forcelab {
 
-ParticleSet::ParticleSet(std::size_t n) : x(n), y(n), z(n), vx(n), vy(n), vz(n), ax(n), ay(n), az(n), id(n) {
+ParticleSet::ParticleSet(std::size_t n)
+    : x(n + kSlack),
+      y(n + kSlack),
+      z(n + kSlack),
+      vx(n + kSlack),
+      vy(n + kSlack),
+      vz(n + kSlack),
+      ax(n + kSlack),
+      ay(n + kSlack),
+      az(n + kSlack),
+      id(n) {
   std::iota(id.begin(), id.end(), 0u);
 }
 
 std::size_t ParticleSet::add_column(std::string_view name) {
   if (auto h = find_column(name); h != npos) return h;
-  extra_.push_back({std::string(name), std::vector<float>(size(), 0.0f)});
+  extra_.push_back({std::string(name), std::vector<float>(size() + kSlack, 0.0f)});
   return extra_.size() - 1;
 }
 
@@ -22,7 +32,7 @@ std::size_t ParticleSet::find_column(std::string_view name) const {
 
 void ParticleSet::reorder(std::span<const std::uint32_t> order) {
   const std::size_t n = size();
-  scratch_.resize(n);
+  scratch_.resize(n + kSlack);  // its slack stays zero: only [0, n) is ever written
   auto permute = [&](std::vector<float>& col) {
     float* dst = scratch_.data();
     const float* src = col.data();

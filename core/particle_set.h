@@ -20,7 +20,11 @@ class ParticleSet {
 
   std::size_t size() const { return id.size(); }
 
-  // Core columns, public for the hot loops; each holds size() values.
+  // Every float column holds kSlack values past size(), so that a vector loop may load a whole block of
+  // lanes starting at any particle (lanes past the end are masked off, never used).
+  static constexpr std::size_t kSlack = 16;
+
+  // Core columns, public for the hot loops; each holds size() values, then kSlack more.
   std::vector<float> x, y, z, vx, vy, vz, ax, ay, az;
   std::vector<std::uint32_t> id;
 
@@ -36,8 +40,9 @@ class ParticleSet {
   std::size_t find_column(std::string_view name) const;
   static constexpr std::size_t npos = static_cast<std::size_t>(-1);
 
-  std::span<float> column(std::size_t handle) { return extra_[handle].data; }
-  std::span<const float> column(std::size_t handle) const { return extra_[handle].data; }
+  // An extra column's size() values (its slack follows them in memory).
+  std::span<float> column(std::size_t handle) { return {extra_[handle].data.data(), size()}; }
+  std::span<const float> column(std::size_t handle) const { return {extra_[handle].data.data(), size()}; }
 
   // Moves particle order[k] to position k in every column: new[k] = old[order[k]].
   void reorder(std::span<const std::uint32_t> order);

@@ -20,7 +20,8 @@ namespace forcelab {
 
 class Simulation {
  public:
-  // skin: the grid's Verlet skin as a fraction of the model's interaction radius (0: rebuild every evaluation).
+  // skin: the grid's Verlet skin as a fraction of the model's interaction radius (0: rebuild every
+  // evaluation).
   Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model, std::unique_ptr<Integrator> integrator,
              const External& external, float skin = 0.0f);
 

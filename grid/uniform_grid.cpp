@@ -23,7 +23,8 @@ std::pair<std::size_t, std::size_t> chunk(std::size_t n, int t, int parts) {
 UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin)
     : box_min_(box_min), box_max_(box_max), cell_size_(radius + skin), skin_(skin) {
   if (!(radius > 0.0f) || !std::isfinite(cell_size_) || !(skin >= 0.0f))
-    throw InputError(fmt::format("grid: radius must be positive and the skin non-negative, got {} and {}", radius, skin));
+    throw InputError(
+        fmt::format("grid: radius must be positive and the skin non-negative, got {} and {}", radius, skin));
   for (int a = 0; a < 3; ++a)
     if (!(double(box_max[a]) - double(box_min[a]) > 0.0) || !std::isfinite(box_max[a] - box_min[a]))
       throw InputError(fmt::format("domain: max must exceed min on every axis (axis {}: {} .. {})", "xyz"[a],
@@ -56,7 +57,7 @@ void UniformGrid::fit(const Vec3f& lo, const Vec3f& hi) {
 }
 
 bool UniformGrid::update(ParticleSet& p) {
-  bool stale = skin_ == 0.0f || builds_ == 0 || built_x_.size() != p.size();
+  bool stale = skin_ == 0.0f || builds_ == 0 || built_x_.size() != p.x.size();
   if (!stale) {
     const float limit2 = 0.25f * skin_ * skin_;  // (skin/2)^2
     const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();

@@ -14,8 +14,8 @@
 // binned into, not the one it has drifted to.
 //
 // The cells cover the particles' bounding box at the last build (clipped to the domain box), not the whole
-// domain. A particle outside the cells is binned into the nearest border cell. Clamping is non-expanding, so two
-// particles closer than a cell edge still land in the same or adjacent cells: the search stays exact and
+// domain. A particle outside the cells is binned into the nearest border cell. Clamping is non-expanding, so
+// two particles closer than a cell edge still land in the same or adjacent cells: the search stays exact and
 // never indexes outside the grid.
 #include <array>
 #include <cstdint>
@@ -56,7 +56,9 @@ class UniformGrid {
   std::uint32_t cell_index(int cx, int cy, int cz) const {
     return static_cast<std::uint32_t>((cz * n_[1] + cy) * n_[0] + cx);
   }
-  std::uint32_t cell_of(float x, float y, float z) const { return cell_index(coord(x, 0), coord(y, 1), coord(z, 2)); }
+  std::uint32_t cell_of(float x, float y, float z) const {
+    return cell_index(coord(x, 0), coord(y, 1), coord(z, 2));
+  }
 
   // The seed's F and L: particles of cell c are [first(c), end(c)), last(c) = end(c) - 1.
   std::uint32_t first(std::uint32_t c) const { return cell_start_[c]; }
@@ -85,6 +87,18 @@ class UniformGrid {
     for_each_cell_neighbour_range(particle_cell_[i], range);
   }
 
+  // Calls block(first, lanes) for the candidates of particle i in blocks of kLanes consecutive indices from
+  // `first`, of which the first `lanes` (<= kLanes) are candidates: the rest lie past the range and must be
+  // masked off (ParticleSet's slack keeps their loads in bounds). A pair loop written over one block, with
+  // a constant trip count, vectorises to one vector iteration and a mask.
+  static constexpr std::uint32_t kLanes = 16;
+  template <class Block>
+  inline void for_each_neighbour_block(std::uint32_t i, Block&& block) const {
+    for_each_neighbour_range(i, [&](std::uint32_t b, std::uint32_t e) {
+      for (std::uint32_t first = b; first < e; first += kLanes) block(first, e - first);
+    });
+  }
+
   // Calls visit(thread, c, begin, end) for every non-empty cell c, holding particles [begin, end), from
   // inside an OpenMP parallel region. The threads split the particles, not the cells, into equal static
   // chunks (a cell goes to the thread whose chunk holds its first particle), so the work is balanced
@@ -95,7 +109,8 @@ class UniformGrid {
 #pragma omp parallel
     {
       const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-      const std::size_t pb = n * std::size_t(t) / std::size_t(nt), pe = n * std::size_t(t + 1) / std::size_t(nt);
+      const std::size_t pb = n * std::size_t(t) / std::size_t(nt),
+                        pe = n * std::size_t(t + 1) / std::size_t(nt);
       std::size_t k = pb;
       if (k > 0 && k < n && particle_cell_[k] == particle_cell_[k - 1]) k = end(particle_cell_[k]);
       while (k < pe) {

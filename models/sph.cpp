@@ -4,9 +4,6 @@
 #include <cmath>
 #include <limits>
 
-#include <omp.h>
-
-#include "grid/neighbour_tile.h"
 #include "models/sph_kernels.h"
 
 namespace forcelab {
@@ -51,93 +48,94 @@ void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) {
     force_pass<false>(p, grid);
 }
 
-// Pass 1. Per candidate: 9 flops on x, y, z from the cell's tile, no branch (outside the kernel the factor
-// is 0), so the loop vectorises. Writes rho_i, p_i, and for pass 2 p_i/rho_i^2 and 1/rho_i.
+// Pass 1. Per candidate: 9 flops on x, y, z, no branch (outside the kernel the factor is 0): each block of
+// 16 candidates is one vector iteration, summed lane by lane over the particle's nine ranges. Writes rho_i,
+// p_i, and for pass 2 p_i/rho_i^2 and 1/rho_i.
 void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
+  constexpr std::uint32_t L = UniformGrid::kLanes;
   const float h2 = h_ * h_;
   const float scale = float(mass_ * kernels::poly6_coefficient(h_));
   const std::size_t n = p.size();
-  pressure_term_.resize(n);
-  inv_density_.resize(n);
-  tiles_.resize(std::size_t(omp_get_max_threads()));
+  pressure_term_.resize(n + ParticleSet::kSlack);
+  inv_density_.resize(n + ParticleSet::kSlack);
   float* rho = p.column(density_).data();
   float* pr = p.column(pressure_).data();
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
-  grid.for_each_cell([&, h2](int t, std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
-    NeighbourTile& tile = tiles_[std::size_t(t)];
-    tile.gather(grid, c, {px, py, pz});
-    const float *tx = tile.column(0), *ty = tile.column(1), *tz = tile.column(2);
-    const std::size_t m = tile.size();
-    for (std::uint32_t i = begin; i < end; ++i) {
-      const float xi = px[i], yi = py[i], zi = pz[i];
-      float sum = 0.0f;
-#pragma omp simd reduction(+ : sum)
-      for (std::size_t j = 0; j < m; ++j) {
-        const float dx = tx[j] - xi, dy = ty[j] - yi, dz = tz[j] - zi;
-        sum += kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
-      }
-      const float d = std::max(1.0f, scale * sum);
-      const float pi = rest_pressure_ + gas_stiffness_ * (d - rest_density_);
-      rho[i] = d;
-      pr[i] = pi;
-      pressure_term_[i] = pi / (d * d);
-      inv_density_[i] = 1.0f / d;
-    }
-  });
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < std::int64_t(n); ++i) {
+    const float xi = px[i], yi = py[i], zi = pz[i];
+    float acc[L] = {};
+    grid.for_each_neighbour_block(std::uint32_t(i),
+                                  [&, xi, yi, zi, h2](std::uint32_t first, std::uint32_t lanes) {
+                                    const float *X = px + first, *Y = py + first, *Z = pz + first;
+#pragma omp simd
+                                    for (std::uint32_t l = 0; l < L; ++l) {
+                                      const float dx = X[l] - xi, dy = Y[l] - yi, dz = Z[l] - zi;
+                                      const float w = kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
+                                      acc[l] += l < lanes ? w : 0.0f;
+                                    }
+                                  });
+    float sum = 0.0f;
+    for (float a : acc) sum += a;
+    const float d = std::max(1.0f, scale * sum);
+    const float pi = rest_pressure_ + gas_stiffness_ * (d - rest_density_);
+    rho[i] = d;
+    pr[i] = pi;
+    pressure_term_[i] = pi / (d * d);
+    inv_density_[i] = 1.0f / d;
+  }
 }
 
-// Pass 2. Per candidate: x, y, z, p/rho^2 (and 1/rho, v when viscous) from the cell's tile; one sqrt, one
-// division, ~25 flops, no branch: r is floored at 1e-6 h (the pressure term of a closer pair is masked off)
-// and the kernel factors are 0 outside the kernel, so the loop vectorises.
+// Pass 2. Per candidate: x, y, z, p/rho^2 (and 1/rho, v when viscous); one sqrt, one division, ~30 flops,
+// no branch: r is floored at 1e-6 h (the pressure term of a closer pair is masked off) and the kernel
+// factors are 0 outside the kernel, so each block of 16 candidates is one vector iteration.
 template <bool kViscous>
 void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) {
+  constexpr std::uint32_t L = UniformGrid::kLanes;
   const float h = h_, min_r2 = (1e-6f * h) * (1e-6f * h);
-  const float scale = float(mass_ * kernels::spiky_gradient_coefficient(h_));  // = M 45/(pi h^6), both kernels
+  const float scale =
+      float(mass_ * kernels::spiky_gradient_coefficient(h_));  // = M 45/(pi h^6), both kernels
   const float* pt = pressure_term_.data();
   const float* inv_rho = inv_density_.data();
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   const float mu = viscosity_;
-  // The pair loops read only locals of the lambda: a scalar reached through the closure could alias the
-  // reduction's private copies, and the loop would not vectorise.
-  grid.for_each_cell([&, h, min_r2, mu](int t, std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
-    NeighbourTile& tile = tiles_[std::size_t(t)];
-    if constexpr (kViscous)
-      tile.gather(grid, c, {px, py, pz, pt, inv_rho, vx, vy, vz});
-    else
-      tile.gather(grid, c, {px, py, pz, pt});
-    const float *tx = tile.column(0), *ty = tile.column(1), *tz = tile.column(2), *tp = tile.column(3);
-    const float *tr = kViscous ? tile.column(4) : nullptr, *tvx = kViscous ? tile.column(5) : nullptr,
-                *tvy = kViscous ? tile.column(6) : nullptr, *tvz = kViscous ? tile.column(7) : nullptr;
-    const std::size_t m = tile.size();
-    for (std::uint32_t i = begin; i < end; ++i) {
-      const float xi = px[i], yi = py[i], zi = pz[i], pti = pt[i];
-      const float vxi = vx[i], vyi = vy[i], vzi = vz[i];
-      const float mi = kViscous ? mu * inv_rho[i] : 0.0f;  // mu / rho_i
-      // Pressure and viscosity in one sum: three accumulators, so three horizontal reductions per particle.
-      float fx = 0, fy = 0, fz = 0;
-#pragma omp simd reduction(+ : fx, fy, fz)
-      for (std::size_t j = 0; j < m; ++j) {
-        const float dx = tx[j] - xi, dy = ty[j] - yi, dz = tz[j] - zi;  // x_j - x_i
+  const auto n = static_cast<std::int64_t>(p.size());
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const float xi = px[i], yi = py[i], zi = pz[i], pti = pt[i];
+    const float vxi = vx[i], vyi = vy[i], vzi = vz[i];
+    const float mi = kViscous ? mu * inv_rho[i] : 0.0f;  // mu / rho_i
+    // Pressure and viscosity summed together, lane by lane: one horizontal sum per component.
+    float ax[L] = {}, ay[L] = {}, az[L] = {};
+    grid.for_each_neighbour_block(std::uint32_t(i), [&, xi, yi, zi, pti, vxi, vyi, vzi, mi, h, min_r2](
+                                                        std::uint32_t first, std::uint32_t lanes) {
+      const float *X = px + first, *Y = py + first, *Z = pz + first, *P = pt + first;
+      const float *R = inv_rho + first, *VX = vx + first, *VY = vy + first, *VZ = vz + first;
+#pragma omp simd
+      for (std::uint32_t l = 0; l < L; ++l) {
+        const float dx = X[l] - xi, dy = Y[l] - yi, dz = Z[l] - zi;  // x_j - x_i
         const float r2 = dx * dx + dy * dy + dz * dz;
         const float r = std::sqrt(std::max(r2, min_r2));
         const float near = r2 >= min_r2 ? 1.0f : 0.0f;  // masks the pressure term of a coincident pair
-        const float s = near * (pti + tp[j]) * kernels::spiky_gradient_factor(h, r) / r;
-        fx -= s * dx;  // along x_i - x_j
-        fy -= s * dy;
-        fz -= s * dz;
+        const float s = near * (pti + P[l]) * kernels::spiky_gradient_factor(h, r) / r;
+        float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
         if constexpr (kViscous) {
-          const float w = mi * kernels::viscosity_laplacian_factor(h, r) * tr[j];  // mu (h - r) / (rho_i rho_j)
-          fx += w * (tvx[j] - vxi);
-          fy += w * (tvy[j] - vyi);
-          fz += w * (tvz[j] - vzi);
+          const float w = mi * kernels::viscosity_laplacian_factor(h, r) * R[l];  // mu (h - r)/(rho_i rho_j)
+          fx += w * (VX[l] - vxi), fy += w * (VY[l] - vyi), fz += w * (VZ[l] - vzi);
         }
+        const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values: in * f = 0
+        ax[l] += in * fx;
+        ay[l] += in * fy;
+        az[l] += in * fz;
       }
-      p.ax[i] = scale * fx;
-      p.ay[i] = scale * fy;
-      p.az[i] = scale * fz;
-    }
-  });
+    });
+    float fx = 0.0f, fy = 0.0f, fz = 0.0f;
+    for (std::uint32_t l = 0; l < L; ++l) fx += ax[l], fy += ay[l], fz += az[l];
+    p.ax[i] = scale * fx;
+    p.ay[i] = scale * fy;
+    p.az[i] = scale * fz;
+  }
 }
 
 // Three explicit limits (Monaghan 1992; Mueller et al. 2003), the smallest wins:

@@ -59,7 +59,7 @@ max = [1, 1, 1]
   const ParticleSet pa = make_particles(a), pb = make_particles(b);
   CHECK(pa.x == pb.x);
   CHECK(pa.x[0] == Approx(0.15f));
-  CHECK(pa.z.back() == Approx(0.55f));
+  CHECK(pa.z[pa.size() - 1] == Approx(0.55f));
 }
 
 TEST_CASE("overrides set nested keys, array entries and bare strings", "[scene]") {
