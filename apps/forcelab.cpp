@@ -87,6 +87,9 @@ void summarise(const Simulation& sim, double seconds, const std::string& timing_
   const double per = steps > 0 ? 1e3 / double(steps) : 0.0;
   fmt::print("{} steps of {} particles, model {}, integrator {}: {:.3f} ms/step ({:.3f} s)\n", steps,
              sim.particles().size(), sim.model().name(), sim.integrator().name(), seconds * per, seconds);
+  if (sim.model().interaction_radius() > 0.0f)
+    fmt::print("  grid rebuilds: {} (skin {:g} of the interaction radius)\n", sim.grid().builds(),
+               sim.grid().skin() / sim.model().interaction_radius());
   double phased = 0.0;
   for (const auto& ph : sim.profile().phases()) {
     fmt::print("  {:<22} {:9.3f} ms/step  {:5.1f}%\n", ph.name, ph.seconds * per,

@@ -181,7 +181,7 @@ Block Reader::block(const toml::table& t, const std::string& prefix) const {
 }
 
 Scene Reader::read(const toml::table& root) const {
-  std::vector<std::string> tables = {"simulation", "domain", "walls", "block"};
+  std::vector<std::string> tables = {"simulation", "domain", "walls", "grid", "block"};
   for (const auto& m : registry_.models()) tables.push_back(m.name);
   for (const auto& i : registry_.integrators()) tables.push_back(i.name);
   check_keys(root, "", tables);
@@ -236,6 +236,12 @@ Scene Reader::read(const toml::table& root) const {
              {"stiffness", 1.0e6, "1/s^2", 0.0, kInf, false, "penalty acceleration per metre"}, false);
   s.wall_damping =
       number(walls, "walls.", {"damping", 100.0, "1/s", 0.0, kInf, false, "normal damping"}, false);
+
+  const toml::table* grid = table(root, "grid", false);
+  if (grid) check_keys(*grid, "grid.", {"skin"});
+  s.skin = number(grid, "grid.",
+                  {"skin", 0.0, "1", 0.0, 1.0, false, "Verlet skin as a fraction of the interaction radius"},
+                  false);
 
   if (const toml::node* blocks = root.get("block")) {
     const toml::array* a = blocks->as_array();
@@ -385,7 +391,7 @@ Simulation make_simulation(const Scene& scene, const Registry& registry, Particl
   if (!model || !integrator)
     throw InputError(fmt::format("{}: model or integrator not registered", scene.source));
   return Simulation(std::move(particles), model->make(scene.model_parameters),
-                    integrator->make(scene.integrator_parameters), external_of(scene));
+                    integrator->make(scene.integrator_parameters), external_of(scene), float(scene.skin));
 }
 
 }  // namespace forcelab

@@ -1,7 +1,7 @@
 #pragma once
 // Scene: everything a run needs, read from TOML once and validated (units are SI; every key is documented in
 // the README's "Scene format"). Tables: [simulation], [domain], [walls], [[block]], and one table per model
-// or integrator named after it ([sph], [spring_mass]) holding that entry's parameters.
+// or integrator named after it ([sph], [spring_mass]) holding that entry's parameters, and [grid].
 #include <array>
 #include <string>
 #include <vector>
@@ -36,6 +36,7 @@ struct Scene {
   bool walls = true;
   double wall_stiffness = 0.0;  // 1/s^2
   double wall_damping = 0.0;    // 1/s
+  double skin = 0.0;            // grid's Verlet skin, as a fraction of the model's interaction radius
   std::vector<Block> blocks;
   ParamValues model_parameters;       // the selected model's, defaults filled in
   ParamValues integrator_parameters;  // the selected integrator's

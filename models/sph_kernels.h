@@ -31,7 +31,7 @@ inline double viscosity_laplacian_coefficient(double h) {
   return 45.0 / (std::numbers::pi * std::pow(h, 6));
 }
 inline float viscosity_laplacian_factor(float h, float r) {
-  return h - r;
+  return std::max(h - r, 0.0f);
 }
 
 }  // namespace forcelab::kernels

@@ -97,3 +97,21 @@ TEST_CASE("grid cells are never smaller than the requested size", "[grid]") {
   CHECK(g.dims() == std::array<int, 3>{9, 3, 1});  // 10 cells of exactly 0.1 would leave no rounding margin
   for (int a = 0; a < 3; ++a) CHECK((g.cell_size()[a] >= 0.1f || g.dims()[a] == 1));
 }
+
+TEST_CASE("with a Verlet skin the reused grid still finds exactly the brute-force neighbours", "[grid]") {
+  const float radius = 0.07f, skin = 0.3f * radius;
+  ParticleSet p = test::random_cloud(1500, 0.0f, 1.0f, 0.0f, 8);
+  UniformGrid g({0, 0, 0}, {1, 1, 1}, radius, skin);
+  std::mt19937 rng(9);
+  // The largest of 1500 3-D kicks of 1 mm per axis is ~4 mm: the skin/2 = 10.5 mm lasts ~6 steps.
+  std::normal_distribution<float> kick(0.0f, 0.001f);
+  const int steps = 40;
+  for (int s = 0; s < steps; ++s) {
+    g.update(p);
+    REQUIRE(from_grid(g, p, radius) == brute_force(p, radius));
+    for (std::size_t i = 0; i < p.size(); ++i) p.x[i] += kick(rng), p.y[i] += kick(rng), p.z[i] += kick(rng);
+  }
+  // Reuse happened, and so did rebuilds: both branches of update() were checked against the oracle.
+  CHECK(g.builds() > 1);
+  CHECK(g.builds() < steps / 2);
+}

@@ -131,3 +131,32 @@ TEST_CASE("every model reports a positive, finite stable time step", "[models][i
     CHECK(std::isfinite(dt));
   }
 }
+
+TEST_CASE("every model gives the same accelerations on a reused (Verlet skin) grid as on a fresh one",
+          "[models][invariants]") {
+  const Registry reg = builtin_registry();
+  for (const auto& entry : reg.models()) {
+    INFO("model " << entry.name);
+    auto probe = entry.make(defaults_of(entry.parameters));
+    const ParticleSet cloud = cloud_for(*probe, 19);
+    Simulation fresh(cloud, entry.make(defaults_of(entry.parameters)),
+                     reg.find_integrator("leapfrog")->make({}), no_external(*probe), 0.0f);
+    Simulation reused(cloud, entry.make(defaults_of(entry.parameters)),
+                      reg.find_integrator("leapfrog")->make({}), no_external(*probe), 0.5f);
+    // Steps small enough that no particle leaves the skin (the random cloud's accelerations reach ~1e5
+    // m/s^2): the second grid is built once and reused.
+    for (int s = 0; s < 4; ++s) fresh.step(1e-7), reused.step(1e-7);
+    fresh.evaluate(), reused.evaluate();
+    CHECK(reused.grid().builds() == 1);
+    const auto& pf = fresh.particles();
+    const auto& pr = reused.particles();
+    const auto fx = by_id(pf, pf.ax), rx = by_id(pr, pr.ax), fz = by_id(pf, pf.az), rz = by_id(pr, pr.az);
+    double scale = 0.0, diff = 0.0;
+    for (std::size_t i = 0; i < fx.size(); ++i) {
+      scale = std::max(scale, double(std::abs(fx[i])));
+      diff = std::max({diff, double(std::abs(fx[i] - rx[i])), double(std::abs(fz[i] - rz[i]))});
+    }
+    // The same pairs summed in another order (the cells differ): float rounding only.
+    CHECK(diff < 1e-5 * scale);
+  }
+}

@@ -7,8 +7,12 @@
 
 #include <catch2/catch.hpp>
 
+#include "baseline_sph.h"
 #include "core/parameters.h"
 #include "core/profile.h"
+#include "core/registry.h"
+#include "core/simulation.h"
+#include "helpers.h"
 #include "models/sph.h"
 
 using namespace forcelab;
@@ -107,4 +111,72 @@ TEST_CASE("the seed water's lattice spacing gives the rest density inside the bl
   const auto e = evaluate(std::move(p), defaults_of(Sph::parameters()));
   const std::uint32_t centre = e.at[(3 * n + 3) * n + 3];
   CHECK(e.p.column(e.density)[centre] == Approx(1000.0).epsilon(1e-4));
+}
+
+TEST_CASE("SPH on a random cloud matches a brute-force double-precision evaluation of the equations",
+          "[sph]") {
+  // 500 particles, ~20 neighbours each within h and many candidates beyond it: catches a term that does not
+  // vanish at the kernel's support, which a set with every pair inside h cannot.
+  ParticleSet p = test::random_cloud(500, 0.0f, 5.0f * float(kH), 0.05f, 23);
+  const ParticleSet initial = p;
+  ParamValues values = defaults_of(Sph::parameters());
+  const auto e = evaluate(std::move(p), values);
+  const std::size_t n = initial.size();
+  std::vector<double> rho(n), pr(n);
+  auto dist = [&](std::size_t i, std::size_t j) {
+    return std::sqrt(std::pow(double(initial.x[i]) - initial.x[j], 2) +
+                     std::pow(double(initial.y[i]) - initial.y[j], 2) +
+                     std::pow(double(initial.z[i]) - initial.z[j], 2));
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    double s = 0.0;
+    for (std::size_t j = 0; j < n; ++j)
+      if (dist(i, j) < kH) s += std::pow(kH * kH - dist(i, j) * dist(i, j), 3);
+    rho[i] = std::max(1.0, kM * 315.0 / (64.0 * std::numbers::pi * std::pow(kH, 9)) * s);
+    pr[i] = kGas * (rho[i] - kRho0);
+  }
+  const double c = 45.0 / (std::numbers::pi * std::pow(kH, 6));
+  const float* vel[3] = {initial.vx.data(), initial.vy.data(), initial.vz.data()};
+  const float* pos[3] = {initial.x.data(), initial.y.data(), initial.z.data()};
+  const float* out[3] = {e.p.ax.data(), e.p.ay.data(), e.p.az.data()};
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double a[3] = {0, 0, 0};
+    for (std::size_t j = 0; j < n; ++j) {
+      const double r = dist(i, j);
+      if (j == i || r >= kH) continue;
+      for (int d = 0; d < 3; ++d)
+        a[d] += kM * ((pr[i] / (rho[i] * rho[i]) + pr[j] / (rho[j] * rho[j])) * c * std::pow(kH - r, 2) *
+                          (double(pos[d][i]) - pos[d][j]) / r +
+                      kMu * (double(vel[d][j]) - vel[d][i]) / (rho[i] * rho[j]) * c * (kH - r));
+    }
+    for (int d = 0; d < 3; ++d) {
+      scale = std::max(scale, std::abs(a[d]));
+      worst = std::max(worst, std::abs(out[d][e.at[i]] - a[d]));
+    }
+  }
+  // float sums of ~20 terms: measured 5.5e-7 of the largest acceleration; 1e-5 leaves room and still
+  // catches a missing or extra pair (each is ~1e-2 of it).
+  CHECK(worst < 1e-5 * scale);
+}
+
+TEST_CASE("the benchmarks' straightforward baseline computes the same SPH accelerations", "[sph][bench]") {
+  // bench/ measures every optimisation against it, so it must do the same work.
+  const ParticleSet cloud = test::random_cloud(500, 0.0f, 5.0f * float(kH), 0.05f, 29);
+  const ParamValues values = defaults_of(Sph::parameters());
+  const auto fast = evaluate(cloud, values);
+  const Registry reg = builtin_registry();
+  External box;
+  box.box_max = {5.0f * float(kH), 5.0f * float(kH), 5.0f * float(kH)};
+  Simulation slow(cloud, std::make_unique<bench::BaselineSph>(values, box.box_min, box.box_max),
+                  reg.find_integrator("leapfrog")->make({}), box);
+  slow.evaluate();
+  const auto at = slow.particles().index_by_id();
+  double worst = 0.0, scale = 0.0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const float a = fast.p.ax[fast.at[i]], b = slow.particles().ax[at[i]];
+    scale = std::max(scale, double(std::abs(a)));
+    worst = std::max(worst, double(std::abs(a - b)));
+  }
+  CHECK(worst < 1e-5 * scale);  // two float summation orders: rounding only (see the test above)
 }
