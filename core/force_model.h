@@ -18,6 +18,9 @@ class ForceModel {
   virtual double particle_mass() const = 0;
   // Distance beyond which two particles do not interact [m]; 0 means the model needs no grid.
   virtual float interaction_radius() const = 0;
+  // Grid layout: cells along x are 1/split of the interaction radius (see UniformGrid). Chosen by
+  // measurement: shorter rows pay for a vectorised pair loop, not for a scalar one.
+  virtual int grid_split_x() const { return 1; }
   // Registers the model's extra columns (density, pressure, ...) on the particle set.
   virtual void attach(ParticleSet&) {}
   // Overwrites ax, ay, az with the model's acceleration at the current positions and velocities. The grid

@@ -6,8 +6,9 @@ namespace forcelab {
 
 namespace {
 // A grid over an empty box (never searched) keeps compute()'s signature uniform for grid-free models.
-UniformGrid make_grid(const External& e, float radius, float skin) {
-  return radius > 0.0f ? UniformGrid(e.box_min, e.box_max, radius, skin * radius)
+UniformGrid make_grid(const External& e, const ForceModel& m, float skin) {
+  const float radius = m.interaction_radius();
+  return radius > 0.0f ? UniformGrid(e.box_min, e.box_max, radius, skin * radius, m.grid_split_x())
                        : UniformGrid({0.0f, 0.0f, 0.0f}, {1.0f, 1.0f, 1.0f}, 1.0f);
 }
 }  // namespace
@@ -18,7 +19,7 @@ Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
       model_(std::move(model)),
       integrator_(std::move(integrator)),
       external_(external),
-      grid_(make_grid(external, model_->interaction_radius(), skin)),
+      grid_(make_grid(external, *model_, skin)),
       evaluate_([this](ParticleSet& p) { evaluate_into(p); }) {
   model_->attach(particles_);
   integrator_->attach(particles_);

@@ -20,9 +20,9 @@ std::pair<std::size_t, std::size_t> chunk(std::size_t n, int t, int parts) {
 }
 }  // namespace
 
-UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin)
-    : box_min_(box_min), box_max_(box_max), cell_size_(radius + skin), skin_(skin) {
-  if (!(radius > 0.0f) || !std::isfinite(cell_size_) || !(skin >= 0.0f))
+UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin, int split_x)
+    : box_min_(box_min), box_max_(box_max), cell_size_(radius + skin), skin_(skin), split_x_(split_x) {
+  if (!(radius > 0.0f) || !std::isfinite(cell_size_) || !(skin >= 0.0f) || split_x < 1)
     throw InputError(
         fmt::format("grid: radius must be positive and the skin non-negative, got {} and {}", radius, skin));
   for (int a = 0; a < 3; ++a)
@@ -32,7 +32,8 @@ UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radiu
   // The grid never covers more than the domain, so this bounds every later fit.
   double cells = 1.0;
   for (int a = 0; a < 3; ++a) {
-    cells *= std::max(1.0, std::floor((double(box_max[a]) - double(box_min[a])) / cell_size_));
+    cells *= std::max(
+        1.0, std::floor((double(box_max[a]) - double(box_min[a])) / cell_size_ * (a == 0 ? split_x : 1)));
     if (cells > kMaxCells)
       throw InputError(fmt::format("domain: {:g} m wide on axis {} needs too many grid cells of {:g} m",
                                    double(box_max[a]) - double(box_min[a]), "xyz"[a], cell_size_));
@@ -47,7 +48,8 @@ void UniformGrid::fit(const Vec3f& lo, const Vec3f& hi) {
     // floor: the cell edge extent/n is never below the requested size (except on an axis narrower than one
     // cell, where the single cell holds everything). The 1e-4 margin covers coord()'s float rounding, whose
     // absolute error in cells grows with the coordinate: ~6e-8 n, below the margin for n < 1600 cells.
-    const double n = std::max(1.0, std::floor(extent / (double(cell_size_) * (1.0 + 1e-4))));
+    const double edge = a == 0 ? double(cell_size_) / split_x_ : double(cell_size_);
+    const double n = std::max(1.0, std::floor(extent / (edge * (1.0 + 1e-4))));
     min_[a] = lo[a];
     n_[a] = static_cast<int>(n);
     inv_[a] = static_cast<float>(n / extent);

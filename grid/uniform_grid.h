@@ -33,7 +33,9 @@ using Vec3f = std::array<float, 3>;
 class UniformGrid {
  public:
   // Throws InputError when the box is empty or would need an unreasonable number of cells.
-  UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin = 0.0f);
+  // split_x: cells are (radius + skin) / split_x long along x and a row spans split_x cells either side, so a
+  // row is (2 + 1/split_x) search sizes long instead of 3: fewer candidates, more cells.
+  UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin = 0.0f, int split_x = 1);
 
   // Sorts the particles into cells; afterwards their memory order is (cell, id).
   void build(ParticleSet& p);
@@ -46,6 +48,7 @@ class UniformGrid {
   std::size_t cell_count() const { return cell_start_.size() - 1; }
   Vec3f cell_size() const { return {1.0f / inv_[0], 1.0f / inv_[1], 1.0f / inv_[2]}; }
   float skin() const { return skin_; }
+  int split_x() const { return split_x_; }
 
   // Cell coordinate along one axis, clamped to the grid (NaN goes to cell 0).
   int coord(float v, int axis) const {
@@ -72,7 +75,7 @@ class UniformGrid {
     const int nx = n_[0], ny = n_[1], nz = n_[2];
     const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
     const int cz = int(c / std::uint32_t(nx * ny));
-    const int x0 = cx > 0 ? cx - 1 : 0, x1 = cx + 1 < nx ? cx + 1 : cx;
+    const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
     const int y0 = cy > 0 ? cy - 1 : 0, y1 = cy + 1 < ny ? cy + 1 : cy;
     const int z0 = cz > 0 ? cz - 1 : 0, z1 = cz + 1 < nz ? cz + 1 : cz;
     for (int gz = z0; gz <= z1; ++gz)
@@ -92,6 +95,7 @@ class UniformGrid {
   // masked off (ParticleSet's slack keeps their loads in bounds). A pair loop written over one block, with
   // a constant trip count, vectorises to one vector iteration and a mask.
   static constexpr std::uint32_t kLanes = 16;
+
   template <class Block>
   inline void for_each_neighbour_block(std::uint32_t i, Block&& block) const {
     for_each_neighbour_range(i, [&](std::uint32_t b, std::uint32_t e) {
@@ -149,6 +153,7 @@ class UniformGrid {
   Vec3f inv_;                // cells per metre along each axis
   std::array<int, 3> n_;
   float skin_;
+  int split_x_;
   long builds_ = 0;
   std::vector<std::uint32_t> cell_start_;     // cell_count() + 1 offsets; the seed's F, with L = next F - 1
   std::vector<std::uint32_t> particle_cell_;  // cell of each particle, in memory order, at the last build

@@ -92,10 +92,25 @@ TEST_CASE("grid neighbours are exact for particles on cell borders and outside t
   check_against_oracle(std::move(p), {0, 0, 0}, {1, 1, 1}, cell);
 }
 
-TEST_CASE("grid cells are never smaller than the requested size", "[grid]") {
-  UniformGrid g({0, 0, 0}, {1.0f, 0.35f, 0.05f}, 0.1f);
-  CHECK(g.dims() == std::array<int, 3>{9, 3, 1});  // 10 cells of exactly 0.1 would leave no rounding margin
-  for (int a = 0; a < 3; ++a) CHECK((g.cell_size()[a] >= 0.1f || g.dims()[a] == 1));
+TEST_CASE("grid cells are never smaller than the search needs", "[grid]") {
+  // Along y and z a cell is at least the radius; along x at least radius / split, searched split cells
+  // either side. A single cell on an axis narrower than that holds everything.
+  for (int split : {1, 2, 3}) {
+    UniformGrid g({0, 0, 0}, {1.0f, 0.35f, 0.05f}, 0.1f, 0.0f, split);
+    CHECK(g.dims() == std::array<int, 3>{10 * split - 1, 3, 1});  // 10 cells of exactly 0.1 leave no margin
+    CHECK(g.cell_size()[0] * float(split) >= 0.1f);
+    CHECK(g.cell_size()[1] >= 0.1f);
+  }
+}
+
+TEST_CASE("grid neighbours equal brute force with split cells along x", "[grid]") {
+  for (int split : {2, 3}) {
+    ParticleSet p = test::random_cloud(1500, -0.1f, 1.1f, 0.0f, 31);
+    const Pairs expected = brute_force(p, 0.07f);
+    UniformGrid g({0, 0, 0}, {1, 1, 1}, 0.07f, 0.0f, split);
+    g.build(p);
+    CHECK(from_grid(g, p, 0.07f) == expected);
+  }
 }
 
 TEST_CASE("with a Verlet skin the reused grid still finds exactly the brute-force neighbours", "[grid]") {
