@@ -4,8 +4,10 @@
 //                [--set KEY=VALUE]... [--init FILE.csv] [--diagnostics FILE.csv] [--dump FILE.csv]
 //                [--timing FILE.csv]
 // Exit codes: 0 success, 2 bad input (one line on stderr naming file, key and value), 3 numerical failure.
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -90,6 +92,12 @@ void summarise(const Simulation& sim, double seconds, const std::string& timing_
   if (sim.model().interaction_radius() > 0.0f)
     fmt::print("  grid rebuilds: {} (skin {:g} of the interaction radius)\n", sim.grid().builds(),
                sim.grid().skin() / sim.model().interaction_radius());
+  // Peak resident memory of the whole process (setup included), as the kernel accounts it.
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const double peak = double(usage.ru_maxrss) * 1024.0;
+  fmt::print("  peak memory {:.1f} MiB ({:.0f} bytes per particle)\n", peak / (1024.0 * 1024.0),
+             peak / double(std::max<std::size_t>(1, sim.particles().size())));
   double phased = 0.0;
   for (const auto& ph : sim.profile().phases()) {
     fmt::print("  {:<22} {:9.3f} ms/step  {:5.1f}%\n", ph.name, ph.seconds * per,

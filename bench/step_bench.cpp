@@ -7,6 +7,7 @@
 // sim_s_cost_ms: ms of wall time per simulated second at the model's own largest stable dt.
 #include <fstream>
 #include <string>
+#include <utility>
 
 #include <benchmark/benchmark.h>
 #include <omp.h>
@@ -73,6 +74,19 @@ void BM_Step(benchmark::State& state, const std::string& model) {
   report(state, sim, before, sph ? 2.0 : 1.0, count_work(sim, sph), stable_dt);
 }
 
+// The seed scene at 524,288 particles with one option changed: what a step saves when the scene does not
+// need a piece of work (compare with BM_Step at the same count and threads).
+void BM_Skip(benchmark::State& state, const std::string& model, const std::string& override_text) {
+  omp_set_num_threads(int(state.range(1)));
+  const Scene scene = seed_scene(model, state.range(0), {override_text});
+  Simulation sim = make_simulation(scene, builtin_registry(), make_particles(scene));
+  for (int s = 0; s < 2; ++s) sim.step(kDt);
+  const Profile before = sim.profile();
+  for (auto _ : state) sim.step(kDt);
+  report(state, sim, before, model == "sph" ? 2.0 : 1.0, Work{}, 0.0);
+  state.counters["grid_builds"] = double(sim.grid().builds());
+}
+
 void BM_BaselineStep(benchmark::State& state) {
   omp_set_num_threads(int(state.range(1)));
   const Scene scene = seed_scene("sph", state.range(0));
@@ -109,6 +123,19 @@ int main(int argc, char** argv) {
     configure(b);
   }
   configure(benchmark::RegisterBenchmark("BM_BaselineStep/sph", BM_BaselineStep));
+  const std::pair<const char*, const char*> skips[] = {
+      {"sph", "sph.viscosity=0"},     {"spring_mass", "spring_mass.shear=0"},
+      {"sph", "walls.enabled=false"}, {"sph", "domain.gravity=[0,0,0]"},
+      {"sph", "grid.skin=0.1"},       {"spring_mass", "grid.skin=0.1"}};
+  for (const auto& [model, override_text] : skips) {
+    const std::string name = std::string("BM_Skip/") + model + "/" + override_text;
+    benchmark::RegisterBenchmark(name.c_str(), BM_Skip, std::string(model), std::string(override_text))
+        ->ArgNames({"particles", "threads"})
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime()
+        ->Iterations(10)
+        ->Args({524288, 2});
+  }
 
   benchmark::AddCustomContext("cpu_model", cpu_name());
   benchmark::AddCustomContext("omp_max_threads", std::to_string(omp_get_max_threads()));

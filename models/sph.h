@@ -25,7 +25,7 @@ class Sph final : public ForceModel {
   std::string_view name() const override { return kName; }
   double particle_mass() const override { return mass_; }
   float interaction_radius() const override { return h_; }
-  int grid_split_x() const override { return 3; }  // measured: see the commit that set it
+  int grid_split_x() const override { return 3; }  // rows of 2.33 h: measured faster than 1, 2 or 4
   void attach(ParticleSet& p) override;
   void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) override;
   double max_stable_dt(const ParticleSet& p) const override;

@@ -9,6 +9,7 @@ add_executable(forcelab_tests
   kernel_test.cpp
   model_invariants_test.cpp
   scene_test.cpp
+  skip_paths_test.cpp
   sph_test.cpp
   spring_pair_test.cpp
   ${PROJECT_SOURCE_DIR}/bench/baseline_sph.cpp)
