@@ -66,8 +66,6 @@ class UniformGrid {
   // The seed's F and L: particles of cell c are [first(c), end(c)), last(c) = end(c) - 1.
   std::uint32_t first(std::uint32_t c) const { return cell_start_[c]; }
   std::uint32_t end(std::uint32_t c) const { return cell_start_[c + 1]; }
-  // The cell particle i was binned into at the last build.
-  std::uint32_t cell_of_particle(std::uint32_t i) const { return particle_cell_[i]; }
 
   // Calls range(begin, end) for the (up to) 9 contiguous index ranges covering the 27 cells around cell c.
   template <class Range>
