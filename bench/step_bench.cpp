@@ -35,7 +35,7 @@ Work count_work(const Simulation& sim, bool vector_lanes) {
   Work w;
   for (std::uint32_t i = 0; i < p.size(); ++i) {
     g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) { w.pairs += j != i; });
-    g.for_each_neighbour_block(i, [&](std::uint32_t, std::uint32_t lanes) {
+    g.for_each_neighbour_block(p, i, [&](std::uint32_t, std::uint32_t lanes) {
       w.candidates += vector_lanes ? UniformGrid::kLanes : std::min(lanes, UniformGrid::kLanes);
     });
   }

@@ -21,7 +21,12 @@ std::pair<std::size_t, std::size_t> chunk(std::size_t n, int t, int parts) {
 }  // namespace
 
 UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin, int split_x)
-    : box_min_(box_min), box_max_(box_max), cell_size_(radius + skin), skin_(skin), split_x_(split_x) {
+    : box_min_(box_min),
+      box_max_(box_max),
+      cell_size_(radius + skin),
+      reach_(cell_size_ * (1.0f + 1e-4f)),
+      skin_(skin),
+      split_x_(split_x) {
   if (!(radius > 0.0f) || !std::isfinite(cell_size_) || !(skin >= 0.0f) || split_x < 1)
     throw InputError(
         fmt::format("grid: radius must be positive and the skin non-negative, got {} and {}", radius, skin));

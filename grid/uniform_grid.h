@@ -22,8 +22,6 @@
 #include <span>
 #include <vector>
 
-#include <omp.h>
-
 #include "core/particle_set.h"
 
 namespace forcelab {
@@ -82,10 +80,33 @@ class UniformGrid {
         range(cell_start_[row + x0], cell_start_[row + x1 + 1]);
       }
   }
-  // The same for the cell particle i was binned into.
+  // The ranges around the cell particle i was binned into, less the rows that no neighbour of i can be
+  // in: a corner row (one cell off in both y and z) lies wholly beyond the search size from i about a
+  // fifth of the time. The test uses i's current position against the rows' bounds, with the reach of
+  // radius + skin (a particle drifts at most skin/2 from where it was binned) and the grid's 1e-4 margin.
   template <class Range>
-  inline void for_each_neighbour_range(std::uint32_t i, Range&& range) const {
-    for_each_cell_neighbour_range(particle_cell_[i], range);
+  inline void for_each_neighbour_range(const ParticleSet& p, std::uint32_t i, Range&& range) const {
+    const std::uint32_t c = particle_cell_[i];
+    const int nx = n_[0], ny = n_[1], nz = n_[2];
+    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
+    const int cz = int(c / std::uint32_t(nx * ny));
+    const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
+    const int y0 = cy > 0 ? cy - 1 : 0, y1 = cy + 1 < ny ? cy + 1 : cy;
+    const int z0 = cz > 0 ? cz - 1 : 0, z1 = cz + 1 < nz ? cz + 1 : cz;
+    // Distance along y (z) from i to row gy (gz): to the far face's near side, 0 for its own row.
+    const float ey = (p.y[i] - min_[1]) * inv_[1] - float(cy), ez = (p.z[i] - min_[2]) * inv_[2] - float(cz);
+    const float gap_below_y = ey / inv_[1], gap_above_y = (1.0f - ey) / inv_[1];
+    const float gap_below_z = ez / inv_[2], gap_above_z = (1.0f - ez) / inv_[2];
+    const float reach2 = reach_ * reach_;
+    for (int gz = z0; gz <= z1; ++gz) {
+      const float dz = gz < cz ? gap_below_z : gz > cz ? gap_above_z : 0.0f;
+      for (int gy = y0; gy <= y1; ++gy) {
+        const float dy = gy < cy ? gap_below_y : gy > cy ? gap_above_y : 0.0f;
+        if (dy * dy + dz * dz >= reach2) continue;
+        const std::uint32_t row = cell_index(0, gy, gz);
+        range(cell_start_[row + x0], cell_start_[row + x1 + 1]);
+      }
+    }
   }
 
   // Calls block(first, lanes) for the candidates of particle i in blocks of kLanes consecutive indices from
@@ -95,32 +116,10 @@ class UniformGrid {
   static constexpr std::uint32_t kLanes = 16;
 
   template <class Block>
-  inline void for_each_neighbour_block(std::uint32_t i, Block&& block) const {
-    for_each_neighbour_range(i, [&](std::uint32_t b, std::uint32_t e) {
+  inline void for_each_neighbour_block(const ParticleSet& p, std::uint32_t i, Block&& block) const {
+    for_each_neighbour_range(p, i, [&](std::uint32_t b, std::uint32_t e) {
       for (std::uint32_t first = b; first < e; first += kLanes) block(first, e - first);
     });
-  }
-
-  // Calls visit(thread, c, begin, end) for every non-empty cell c, holding particles [begin, end), from
-  // inside an OpenMP parallel region. The threads split the particles, not the cells, into equal static
-  // chunks (a cell goes to the thread whose chunk holds its first particle), so the work is balanced
-  // however the particles fill the box.
-  template <class Visit>
-  void for_each_cell(Visit&& visit) const {
-    const std::size_t n = particle_cell_.size();
-#pragma omp parallel
-    {
-      const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-      const std::size_t pb = n * std::size_t(t) / std::size_t(nt),
-                        pe = n * std::size_t(t + 1) / std::size_t(nt);
-      std::size_t k = pb;
-      if (k > 0 && k < n && particle_cell_[k] == particle_cell_[k - 1]) k = end(particle_cell_[k]);
-      while (k < pe) {
-        const std::uint32_t c = particle_cell_[k], e = end(c);
-        visit(t, c, std::uint32_t(k), e);
-        k = e;
-      }
-    }
   }
 
   // Calls f(j, dx, dy, dz, r2) for every particle j (i itself included) with r2 = |x_j - x_i|^2 < radius2,
@@ -132,7 +131,7 @@ class UniformGrid {
     const float* px = p.x.data();
     const float* py = p.y.data();
     const float* pz = p.z.data();
-    for_each_neighbour_range(i, [&](std::uint32_t begin, std::uint32_t end) {
+    for_each_neighbour_range(p, i, [&](std::uint32_t begin, std::uint32_t end) {
       for (std::uint32_t j = begin; j < end; ++j) {
         const float dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
         const float r2 = dx * dx + dy * dy + dz * dz;
@@ -147,6 +146,7 @@ class UniformGrid {
 
   Vec3f box_min_, box_max_;  // the domain
   float cell_size_;          // radius + skin
+  float reach_;              // cell_size_ with the 1e-4 margin: how far from a particle a row can matter
   Vec3f min_;                // the cells' origin: the particles' bounding box at the last build
   Vec3f inv_;                // cells per metre along each axis
   std::array<int, 3> n_;

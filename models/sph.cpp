@@ -65,7 +65,7 @@ void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
   for (std::int64_t i = 0; i < std::int64_t(n); ++i) {
     const float xi = px[i], yi = py[i], zi = pz[i];
     float acc[L] = {};
-    grid.for_each_neighbour_block(std::uint32_t(i),
+    grid.for_each_neighbour_block(p, std::uint32_t(i),
                                   [&, xi, yi, zi, h2](std::uint32_t first, std::uint32_t lanes) {
                                     const float *X = px + first, *Y = py + first, *Z = pz + first;
 #pragma omp simd
@@ -108,7 +108,7 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) {
     const float mi = kViscous ? mu * inv_rho[i] : 0.0f;  // mu / rho_i
     // Pressure and viscosity summed together, lane by lane: one horizontal sum per component.
     float ax[L] = {}, ay[L] = {}, az[L] = {};
-    grid.for_each_neighbour_block(std::uint32_t(i), [&, xi, yi, zi, pti, vxi, vyi, vzi, mi, h, min_r2](
+    grid.for_each_neighbour_block(p, std::uint32_t(i), [&, xi, yi, zi, pti, vxi, vyi, vzi, mi, h, min_r2](
                                                         std::uint32_t first, std::uint32_t lanes) {
       const float *X = px + first, *Y = py + first, *Z = pz + first, *P = pt + first;
       const float *R = inv_rho + first, *VX = vx + first, *VY = vy + first, *VZ = vz + first;
