@@ -1,12 +1,13 @@
 #pragma once
-// UniformGrid: a regular lattice of cells over the domain box, cell edge >= the interaction radius plus the
-// Verlet skin, so every neighbour of a particle lies in its own cell or one of the 26 around it.
+// UniformGrid: a regular lattice of cells over the particles, cell edge >= the interaction radius plus the
+// Verlet skin (along x, >= 1/split_x of it, searched split_x cells either side), so every neighbour of a
+// particle lies in the block of cells around its own.
 //
 // build() computes each particle's cell, counting-sorts the particles by cell (ties by id, so the order is
 // canonical whatever the input order) and reorders every ParticleSet column by that one permutation. The
 // result is the seed's F and L arrays: cell c holds particles first(c) .. end(c) - 1, contiguous in memory,
-// and since cells are numbered x fastest, the three cells of a row along x are one contiguous range too: a
-// neighbour search visits 9 ranges, not 27 cells.
+// and since cells are numbered x fastest, the cells of a row along x are one contiguous range too: a
+// neighbour search visits at most 9 ranges, not 27 (or more) cells.
 //
 // update() rebuilds only when needed: with a skin s > 0, the cells stay valid until some particle has moved
 // more than s/2 since the last build (two particles then close by less than the radius were less than
@@ -65,21 +66,6 @@ class UniformGrid {
   std::uint32_t first(std::uint32_t c) const { return cell_start_[c]; }
   std::uint32_t end(std::uint32_t c) const { return cell_start_[c + 1]; }
 
-  // Calls range(begin, end) for the (up to) 9 contiguous index ranges covering the 27 cells around cell c.
-  template <class Range>
-  inline void for_each_cell_neighbour_range(std::uint32_t c, Range&& range) const {
-    const int nx = n_[0], ny = n_[1], nz = n_[2];
-    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
-    const int cz = int(c / std::uint32_t(nx * ny));
-    const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
-    const int y0 = cy > 0 ? cy - 1 : 0, y1 = cy + 1 < ny ? cy + 1 : cy;
-    const int z0 = cz > 0 ? cz - 1 : 0, z1 = cz + 1 < nz ? cz + 1 : cz;
-    for (int gz = z0; gz <= z1; ++gz)
-      for (int gy = y0; gy <= y1; ++gy) {
-        const std::uint32_t row = cell_index(0, gy, gz);
-        range(cell_start_[row + x0], cell_start_[row + x1 + 1]);
-      }
-  }
   // The ranges around the cell particle i was binned into, less the rows that no neighbour of i can be
   // in: a corner row (one cell off in both y and z) lies wholly beyond the search size from i about a
   // fifth of the time. The test uses i's current position against the rows' bounds, with the reach of
