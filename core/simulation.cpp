@@ -19,8 +19,7 @@ Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
       model_(std::move(model)),
       integrator_(std::move(integrator)),
       external_(external),
-      grid_(make_grid(external, *model_, skin)),
-      evaluate_([this](ParticleSet& p) { evaluate_into(p); }) {
+      grid_(make_grid(external, *model_, skin)) {
   model_->attach(particles_);
   integrator_->attach(particles_);
 }
@@ -53,7 +52,9 @@ void Simulation::step(double dt) {
   };
   const double before = evaluated();
   const auto start = std::chrono::steady_clock::now();
-  integrator_->advance(particles_, static_cast<float>(dt), evaluate_);
+  // Made here, not stored: a stored copy of `this` would dangle once the Simulation moved.
+  const Evaluate evaluate = [this](ParticleSet& p) { evaluate_into(p); };
+  integrator_->advance(particles_, static_cast<float>(dt), evaluate);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   profile_.add("integrate", total - (evaluated() - before));
   acceleration_current_ = integrator_->ends_with_current_acceleration();

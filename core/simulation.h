@@ -46,7 +46,6 @@ class Simulation {
   External external_;
   UniformGrid grid_;  // unused (empty) for a model with no interaction radius
   Profile profile_;
-  Evaluate evaluate_;
   bool acceleration_current_ = false;
   double time_ = 0.0;
   long steps_ = 0;
