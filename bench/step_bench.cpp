@@ -1,5 +1,6 @@
 // forcelab's benchmarks: full steps of each model on the seed scene, with the time of each phase, at every
-// particle count and for 1 and 2 threads, side by side with the straightforward Algorithm 12 baseline.
+// particle count and for 1 and 2 threads, side by side with the straightforward Algorithm 12 baseline; each
+// phase on its own (BM_Phase); the seed scene with one piece of work skipped (BM_Skip).
 //
 // Counters (per second of wall time): particles/s (particle-steps), pairs/s (neighbour pairs, r < radius,
 // summed over passes), candidates/s (pairs examined, the padded tiles or the baseline's 27 cells), and the
@@ -87,6 +88,40 @@ void BM_Skip(benchmark::State& state, const std::string& model, const std::strin
   state.counters["grid_builds"] = double(sim.grid().builds());
 }
 
+// Each phase on its own, on the seed scene's particles after two steps: "grid" (a full build: cell index,
+// counting sort, reorder), "model" (the model's passes, split in the counters), "external" (gravity and
+// walls), "integrate" (the integrator's own arithmetic, with an evaluation that does nothing).
+void BM_Phase(benchmark::State& state, const std::string& model, const std::string& phase) {
+  omp_set_num_threads(int(state.range(1)));
+  const Scene scene = seed_scene(model, state.range(0));
+  Simulation sim = make_simulation(scene, builtin_registry(), make_particles(scene));
+  for (int s = 0; s < 2; ++s) sim.step(kDt);
+  ParticleSet p = sim.particles();
+  const Registry reg = builtin_registry();
+  auto m = reg.find_model(model)->make(scene.model_parameters);
+  auto integrator = reg.find_integrator("leapfrog")->make({});
+  m->attach(p);
+  const External e = external_of(scene);
+  UniformGrid grid(e.box_min, e.box_max, m->interaction_radius(), 0.0f, m->grid_split_x());
+  grid.build(p);
+  Profile profile;
+  const Evaluate nothing = [](ParticleSet&) {};
+  for (auto _ : state) {
+    if (phase == "grid")
+      grid.build(p);
+    else if (phase == "model")
+      m->compute(p, grid, profile);
+    else if (phase == "external")
+      add_external(p, e);
+    else
+      integrator->advance(p, float(kDt), nothing);
+  }
+  state.counters["particles/s"] =
+      benchmark::Counter(double(p.size()) * double(state.iterations()), benchmark::Counter::kIsRate);
+  for (const auto& ph : profile.phases())
+    state.counters[ph.name + "_ms"] = 1e3 * ph.seconds / double(ph.calls);
+}
+
 void BM_BaselineStep(benchmark::State& state) {
   omp_set_num_threads(int(state.range(1)));
   const Scene scene = seed_scene("sph", state.range(0));
@@ -123,6 +158,13 @@ int main(int argc, char** argv) {
     configure(b);
   }
   configure(benchmark::RegisterBenchmark("BM_BaselineStep/sph", BM_BaselineStep));
+  for (const char* model : {"sph", "spring_mass"})
+    for (const char* phase : {"grid", "model", "external", "integrate"}) {
+      const std::string name = std::string("BM_Phase/") + model + "/" + phase;
+      auto* ph = benchmark::RegisterBenchmark(name.c_str(), BM_Phase, std::string(model), std::string(phase));
+      ph->ArgNames({"particles", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
+      for (long n : particle_counts()) ph->Args({n, 1})->Args({n, 2});
+    }
   const std::pair<const char*, const char*> skips[] = {
       {"sph", "sph.viscosity=0"},     {"spring_mass", "spring_mass.shear=0"},
       {"sph", "walls.enabled=false"}, {"sph", "domain.gravity=[0,0,0]"},

@@ -94,7 +94,7 @@ void UniformGrid::build(ParticleSet& p) {
     const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
     const auto n = static_cast<std::int64_t>(p.size());
     float lx = lo[0], ly = lo[1], lz = lo[2], hx = hi[0], hy = hi[1], hz = hi[2];
-#pragma omp parallel for schedule(static) reduction(min : lx, ly, lz) reduction(max : hx, hy, hz)
+#pragma omp parallel for simd schedule(static) reduction(min : lx, ly, lz) reduction(max : hx, hy, hz)
     for (std::int64_t i = 0; i < n; ++i) {
       // written so that NaN changes nothing (coord() bins it into cell 0)
       lx = x[i] < lx ? x[i] : lx, ly = y[i] < ly ? y[i] : ly, lz = z[i] < lz ? z[i] : lz;
