@@ -1,56 +1,65 @@
 #!/usr/bin/env python3
 """Summarises forcelab_bench's JSON output (Google Benchmark) as the README's performance tables.
 
-Medians over repetitions; every ratio is between benchmarks of the same run. Standard library only.
+For each benchmark: the fastest of its repetitions and their median. On a shared machine interference only
+adds time, so the fastest is the steadier figure and every ratio here is between fastest times; the median
+is shown beside it. All figures come from one run. Standard library only.
 Usage: bench_summary.py reports/results/<machine>/bench.json
 """
 import json
 import re
+import statistics
 import sys
-from collections import defaultdict
+
+
+class Result:
+    def __init__(self, reps):
+        times = sorted(r["real_time"] / (1e6 if r["time_unit"] == "ns" else 1.0) for r in reps)
+        self.fastest, self.median, self.count = times[0], statistics.median(times), len(times)
+        self.counters = min(reps, key=lambda r: r["real_time"])  # the fastest repetition's counters
+
+    def __getitem__(self, key):
+        return self.counters.get(key, 0.0)
+
+    def text(self):
+        return f"{self.fastest:.1f} ({self.median:.1f})"
 
 
 def load(path):
     with open(path) as f:
         data = json.load(f)
-    rows = {}
-    reps = {b["run_name"]: b.get("repetitions", 0) for b in data["benchmarks"]}
+    reps = {}
     for b in data["benchmarks"]:
-        if b.get("aggregate_name") != "median":
-            continue
-        b["repetitions"] = reps.get(b["run_name"], 0)
-        m = re.match(r"(BM_\w+)/(.+)/particles:(\d+)/threads:(\d+)", b["run_name"])
-        if not m:
-            continue
-        kind, what, n, t = m.group(1), m.group(2), int(m.group(3)), int(m.group(4))
-        rows[(kind, what, n, t)] = b
+        if b.get("run_type") == "iteration":
+            reps.setdefault(b["run_name"], []).append(b)
+    rows = {}
+    for name, r in reps.items():
+        m = re.match(r"(BM_\w+)/(.+)/particles:(\d+)/threads:(\d+)", name)
+        if m:
+            rows[(m.group(1), m.group(2), int(m.group(3)), int(m.group(4)))] = Result(r)
     return data["context"], rows
-
-
-def ms(b):
-    return b["real_time"] if b["time_unit"] == "ms" else b["real_time"] / 1e6
 
 
 def main():
     context, rows = load(sys.argv[1])
-    cpu = context.get("cpu_model", "?")
-    reps = max((b.get("repetitions", 0) for b in rows.values()), default=0)
-    print(f"Machine: {cpu}, {context.get('num_cpus')} cores, {context.get('date', '')[:10]}; medians of {reps} "
-          f"repetitions, randomly interleaved; each run times steps 3 to 12 of the seed scene.\n")
+    count = max(r.count for r in rows.values())
+    print(f"Machine: {context.get('cpu_model', '?')}, {context.get('num_cpus')} cores, "
+          f"{context.get('date', '')[:10]}. ms per step: fastest of {count} randomly interleaved repetitions "
+          f"(median in brackets); ratios between fastest times. Each run times steps 3 to 12 of the seed scene.\n")
     counts = sorted({n for (_, _, n, _) in rows})
-    print("| particles | threads | sph ms/step | spring_mass ms/step | baseline sph ms/step | baseline ÷ sph |"
-          " sph ÷ spring_mass | sph grid share |")
+    print("| particles | threads | sph | spring_mass | baseline sph | baseline ÷ sph | sph ÷ spring_mass |"
+          " sph grid share |")
     print("|---|---|---|---|---|---|---|---|")
     for n in counts:
         for t in (1, 2):
-            s, sp, base = rows.get(("BM_Step", "sph", n, t)), rows.get(("BM_Step", "spring_mass", n, t)), \
-                rows.get(("BM_BaselineStep", "sph", n, t))
+            s, sp = rows.get(("BM_Step", "sph", n, t)), rows.get(("BM_Step", "spring_mass", n, t))
+            base = rows.get(("BM_BaselineStep", "sph", n, t))
             if not (s and sp):
                 continue
-            b = f"{ms(base):.1f}" if base else "–"
-            r = f"{ms(base) / ms(s):.2f}" if base else "–"
-            print(f"| {n:,} | {t} | {ms(s):.1f} | {ms(sp):.1f} | {b} | {r} | {ms(s) / ms(sp):.2f} |"
-                  f" {100 * s['grid_ms'] / ms(s):.1f}% |")
+            b = base.text() if base else "–"
+            r = f"{base.fastest / s.fastest:.2f}" if base else "–"
+            print(f"| {n:,} | {t} | {s.text()} | {sp.text()} | {b} | {r} | {s.fastest / sp.fastest:.2f} |"
+                  f" {100 * s['grid_ms'] / s.fastest:.1f}% |")
     print("\n| model | particles | 1 thread ÷ 2 threads | ns per particle-step (2 threads) |"
           " stable dt (ms) | wall s per simulated s |")
     print("|---|---|---|---|---|---|")
@@ -59,18 +68,28 @@ def main():
             one, two = rows.get(("BM_Step", model, n, 1)), rows.get(("BM_Step", model, n, 2))
             if not (one and two):
                 continue
-            print(f"| {model} | {n:,} | {ms(one) / ms(two):.2f} | {1e6 * ms(two) / n:.1f} |"
-                  f" {two.get('stable_dt_ms', 0):.3f} | {two.get('sim_s_cost_ms', 0) / 1e3:.1f} |")
-    skips = [(k, b) for k, b in rows.items() if k[0] == "BM_Skip"]
+            stable = two["stable_dt_ms"]
+            print(f"| {model} | {n:,} | {one.fastest / two.fastest:.2f} | {1e6 * two.fastest / n:.1f} |"
+                  f" {stable:.3f} | {two.fastest / stable:.1f} |")
+    phases = sorted({(k[1], k[2]) for k in rows if k[0] == "BM_Phase"})
+    if phases:
+        print("\n| phase on its own | model | particles | ms, 1 thread | ms, 2 threads | 1 ÷ 2 threads |")
+        print("|---|---|---|---|---|---|")
+        for what, n in phases:
+            one, two = rows.get(("BM_Phase", what, n, 1)), rows.get(("BM_Phase", what, n, 2))
+            if one and two:
+                model, phase = what.split("/", 1)
+                print(f"| {phase} | {model} | {n:,} | {one.text()} | {two.text()} | {one.fastest / two.fastest:.2f} |")
+    skips = sorted((k, r) for k, r in rows.items() if k[0] == "BM_Skip")
     if skips:
         print("\n| skipped work | model | ms/step | same scene in full | saving | grid builds |")
         print("|---|---|---|---|---|---|")
-        for (kind, what, n, t), b in sorted(skips):
+        for (kind, what, n, t), r in skips:
             model, option = what.split("/", 1)
             full = rows.get(("BM_Step", model, n, t))
-            saving = f"{100 * (1 - ms(b) / ms(full)):.0f}%" if full else "–"
-            print(f"| `{option}` | {model} | {ms(b):.1f} | {ms(full):.1f} | {saving} |"
-                  f" {int(b.get('grid_builds', 0))} of 13 |")
+            saving = f"{100 * (1 - r.fastest / full.fastest):.0f}%" if full else "–"
+            print(f"| `{option}` | {model} | {r.text()} | {full.text() if full else '–'} | {saving} |"
+                  f" {int(r['grid_builds'])} of 13 |")
 
 
 if __name__ == "__main__":
