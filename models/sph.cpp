@@ -108,28 +108,30 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) {
     const float mi = kViscous ? mu * inv_rho[i] : 0.0f;  // mu / rho_i
     // Pressure and viscosity summed together, lane by lane: one horizontal sum per component.
     float ax[L] = {}, ay[L] = {}, az[L] = {};
-    grid.for_each_neighbour_block(p, std::uint32_t(i), [&, xi, yi, zi, pti, vxi, vyi, vzi, mi, h, min_r2](
-                                                        std::uint32_t first, std::uint32_t lanes) {
-      const float *X = px + first, *Y = py + first, *Z = pz + first, *P = pt + first;
-      const float *R = inv_rho + first, *VX = vx + first, *VY = vy + first, *VZ = vz + first;
+    grid.for_each_neighbour_block(
+        p, std::uint32_t(i),
+        [&, xi, yi, zi, pti, vxi, vyi, vzi, mi, h, min_r2](std::uint32_t first, std::uint32_t lanes) {
+          const float *X = px + first, *Y = py + first, *Z = pz + first, *P = pt + first;
+          const float *R = inv_rho + first, *VX = vx + first, *VY = vy + first, *VZ = vz + first;
 #pragma omp simd
-      for (std::uint32_t l = 0; l < L; ++l) {
-        const float dx = X[l] - xi, dy = Y[l] - yi, dz = Z[l] - zi;  // x_j - x_i
-        const float r2 = dx * dx + dy * dy + dz * dz;
-        const float r = std::sqrt(std::max(r2, min_r2));
-        const float near = r2 >= min_r2 ? 1.0f : 0.0f;  // masks the pressure term of a coincident pair
-        const float s = near * (pti + P[l]) * kernels::spiky_gradient_factor(h, r) / r;
-        float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
-        if constexpr (kViscous) {
-          const float w = mi * kernels::viscosity_laplacian_factor(h, r) * R[l];  // mu (h - r)/(rho_i rho_j)
-          fx += w * (VX[l] - vxi), fy += w * (VY[l] - vyi), fz += w * (VZ[l] - vzi);
-        }
-        const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values: in * f = 0
-        ax[l] += in * fx;
-        ay[l] += in * fy;
-        az[l] += in * fz;
-      }
-    });
+          for (std::uint32_t l = 0; l < L; ++l) {
+            const float dx = X[l] - xi, dy = Y[l] - yi, dz = Z[l] - zi;  // x_j - x_i
+            const float r2 = dx * dx + dy * dy + dz * dz;
+            const float r = std::sqrt(std::max(r2, min_r2));
+            const float near = r2 >= min_r2 ? 1.0f : 0.0f;  // masks the pressure term of a coincident pair
+            const float s = near * (pti + P[l]) * kernels::spiky_gradient_factor(h, r) / r;
+            float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
+            if constexpr (kViscous) {
+              const float w =
+                  mi * kernels::viscosity_laplacian_factor(h, r) * R[l];  // mu (h - r)/(rho_i rho_j)
+              fx += w * (VX[l] - vxi), fy += w * (VY[l] - vyi), fz += w * (VZ[l] - vzi);
+            }
+            const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values: in * f = 0
+            ax[l] += in * fx;
+            ay[l] += in * fy;
+            az[l] += in * fz;
+          }
+        });
     float fx = 0.0f, fy = 0.0f, fz = 0.0f;
     for (std::uint32_t l = 0; l < L; ++l) fx += ax[l], fy += ay[l], fz += az[l];
     p.ax[i] = scale * fx;
