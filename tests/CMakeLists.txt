@@ -19,3 +19,15 @@ target_compile_definitions(forcelab_tests PRIVATE FORCELAB_SOURCE_DIR="${PROJECT
                                                   FORCELAB_EXE="$<TARGET_FILE:forcelab>")
 add_dependencies(forcelab_tests forcelab)
 catch_discover_tests(forcelab_tests)
+
+# The committed .clang-format is applied to every source file.
+find_program(CLANG_FORMAT clang-format)
+if(CLANG_FORMAT)
+  file(GLOB_RECURSE FORMATTED_SOURCES CONFIGURE_DEPENDS
+       ${PROJECT_SOURCE_DIR}/apps/*.cpp ${PROJECT_SOURCE_DIR}/bench/*.cpp ${PROJECT_SOURCE_DIR}/bench/*.h
+       ${PROJECT_SOURCE_DIR}/core/*.cpp ${PROJECT_SOURCE_DIR}/core/*.h ${PROJECT_SOURCE_DIR}/grid/*.cpp
+       ${PROJECT_SOURCE_DIR}/grid/*.h ${PROJECT_SOURCE_DIR}/integrators/*.cpp ${PROJECT_SOURCE_DIR}/integrators/*.h
+       ${PROJECT_SOURCE_DIR}/models/*.cpp ${PROJECT_SOURCE_DIR}/models/*.h ${PROJECT_SOURCE_DIR}/tests/*.cpp
+       ${PROJECT_SOURCE_DIR}/tests/*.h)
+  add_test(NAME clang_format COMMAND ${CLANG_FORMAT} --dry-run -Werror ${FORMATTED_SOURCES})
+endif()
