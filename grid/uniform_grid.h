@@ -23,6 +23,8 @@
 #include <span>
 #include <vector>
 
+#include <omp.h>
+
 #include "core/particle_set.h"
 
 namespace forcelab {
@@ -91,6 +93,42 @@ class UniformGrid {
         if (dy * dy + dz * dz >= reach2) continue;
         const std::uint32_t row = cell_index(0, gy, gz);
         range(cell_start_[row + x0], cell_start_[row + x1 + 1]);
+      }
+    }
+  }
+
+  // Calls range(begin, end) for the (up to) 9 ranges around cell c, none culled: every particle of the cell
+  // may use them.
+  template <class Range>
+  inline void for_each_cell_range(std::uint32_t c, Range&& range) const {
+    const int nx = n_[0], ny = n_[1], nz = n_[2];
+    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
+    const int cz = int(c / std::uint32_t(nx * ny));
+    const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
+    for (int gz = cz > 0 ? cz - 1 : 0; gz <= (cz + 1 < nz ? cz + 1 : cz); ++gz)
+      for (int gy = cy > 0 ? cy - 1 : 0; gy <= (cy + 1 < ny ? cy + 1 : cy); ++gy) {
+        const std::uint32_t row = cell_index(0, gy, gz);
+        range(cell_start_[row + x0], cell_start_[row + x1 + 1]);
+      }
+  }
+
+  // Calls visit(c, begin, end) for every non-empty cell c, holding particles [begin, end), from inside an
+  // OpenMP parallel region. The threads split the particles, not the cells, into equal static chunks (a
+  // cell goes to the thread whose chunk holds its first particle), so the work is balanced however the
+  // particles fill the box.
+  template <class Visit>
+  void for_each_cell(Visit&& visit) const {
+    const std::size_t n = particle_cell_.size();
+#pragma omp parallel
+    {
+      const auto t = std::size_t(omp_get_thread_num()), nt = std::size_t(omp_get_num_threads());
+      std::size_t k = n * t / nt;
+      const std::size_t stop = n * (t + 1) / nt;
+      if (k > 0 && k < n && particle_cell_[k] == particle_cell_[k - 1]) k = end(particle_cell_[k]);
+      while (k < stop) {
+        const std::uint32_t c = particle_cell_[k], e = end(c);
+        visit(c, std::uint32_t(k), e);
+        k = e;
       }
     }
   }

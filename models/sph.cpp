@@ -86,11 +86,53 @@ void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
   }
 }
 
-// Pass 2. Per candidate: x, y, z, p/rho^2 (and 1/rho, v when viscous); one sqrt, one division, ~30 flops,
-// no branch: r is floored at 1e-6 h (the pressure term of a closer pair is masked off) and the kernel
-// factors are 0 outside the kernel, so each block of 16 candidates is one vector iteration.
+namespace {
+
+// What pass 2 needs of particle i.
+struct Home {
+  float x, y, z, pt, vx, vy, vz, mi;  // position, p/rho^2, velocity, mu/rho (0 without viscosity)
+};
+
+// One block of 16 candidates (the column pointers start at the block) for K = 1 or 2 particles of one
+// cell, which share the block's loads. Sums the pressure and viscosity terms lane by lane into acc:
+// [particle][component][lane]. A free function with restrict pointers and by-value particles, so that
+// nothing the loop reads can alias acc and GCC vectorises it.
+template <int K, bool kViscous>
+inline void force_block(const float* __restrict X, const float* __restrict Y, const float* __restrict Z,
+                        const float* __restrict P, const float* __restrict R, const float* __restrict VX,
+                        const float* __restrict VY, const float* __restrict VZ, std::uint32_t lanes,
+                        const Home a, const Home b, float h, float min_r2, float* __restrict acc) {
+  constexpr std::uint32_t L = UniformGrid::kLanes;
+#pragma omp simd
+  for (std::uint32_t l = 0; l < L; ++l) {
+    const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values: in * f = 0
+    auto term = [&](const Home& i, float* __restrict out) {
+      const float dx = X[l] - i.x, dy = Y[l] - i.y, dz = Z[l] - i.z;  // x_j - x_i
+      const float r2 = dx * dx + dy * dy + dz * dz;
+      const float r = std::sqrt(std::max(r2, min_r2));
+      const float near = r2 >= min_r2 ? 1.0f : 0.0f;  // masks the pressure term of a coincident pair
+      const float s = near * (i.pt + P[l]) * kernels::spiky_gradient_factor(h, r) / r;
+      float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
+      if constexpr (kViscous) {
+        const float w = i.mi * kernels::viscosity_laplacian_factor(h, r) * R[l];  // mu (h - r)/(rho_i rho_j)
+        fx += w * (VX[l] - i.vx), fy += w * (VY[l] - i.vy), fz += w * (VZ[l] - i.vz);
+      }
+      out[l] += in * fx;
+      out[L + l] += in * fy;
+      out[2 * L + l] += in * fz;
+    };
+    term(a, acc);
+    if constexpr (K == 2) term(b, acc + 3 * L);
+  }
+}
+
+}  // namespace
+
+// Pass 2, two particles of a cell at a time (they share the cell's ranges and each block's loads). Per
+// candidate and particle: one sqrt, one division, ~30 flops, no branch: r is floored at 1e-6 h and the
+// kernel factors are 0 outside the kernel, so each block of 16 candidates is one vector iteration.
 template <bool kViscous>
-void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) {
+void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) const {
   constexpr std::uint32_t L = UniformGrid::kLanes;
   const float h = h_, min_r2 = (1e-6f * h) * (1e-6f * h);
   const float scale =
@@ -99,45 +141,36 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) {
   const float* inv_rho = inv_density_.data();
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
-  const float mu = viscosity_;
-  const auto n = static_cast<std::int64_t>(p.size());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    const float xi = px[i], yi = py[i], zi = pz[i], pti = pt[i];
-    const float vxi = vx[i], vyi = vy[i], vzi = vz[i];
-    const float mi = kViscous ? mu * inv_rho[i] : 0.0f;  // mu / rho_i
-    // Pressure and viscosity summed together, lane by lane: one horizontal sum per component.
-    float ax[L] = {}, ay[L] = {}, az[L] = {};
-    grid.for_each_neighbour_block(
-        p, std::uint32_t(i),
-        [&, xi, yi, zi, pti, vxi, vyi, vzi, mi, h, min_r2](std::uint32_t first, std::uint32_t lanes) {
-          const float *X = px + first, *Y = py + first, *Z = pz + first, *P = pt + first;
-          const float *R = inv_rho + first, *VX = vx + first, *VY = vy + first, *VZ = vz + first;
-#pragma omp simd
-          for (std::uint32_t l = 0; l < L; ++l) {
-            const float dx = X[l] - xi, dy = Y[l] - yi, dz = Z[l] - zi;  // x_j - x_i
-            const float r2 = dx * dx + dy * dy + dz * dz;
-            const float r = std::sqrt(std::max(r2, min_r2));
-            const float near = r2 >= min_r2 ? 1.0f : 0.0f;  // masks the pressure term of a coincident pair
-            const float s = near * (pti + P[l]) * kernels::spiky_gradient_factor(h, r) / r;
-            float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
-            if constexpr (kViscous) {
-              const float w =
-                  mi * kernels::viscosity_laplacian_factor(h, r) * R[l];  // mu (h - r)/(rho_i rho_j)
-              fx += w * (VX[l] - vxi), fy += w * (VY[l] - vyi), fz += w * (VZ[l] - vzi);
-            }
-            const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values: in * f = 0
-            ax[l] += in * fx;
-            ay[l] += in * fy;
-            az[l] += in * fz;
-          }
-        });
-    float fx = 0.0f, fy = 0.0f, fz = 0.0f;
-    for (std::uint32_t l = 0; l < L; ++l) fx += ax[l], fy += ay[l], fz += az[l];
-    p.ax[i] = scale * fx;
-    p.ay[i] = scale * fy;
-    p.az[i] = scale * fz;
-  }
+  auto home = [&](std::uint32_t i) {
+    return Home{px[i], py[i], pz[i], pt[i], vx[i], vy[i], vz[i], kViscous ? viscosity_ * inv_rho[i] : 0.0f};
+  };
+  auto finish = [&](std::uint32_t i, const float* acc) {
+    float f[3] = {0.0f, 0.0f, 0.0f};
+    for (int d = 0; d < 3; ++d)
+      for (std::uint32_t l = 0; l < L; ++l) f[d] += acc[d * L + l];
+    p.ax[i] = scale * f[0];
+    p.ay[i] = scale * f[1];
+    p.az[i] = scale * f[2];
+  };
+  grid.for_each_cell([&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
+    for (std::uint32_t i = begin; i < end; i += 2) {
+      const bool pair = i + 1 < end;
+      const Home a = home(i), b = pair ? home(i + 1) : a;
+      float acc[6 * L] = {};
+      grid.for_each_cell_range(c, [&](std::uint32_t rb, std::uint32_t re) {
+        for (std::uint32_t j = rb; j < re; j += L) {
+          if (pair)
+            force_block<2, kViscous>(px + j, py + j, pz + j, pt + j, inv_rho + j, vx + j, vy + j, vz + j,
+                                     re - j, a, b, h, min_r2, acc);
+          else
+            force_block<1, kViscous>(px + j, py + j, pz + j, pt + j, inv_rho + j, vx + j, vy + j, vz + j,
+                                     re - j, a, b, h, min_r2, acc);
+        }
+      });
+      finish(i, acc);
+      if (pair) finish(i + 1, acc + 3 * L);
+    }
+  });
 }
 
 // Three explicit limits (Monaghan 1992; Mueller et al. 2003), the smallest wins:

@@ -33,7 +33,7 @@ class Sph final : public ForceModel {
  private:
   void density_pass(ParticleSet& p, const UniformGrid& grid);
   template <bool kViscous>
-  void force_pass(ParticleSet& p, const UniformGrid& grid);
+  void force_pass(ParticleSet& p, const UniformGrid& grid) const;
 
   float mass_, rest_density_, rest_pressure_, gas_stiffness_, h_, viscosity_;
   std::size_t density_ = ParticleSet::npos, pressure_ = ParticleSet::npos;
