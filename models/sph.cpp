@@ -48,8 +48,31 @@ void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) {
     force_pass<false>(p, grid);
 }
 
-// Pass 1. Per candidate: 9 flops on x, y, z, no branch (outside the kernel the factor is 0): each block of
-// 16 candidates is one vector iteration, summed lane by lane over the particle's nine ranges. Writes rho_i,
+namespace {
+
+// One block of 16 candidates for K = 1 or 2 particles of one cell: the poly6 factors, summed lane by lane
+// into acc[particle][lane]. A free function for the same reason as force_block below.
+template <int K>
+inline void density_block(const float* __restrict X, const float* __restrict Y, const float* __restrict Z,
+                          std::uint32_t lanes, const float* a, const float* b, float h2,
+                          float* __restrict acc) {
+  constexpr std::uint32_t L = UniformGrid::kLanes;
+#pragma omp simd
+  for (std::uint32_t l = 0; l < L; ++l) {
+    const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values
+    const float dx = X[l] - a[0], dy = Y[l] - a[1], dz = Z[l] - a[2];
+    acc[l] += in * kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
+    if constexpr (K == 2) {
+      const float ex = X[l] - b[0], ey = Y[l] - b[1], ez = Z[l] - b[2];
+      acc[L + l] += in * kernels::poly6_factor(h2, ex * ex + ey * ey + ez * ez);
+    }
+  }
+}
+
+}  // namespace
+
+// Pass 1, two particles of a cell at a time. Per candidate and particle: 9 flops on x, y, z, no branch
+// (outside the kernel the factor is 0): each block of 16 candidates is one vector iteration. Writes rho_i,
 // p_i, and for pass 2 p_i/rho_i^2 and 1/rho_i.
 void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
   constexpr std::uint32_t L = UniformGrid::kLanes;
@@ -61,29 +84,34 @@ void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
   float* rho = p.column(density_).data();
   float* pr = p.column(pressure_).data();
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < std::int64_t(n); ++i) {
-    const float xi = px[i], yi = py[i], zi = pz[i];
-    float acc[L] = {};
-    grid.for_each_neighbour_block(p, std::uint32_t(i),
-                                  [&, xi, yi, zi, h2](std::uint32_t first, std::uint32_t lanes) {
-                                    const float *X = px + first, *Y = py + first, *Z = pz + first;
-#pragma omp simd
-                                    for (std::uint32_t l = 0; l < L; ++l) {
-                                      const float dx = X[l] - xi, dy = Y[l] - yi, dz = Z[l] - zi;
-                                      const float w = kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
-                                      acc[l] += l < lanes ? w : 0.0f;
-                                    }
-                                  });
+  auto finish = [&](std::uint32_t i, const float* acc) {
     float sum = 0.0f;
-    for (float a : acc) sum += a;
+    for (std::uint32_t l = 0; l < L; ++l) sum += acc[l];
     const float d = std::max(1.0f, scale * sum);
     const float pi = rest_pressure_ + gas_stiffness_ * (d - rest_density_);
     rho[i] = d;
     pr[i] = pi;
     pressure_term_[i] = pi / (d * d);
     inv_density_[i] = 1.0f / d;
-  }
+  };
+  grid.for_each_cell([&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
+    for (std::uint32_t i = begin; i < end; i += 2) {
+      const bool pair = i + 1 < end;
+      const float a[3] = {px[i], py[i], pz[i]};
+      const float b[3] = {px[pair ? i + 1 : i], py[pair ? i + 1 : i], pz[pair ? i + 1 : i]};
+      float acc[2 * L] = {};
+      grid.for_each_cell_range(c, [&](std::uint32_t rb, std::uint32_t re) {
+        for (std::uint32_t j = rb; j < re; j += L) {
+          if (pair)
+            density_block<2>(px + j, py + j, pz + j, re - j, a, b, h2, acc);
+          else
+            density_block<1>(px + j, py + j, pz + j, re - j, a, b, h2, acc);
+        }
+      });
+      finish(i, acc);
+      if (pair) finish(i + 1, acc + L);
+    }
+  });
 }
 
 namespace {
