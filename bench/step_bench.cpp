@@ -27,8 +27,9 @@ struct Work {
   double pairs = 0, candidates = 0;  // per pass
 };
 
-// Neighbour pairs and examined candidates of one pass over the particles as the grid holds them: whole
-// blocks of lanes for a vectorised pass (sph), the candidates themselves for a scalar one (spring_mass).
+// Neighbour pairs and examined candidates of one pass over the particles as the grid holds them: for a
+// vectorised pass (sph) the lanes of every 16-lane block of its cell's ranges, for a scalar one
+// (spring_mass) the candidates themselves.
 Work count_work(const Simulation& sim, bool vector_lanes) {
   const ParticleSet& p = sim.particles();
   const UniformGrid& g = sim.grid();
@@ -36,10 +37,18 @@ Work count_work(const Simulation& sim, bool vector_lanes) {
   Work w;
   for (std::uint32_t i = 0; i < p.size(); ++i) {
     g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) { w.pairs += j != i; });
-    g.for_each_neighbour_block(p, i, [&](std::uint32_t, std::uint32_t lanes) {
-      w.candidates += vector_lanes ? UniformGrid::kLanes : std::min(lanes, UniformGrid::kLanes);
-    });
+    if (!vector_lanes)
+      g.for_each_neighbour_range(p, i, [&](std::uint32_t b, std::uint32_t e) { w.candidates += e - b; });
   }
+  if (vector_lanes)
+    g.for_each_cell([&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
+      double lanes = 0.0;
+      g.for_each_cell_range(c, [&](std::uint32_t b, std::uint32_t e) {
+        lanes += (e - b + UniformGrid::kLanes - 1) / UniformGrid::kLanes * UniformGrid::kLanes;
+      });
+#pragma omp critical
+      w.candidates += lanes * (end - begin);
+    });
   return w;
 }
 

@@ -133,22 +133,13 @@ class UniformGrid {
     }
   }
 
-  // Calls block(first, lanes) for the candidates of particle i in blocks of kLanes consecutive indices from
-  // `first`, of which the first `lanes` (<= kLanes) are candidates: the rest lie past the range and must be
-  // masked off (ParticleSet's slack keeps their loads in bounds). A pair loop written over one block, with
-  // a constant trip count, vectorises to one vector iteration and a mask.
+  // A pair loop's block: one AVX-512 vector of floats. A block may load up to kLanes - 1 values past its
+  // range, which the columns' slack keeps in bounds.
   static constexpr std::uint32_t kLanes = 16;
-
-  template <class Block>
-  inline void for_each_neighbour_block(const ParticleSet& p, std::uint32_t i, Block&& block) const {
-    for_each_neighbour_range(p, i, [&](std::uint32_t b, std::uint32_t e) {
-      for (std::uint32_t first = b; first < e; first += kLanes) block(first, e - first);
-    });
-  }
+  static_assert(kLanes <= ParticleSet::kSlack);
 
   // Calls f(j, dx, dy, dz, r2) for every particle j (i itself included) with r2 = |x_j - x_i|^2 < radius2,
-  // where (dx, dy, dz) = x_j - x_i. Inlined into the caller: no indirect call per pair. (The models' hot
-  // passes use for_each_neighbour_range with branch-free inner loops instead, which vectorise.)
+  // where (dx, dy, dz) = x_j - x_i. Inlined into the caller: no indirect call per pair.
   template <class F>
   inline void for_each_neighbour(const ParticleSet& p, std::uint32_t i, float radius2, F&& f) const {
     const float xi = p.x[i], yi = p.y[i], zi = p.z[i];
