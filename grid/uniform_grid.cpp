@@ -28,8 +28,9 @@ UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radiu
       skin_(skin),
       split_x_(split_x) {
   if (!(radius > 0.0f) || !std::isfinite(cell_size_) || !(skin >= 0.0f) || split_x < 1)
-    throw InputError(
-        fmt::format("grid: radius must be positive and the skin non-negative, got {} and {}", radius, skin));
+    throw InputError(fmt::format(
+        "grid: radius must be positive, the skin non-negative and split_x at least 1, got {}, {} and {}",
+        radius, skin, split_x));
   for (int a = 0; a < 3; ++a)
     if (!(double(box_max[a]) - double(box_min[a]) > 0.0) || !std::isfinite(box_max[a] - box_min[a]))
       throw InputError(fmt::format("domain: max must exceed min on every axis (axis {}: {} .. {})", "xyz"[a],

@@ -68,6 +68,13 @@ class UniformGrid {
   std::uint32_t first(std::uint32_t c) const { return cell_start_[c]; }
   std::uint32_t end(std::uint32_t c) const { return cell_start_[c + 1]; }
 
+  // Calls range(begin, end) for the (up to) 9 ranges around cell c, none culled: every particle of the cell
+  // may use them.
+  template <class Range>
+  inline void for_each_cell_range(std::uint32_t c, Range&& range) const {
+    for_each_row(c, [&](int, int, std::uint32_t b, std::uint32_t e) { range(b, e); });
+  }
+
   // The ranges around the cell particle i was binned into, less the rows that no neighbour of i can be
   // in: a corner row (one cell off in both y and z) lies wholly beyond the search size from i about a
   // fifth of the time. The test uses i's current position against the rows' bounds, with the reach of
@@ -75,41 +82,17 @@ class UniformGrid {
   template <class Range>
   inline void for_each_neighbour_range(const ParticleSet& p, std::uint32_t i, Range&& range) const {
     const std::uint32_t c = particle_cell_[i];
-    const int nx = n_[0], ny = n_[1], nz = n_[2];
-    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
-    const int cz = int(c / std::uint32_t(nx * ny));
-    const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
-    const int y0 = cy > 0 ? cy - 1 : 0, y1 = cy + 1 < ny ? cy + 1 : cy;
-    const int z0 = cz > 0 ? cz - 1 : 0, z1 = cz + 1 < nz ? cz + 1 : cz;
-    // Distance along y (z) from i to row gy (gz): to the far face's near side, 0 for its own row.
+    const int cy = int((c / std::uint32_t(n_[0])) % std::uint32_t(n_[1]));
+    const int cz = int(c / std::uint32_t(n_[0] * n_[1]));
+    // Distance along y (z) from i to the row one cell below or above: to that row's near face.
     const float ey = (p.y[i] - min_[1]) * inv_[1] - float(cy), ez = (p.z[i] - min_[2]) * inv_[2] - float(cz);
-    const float gap_below_y = ey / inv_[1], gap_above_y = (1.0f - ey) / inv_[1];
-    const float gap_below_z = ez / inv_[2], gap_above_z = (1.0f - ez) / inv_[2];
+    const float gap_y[3] = {ey / inv_[1], 0.0f, (1.0f - ey) / inv_[1]};
+    const float gap_z[3] = {ez / inv_[2], 0.0f, (1.0f - ez) / inv_[2]};
     const float reach2 = reach_ * reach_;
-    for (int gz = z0; gz <= z1; ++gz) {
-      const float dz = gz < cz ? gap_below_z : gz > cz ? gap_above_z : 0.0f;
-      for (int gy = y0; gy <= y1; ++gy) {
-        const float dy = gy < cy ? gap_below_y : gy > cy ? gap_above_y : 0.0f;
-        if (dy * dy + dz * dz >= reach2) continue;
-        const std::uint32_t row = cell_index(0, gy, gz);
-        range(cell_start_[row + x0], cell_start_[row + x1 + 1]);
-      }
-    }
-  }
-
-  // Calls range(begin, end) for the (up to) 9 ranges around cell c, none culled: every particle of the cell
-  // may use them.
-  template <class Range>
-  inline void for_each_cell_range(std::uint32_t c, Range&& range) const {
-    const int nx = n_[0], ny = n_[1], nz = n_[2];
-    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
-    const int cz = int(c / std::uint32_t(nx * ny));
-    const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
-    for (int gz = cz > 0 ? cz - 1 : 0; gz <= (cz + 1 < nz ? cz + 1 : cz); ++gz)
-      for (int gy = cy > 0 ? cy - 1 : 0; gy <= (cy + 1 < ny ? cy + 1 : cy); ++gy) {
-        const std::uint32_t row = cell_index(0, gy, gz);
-        range(cell_start_[row + x0], cell_start_[row + x1 + 1]);
-      }
+    for_each_row(c, [&](int oy, int oz, std::uint32_t b, std::uint32_t e) {
+      const float dy = gap_y[oy + 1], dz = gap_z[oz + 1];
+      if (dy * dy + dz * dz < reach2) range(b, e);
+    });
   }
 
   // Calls visit(c, begin, end) for every non-empty cell c, holding particles [begin, end), from inside an
@@ -156,6 +139,21 @@ class UniformGrid {
   }
 
  private:
+  // Calls row(oy, oz, begin, end) for the rows of cells around cell c, offset oy, oz in {-1, 0, 1} along y
+  // and z, each row the contiguous index range of the cells split_x either side along x.
+  template <class Row>
+  inline void for_each_row(std::uint32_t c, Row&& row) const {
+    const int nx = n_[0], ny = n_[1], nz = n_[2];
+    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
+    const int cz = int(c / std::uint32_t(nx * ny));
+    const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
+    for (int gz = cz > 0 ? cz - 1 : 0; gz <= (cz + 1 < nz ? cz + 1 : cz); ++gz)
+      for (int gy = cy > 0 ? cy - 1 : 0; gy <= (cy + 1 < ny ? cy + 1 : cy); ++gy) {
+        const std::uint32_t first_cell = cell_index(0, gy, gz);
+        row(gy - cy, gz - cz, cell_start_[first_cell + x0], cell_start_[first_cell + x1 + 1]);
+      }
+  }
+
   // Lays the cells over [lo, hi] (a part of the domain), cells no smaller than cell_size_.
   void fit(const Vec3f& lo, const Vec3f& hi);
 
