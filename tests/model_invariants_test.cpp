@@ -18,8 +18,9 @@ using namespace forcelab;
 namespace {
 
 // ~500 particles in a cube 5 radii wide: about 20 neighbours each within the radius.
-ParticleSet cloud_for(const ForceModel& m, std::uint32_t seed) {
-  const float r = m.interaction_radius();
+ParticleSet cloud_for(const ModelEntry& entry, std::uint32_t seed) {
+  const auto m = entry.make(defaults_of(entry.parameters));
+  const float r = m->interaction_radius();
   return test::random_cloud(500, 0.0f, 5.0f * r, 0.05f, seed);
 }
 
@@ -50,8 +51,7 @@ TEST_CASE("every model's internal forces sum to zero", "[models][invariants]") {
   const Registry reg = builtin_registry();
   for (const auto& entry : reg.models()) {
     INFO("model " << entry.name);
-    auto probe = entry.make(defaults_of(entry.parameters));
-    Simulation sim = simulation(entry, cloud_for(*probe, 7));
+    Simulation sim = simulation(entry, cloud_for(entry, 7));
     sim.evaluate();
     const auto& p = sim.particles();
     const double m = sim.model().particle_mass();
@@ -74,8 +74,7 @@ TEST_CASE("every model's results follow the particles when they are permuted in 
   const Registry reg = builtin_registry();
   for (const auto& entry : reg.models()) {
     INFO("model " << entry.name);
-    auto probe = entry.make(defaults_of(entry.parameters));
-    ParticleSet original = cloud_for(*probe, 11);
+    ParticleSet original = cloud_for(entry, 11);
     ParticleSet shuffled = original;
     std::vector<std::uint32_t> order(original.size());
     std::iota(order.begin(), order.end(), 0u);
@@ -100,11 +99,10 @@ TEST_CASE("every model and integrator gives bitwise identical results for 1 and 
   for (const auto& entry : reg.models())
     for (const auto& integrator : reg.integrators()) {
       INFO("model " << entry.name << ", integrator " << integrator.name);
-      auto probe = entry.make(defaults_of(entry.parameters));
       std::vector<ParticleSet> results;
       for (int threads : {1, 2}) {
         omp_set_num_threads(threads);
-        Simulation sim = simulation(entry, cloud_for(*probe, 13), integrator.name.c_str());
+        Simulation sim = simulation(entry, cloud_for(entry, 13), integrator.name.c_str());
         for (int s = 0; s < 5; ++s) sim.step(1e-5);
         sim.evaluate();
         results.push_back(sim.particles());
@@ -123,8 +121,7 @@ TEST_CASE("every model reports a positive, finite stable time step", "[models][i
   const Registry reg = builtin_registry();
   for (const auto& entry : reg.models()) {
     INFO("model " << entry.name);
-    auto probe = entry.make(defaults_of(entry.parameters));
-    Simulation sim = simulation(entry, cloud_for(*probe, 17));
+    Simulation sim = simulation(entry, cloud_for(entry, 17));
     sim.evaluate();
     const double dt = sim.model().max_stable_dt(sim.particles());
     CHECK(dt > 0.0);
@@ -138,7 +135,7 @@ TEST_CASE("every model gives the same accelerations on a reused (Verlet skin) gr
   for (const auto& entry : reg.models()) {
     INFO("model " << entry.name);
     auto probe = entry.make(defaults_of(entry.parameters));
-    const ParticleSet cloud = cloud_for(*probe, 19);
+    const ParticleSet cloud = cloud_for(entry, 19);
     Simulation fresh(cloud, entry.make(defaults_of(entry.parameters)),
                      reg.find_integrator("leapfrog")->make({}), no_external(*probe), 0.0f);
     Simulation reused(cloud, entry.make(defaults_of(entry.parameters)),
