@@ -2,8 +2,8 @@
 // particle count and for 1 and 2 threads, side by side with the straightforward Algorithm 12 baseline; each
 // phase on its own (BM_Phase); the seed scene with one piece of work skipped (BM_Skip).
 //
-// Counters (per second of wall time): particles/s (particle-steps), pairs/s (neighbour pairs, r < radius,
-// summed over passes), candidates/s (pairs examined, the padded tiles or the baseline's 27 cells), and the
+// Counters (per second of wall time): particles/s (particle-steps), pairs/s (neighbour pairs {i, j}, r <
+// radius, summed over passes), candidates/s (candidate pairs examined: see count_work), and the
 // mean ms per step of each phase (grid, each model pass, external, integrate) from the run's own profile.
 // sim_s_cost_ms: ms of wall time per simulated second at the model's own largest stable dt.
 #include <fstream>
@@ -27,28 +27,28 @@ struct Work {
   double pairs = 0, candidates = 0;  // per pass
 };
 
-// Neighbour pairs and examined candidates of one pass over the particles as the grid holds them: for a
-// vectorised pass (sph) the lanes of every 16-lane block of its cell's ranges, for a scalar one
-// (spring_mass) the candidates themselves.
-Work count_work(const Simulation& sim, bool vector_lanes) {
+// Neighbour pairs ({i, j}, r < radius, each once) and the candidate pairs one pass examines as the grid
+// holds them: for sph, which meets each pair once, the lanes of every 16-lane block of each particle's
+// forward ranges (K = 2 particles share a block: 2 candidates per lane); for spring_mass, which gathers
+// over all neighbours, its candidates themselves.
+Work count_work(const Simulation& sim, bool forward_blocks) {
   const ParticleSet& p = sim.particles();
   const UniformGrid& g = sim.grid();
   const float r = sim.model().interaction_radius(), r2 = r * r;
+  constexpr std::uint32_t L = UniformGrid::kLanes;
   Work w;
   for (std::uint32_t i = 0; i < p.size(); ++i) {
-    g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) { w.pairs += j != i; });
-    if (!vector_lanes)
+    g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) { w.pairs += j > i; });
+    if (!forward_blocks)
       g.for_each_neighbour_range(p, i, [&](std::uint32_t b, std::uint32_t e) { w.candidates += e - b; });
   }
-  if (vector_lanes)
-    g.for_each_cell([&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
-      double lanes = 0.0;
-      g.for_each_cell_range(c, [&](std::uint32_t b, std::uint32_t e) {
-        lanes += (e - b + UniformGrid::kLanes - 1) / UniformGrid::kLanes * UniformGrid::kLanes;
+  for (std::uint32_t c = 0; forward_blocks && c < std::uint32_t(g.cell_count()); ++c)
+    for (std::uint32_t a = g.first(c); a < g.end(c); a += 2) {
+      const double k = a + 1 < g.end(c) ? 2.0 : 1.0;
+      g.for_each_forward_range(c, a + 1, [&](std::uint32_t b, std::uint32_t e) {
+        w.candidates += k * double((e - b + L - 1) / L * L);
       });
-#pragma omp critical
-      w.candidates += lanes * (end - begin);
-    });
+    }
   return w;
 }
 

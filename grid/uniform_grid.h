@@ -23,8 +23,6 @@
 #include <span>
 #include <vector>
 
-#include <omp.h>
-
 #include "core/particle_set.h"
 
 namespace forcelab {
@@ -95,24 +93,43 @@ class UniformGrid {
     });
   }
 
+  // Half of the ranges around cell c, for a pair loop that applies each pair to both of its particles:
+  // first c's own row from index `from` (a particle of c, or c's end) to the row's end, then the (up to) 4
+  // rows after it in memory, whole: one cell on along y in c's layer, and the 3 of the next layer along z.
+  // Every range but the first lies wholly after c. Met from both of its cells, a pair of cells in reach
+  // is in the forward ranges of exactly one, the earlier.
+  template <class Range>
+  inline void for_each_forward_range(std::uint32_t c, std::uint32_t from, Range&& range) const {
+    const int nx = n_[0], ny = n_[1], nz = n_[2];
+    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
+    const int cz = int(c / std::uint32_t(nx * ny));
+    const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
+    auto row = [&](int gy, int gz) {
+      const std::uint32_t first_cell = cell_index(0, gy, gz);
+      range(cell_start_[first_cell + x0], cell_start_[first_cell + x1 + 1]);
+    };
+    range(from, cell_start_[cell_index(x1, cy, cz) + 1]);
+    if (cy + 1 < ny) row(cy + 1, cz);
+    if (cz + 1 < nz)
+      for (int gy = cy > 0 ? cy - 1 : 0; gy <= (cy + 1 < ny ? cy + 1 : cy); ++gy) row(gy, cz + 1);
+  }
+
   // Calls visit(c, begin, end) for every non-empty cell c, holding particles [begin, end), from inside an
-  // OpenMP parallel region. The threads split the particles, not the cells, into equal static chunks (a
-  // cell goes to the thread whose chunk holds its first particle), so the work is balanced however the
-  // particles fill the box.
+  // OpenMP parallel region, for a pair loop that writes to the particles of c's forward ranges as well as
+  // to c's own. A layer of cells along z goes to one thread whole, in cell order; the even layers run
+  // first and, after a barrier, the odd ones. A visit writes only to its own layer and the next, so no two
+  // visits that run at once write the same particle, and every particle's sums are added in the same
+  // order for any number of threads.
   template <class Visit>
-  void for_each_cell(Visit&& visit) const {
-    const std::size_t n = particle_cell_.size();
+  void for_each_cell_in_layers(Visit&& visit) const {
+    const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
+    const int layers = n_[2];
 #pragma omp parallel
-    {
-      const auto t = std::size_t(omp_get_thread_num()), nt = std::size_t(omp_get_num_threads());
-      std::size_t k = n * t / nt;
-      const std::size_t stop = n * (t + 1) / nt;
-      if (k > 0 && k < n && particle_cell_[k] == particle_cell_[k - 1]) k = end(particle_cell_[k]);
-      while (k < stop) {
-        const std::uint32_t c = particle_cell_[k], e = end(c);
-        visit(c, std::uint32_t(k), e);
-        k = e;
-      }
+    for (int parity = 0; parity < 2; ++parity) {
+#pragma omp for schedule(dynamic)
+      for (int z = parity; z < layers; z += 2)
+        for (std::uint32_t c = std::uint32_t(z) * per_layer, stop = c + per_layer; c < stop; ++c)
+          if (cell_start_[c] < cell_start_[c + 1]) visit(c, cell_start_[c], cell_start_[c + 1]);
     }
   }
 

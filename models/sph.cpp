@@ -50,153 +50,199 @@ void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) {
 
 namespace {
 
-// One block of 16 candidates for K = 1 or 2 particles of one cell: the poly6 factors, summed lane by lane
-// into acc[particle][lane]. A free function for the same reason as force_block below.
+constexpr std::uint32_t L = UniformGrid::kLanes;
+
+// Each pass meets every pair once, from the earlier of its two cells (UniformGrid::for_each_forward_range),
+// and adds the pair's term to both particles: half the pairs of a gather over all neighbours. The home
+// particles are a and b = a + 1 of one cell (K = 2; they share each block's loads), or a lone last one
+// (K = 1, b = a). A block is 16 candidates j0 .. j0 + 15 of a range, lanes [0, lanes) in it; b's own row
+// starts at b itself, so b's lanes start past it. The home sums stay in acc, lane by lane; the
+// candidates' shares go straight to their columns with a masked store, as lanes past the range may belong
+// to particles another thread writes. Free functions with restrict pointers and by-value arguments, so
+// that nothing the loops read aliases what they write and GCC vectorises them.
+
+// The forward ranges of one home cell from a + 1.
+struct Ranges {
+  std::uint32_t begin[5], end[5];
+  int count = 0;
+};
+
+inline Ranges forward_ranges(const UniformGrid& grid, std::uint32_t c, std::uint32_t from) {
+  Ranges r;
+  grid.for_each_forward_range(c, from, [&](std::uint32_t b, std::uint32_t e) {
+    r.begin[r.count] = b, r.end[r.count] = e, ++r.count;
+  });
+  return r;
+}
+
+// The first lane of a block at j0 that is a candidate of b.
+inline std::uint32_t first_lane(std::uint32_t j0, std::uint32_t b) {
+  return j0 <= b ? b + 1 - j0 : 0u;
+}
+
+// The sum of lanes [0, L) of acc.
+inline float lane_sum(const float* acc) {
+  float sum = 0.0f;
+  for (std::uint32_t l = 0; l < L; ++l) sum += acc[l];
+  return sum;
+}
+
+// Pass 1: the poly6 factors (h^2 - r^2)^3 of a's and b's pairs, 0 beyond h, added to S; returns the home
+// sums in sum[0], sum[1].
 template <int K>
-inline void density_block(const float* __restrict X, const float* __restrict Y, const float* __restrict Z,
-                          std::uint32_t lanes, const float* a, const float* b, float h2,
-                          float* __restrict acc) {
-  constexpr std::uint32_t L = UniformGrid::kLanes;
+void density_home(const float* __restrict X, const float* __restrict Y, const float* __restrict Z,
+                  float* __restrict S, const Ranges r, std::uint32_t a, std::uint32_t b, float h2,
+                  float* __restrict sum) {
+  const float xa = X[a], ya = Y[a], za = Z[a], xb = X[b], yb = Y[b], zb = Z[b];
+  float acc[2 * L] = {};
+  for (int q = 0; q < r.count; ++q)
+    for (std::uint32_t j0 = r.begin[q]; j0 < r.end[q]; j0 += L) {
+      const std::uint32_t lanes = r.end[q] - j0, lo_b = first_lane(j0, b);
 #pragma omp simd
-  for (std::uint32_t l = 0; l < L; ++l) {
-    const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values
-    const float dx = X[l] - a[0], dy = Y[l] - a[1], dz = Z[l] - a[2];
-    acc[l] += in * kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
-    if constexpr (K == 2) {
-      const float ex = X[l] - b[0], ey = Y[l] - b[1], ez = Z[l] - b[2];
-      acc[L + l] += in * kernels::poly6_factor(h2, ex * ex + ey * ey + ez * ez);
+      for (std::uint32_t l = 0; l < L; ++l) {
+        const std::size_t j = std::size_t(j0) + l;
+        const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values
+        const float dx = X[j] - xa, dy = Y[j] - ya, dz = Z[j] - za;
+        float w = in * kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
+        acc[l] += w;
+        if constexpr (K == 2) {
+          const float ex = X[j] - xb, ey = Y[j] - yb, ez = Z[j] - zb;
+          const float wb = (l >= lo_b ? in : 0.0f) * kernels::poly6_factor(h2, ex * ex + ey * ey + ez * ez);
+          acc[L + l] += wb;
+          w += wb;
+        }
+        if (l < lanes) S[j] += w;
+      }
     }
-  }
+  sum[0] = lane_sum(acc);
+  if constexpr (K == 2) sum[1] = lane_sum(acc + L);
+}
+
+// What pass 2 needs of a home particle: position, c p/rho^2, velocity, c mu/rho (0 without viscosity),
+// c = M 45/(pi h^6).
+struct Home {
+  float x, y, z, pt, vx, vy, vz, mi;
+};
+
+// Pass 2: the pressure and viscosity terms of a's and b's pairs, equal and opposite on the two particles
+// of a pair: the candidates' shares are added to AX, AY, AZ, the home sums returned in sum[3 k + axis].
+template <int K, bool kViscous>
+void force_home(const float* __restrict X, const float* __restrict Y, const float* __restrict Z,
+                const float* __restrict P, const float* __restrict R, const float* __restrict VX,
+                const float* __restrict VY, const float* __restrict VZ, float* __restrict AX,
+                float* __restrict AY, float* __restrict AZ, const Ranges r, const Home ha, const Home hb,
+                std::uint32_t b, float h, float min_r2, float* __restrict sum) {
+  float acc[6 * L] = {};
+  for (int q = 0; q < r.count; ++q)
+    for (std::uint32_t j0 = r.begin[q]; j0 < r.end[q]; j0 += L) {
+      const std::uint32_t lanes = r.end[q] - j0, lo_b = first_lane(j0, b);
+#pragma omp simd
+      for (std::uint32_t l = 0; l < L; ++l) {
+        const std::size_t j = std::size_t(j0) + l;
+        const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values: in * f = 0
+        float gx = 0.0f, gy = 0.0f, gz = 0.0f;     // the candidate's share: minus the home particles'
+        auto term = [&](const Home& i, float mask, float* __restrict out) {
+          const float dx = X[j] - i.x, dy = Y[j] - i.y, dz = Z[j] - i.z;  // x_j - x_i
+          const float r2 = dx * dx + dy * dy + dz * dz;
+          const float rr = std::sqrt(std::max(r2, min_r2));
+          const float near = r2 >= min_r2 ? 1.0f : 0.0f;  // masks the pressure term of a coincident pair
+          const float s = near * (i.pt + P[j]) * kernels::spiky_gradient_factor(h, rr) / rr;
+          float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
+          if constexpr (kViscous) {
+            const float w =
+                i.mi * kernels::viscosity_laplacian_factor(h, rr) * R[j];  // mu (h - r)/(rho_i rho_j)
+            fx += w * (VX[j] - i.vx), fy += w * (VY[j] - i.vy), fz += w * (VZ[j] - i.vz);
+          }
+          fx *= mask, fy *= mask, fz *= mask;
+          out[l] += fx, out[L + l] += fy, out[2 * L + l] += fz;
+          gx -= fx, gy -= fy, gz -= fz;
+        };
+        term(ha, in, acc);
+        if constexpr (K == 2) term(hb, l >= lo_b ? in : 0.0f, acc + 3 * L);
+        if (l < lanes) AX[j] += gx, AY[j] += gy, AZ[j] += gz;
+      }
+    }
+  for (int k = 0; k < 3 * K; ++k) sum[k] = lane_sum(acc + k * L);
+}
+
+// Calls visit(K, a, b, ranges) for every cell's particles two at a time, with their forward ranges.
+template <class Visit>
+void for_each_home_pair(const UniformGrid& grid, Visit&& visit) {
+  grid.for_each_cell_in_layers([&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
+    for (std::uint32_t a = begin; a < end; a += 2) {
+      const bool two = a + 1 < end;
+      visit(two ? 2 : 1, a, two ? a + 1 : a, forward_ranges(grid, c, a + 1));
+    }
+  });
 }
 
 }  // namespace
 
-// Pass 1, two particles of a cell at a time. Per candidate and particle: 9 flops on x, y, z, no branch
-// (outside the kernel the factor is 0): each block of 16 candidates is one vector iteration. Writes rho_i,
-// p_i, and for pass 2 p_i/rho_i^2 and 1/rho_i.
+// Pass 1. Per candidate and particle: 9 flops on x, y, z, no branch (outside the kernel the factor is 0):
+// each block of 16 candidates is one vector iteration. Writes rho_i, p_i, and for pass 2 p_i/rho_i^2 times
+// the pressure kernel's coefficient, and 1/rho_i.
 void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
-  constexpr std::uint32_t L = UniformGrid::kLanes;
   const float h2 = h_ * h_;
   const float scale = float(mass_ * kernels::poly6_coefficient(h_));
   const std::size_t n = p.size();
   pressure_term_.resize(n + ParticleSet::kSlack);
   inv_density_.resize(n + ParticleSet::kSlack);
-  float* rho = p.column(density_).data();
+  float* rho = p.column(density_).data();  // the sums of pass 1 until the last loop
   float* pr = p.column(pressure_).data();
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
-  auto finish = [&](std::uint32_t i, const float* acc) {
-    float sum = 0.0f;
-    for (std::uint32_t l = 0; l < L; ++l) sum += acc[l];
-    const float d = std::max(1.0f, scale * sum);
+  std::fill(rho, rho + n, 0.0f);
+  for_each_home_pair(grid, [&](int k, std::uint32_t a, std::uint32_t b, const Ranges& r) {
+    float sum[2];
+    if (k == 2) {
+      density_home<2>(px, py, pz, rho, r, a, b, h2, sum);
+      rho[a] += sum[0], rho[b] += sum[1];
+    } else {
+      density_home<1>(px, py, pz, rho, r, a, b, h2, sum);
+      rho[a] += sum[0];
+    }
+  });
+  const float pressure_scale = float(mass_ * kernels::spiky_gradient_coefficient(h_));
+  const auto count = std::int64_t(n);
+#pragma omp parallel for schedule(static)
+  for (std::int64_t i = 0; i < count; ++i) {
+    const float d = std::max(1.0f, scale * (rho[i] + h2 * h2 * h2));  // + the particle's own term
     const float pi = rest_pressure_ + gas_stiffness_ * (d - rest_density_);
     rho[i] = d;
     pr[i] = pi;
-    pressure_term_[i] = pi / (d * d);
+    pressure_term_[i] = pressure_scale * pi / (d * d);
     inv_density_[i] = 1.0f / d;
-  };
-  grid.for_each_cell([&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
-    for (std::uint32_t i = begin; i < end; i += 2) {
-      const bool pair = i + 1 < end;
-      const float a[3] = {px[i], py[i], pz[i]};
-      const float b[3] = {px[pair ? i + 1 : i], py[pair ? i + 1 : i], pz[pair ? i + 1 : i]};
-      float acc[2 * L] = {};
-      grid.for_each_cell_range(c, [&](std::uint32_t rb, std::uint32_t re) {
-        for (std::uint32_t j = rb; j < re; j += L) {
-          if (pair)
-            density_block<2>(px + j, py + j, pz + j, re - j, a, b, h2, acc);
-          else
-            density_block<1>(px + j, py + j, pz + j, re - j, a, b, h2, acc);
-        }
-      });
-      finish(i, acc);
-      if (pair) finish(i + 1, acc + L);
-    }
-  });
-}
-
-namespace {
-
-// What pass 2 needs of particle i.
-struct Home {
-  float x, y, z, pt, vx, vy, vz, mi;  // position, p/rho^2, velocity, mu/rho (0 without viscosity)
-};
-
-// One block of 16 candidates (the column pointers start at the block) for K = 1 or 2 particles of one
-// cell, which share the block's loads. Sums the pressure and viscosity terms lane by lane into acc:
-// [particle][component][lane]. A free function with restrict pointers and by-value particles, so that
-// nothing the loop reads can alias acc and GCC vectorises it.
-template <int K, bool kViscous>
-inline void force_block(const float* __restrict X, const float* __restrict Y, const float* __restrict Z,
-                        const float* __restrict P, const float* __restrict R, const float* __restrict VX,
-                        const float* __restrict VY, const float* __restrict VZ, std::uint32_t lanes,
-                        const Home a, const Home b, float h, float min_r2, float* __restrict acc) {
-  constexpr std::uint32_t L = UniformGrid::kLanes;
-#pragma omp simd
-  for (std::uint32_t l = 0; l < L; ++l) {
-    const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values: in * f = 0
-    auto term = [&](const Home& i, float* __restrict out) {
-      const float dx = X[l] - i.x, dy = Y[l] - i.y, dz = Z[l] - i.z;  // x_j - x_i
-      const float r2 = dx * dx + dy * dy + dz * dz;
-      const float r = std::sqrt(std::max(r2, min_r2));
-      const float near = r2 >= min_r2 ? 1.0f : 0.0f;  // masks the pressure term of a coincident pair
-      const float s = near * (i.pt + P[l]) * kernels::spiky_gradient_factor(h, r) / r;
-      float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
-      if constexpr (kViscous) {
-        const float w = i.mi * kernels::viscosity_laplacian_factor(h, r) * R[l];  // mu (h - r)/(rho_i rho_j)
-        fx += w * (VX[l] - i.vx), fy += w * (VY[l] - i.vy), fz += w * (VZ[l] - i.vz);
-      }
-      out[l] += in * fx;
-      out[L + l] += in * fy;
-      out[2 * L + l] += in * fz;
-    };
-    term(a, acc);
-    if constexpr (K == 2) term(b, acc + 3 * L);
   }
 }
 
-}  // namespace
-
-// Pass 2, two particles of a cell at a time (they share the cell's ranges and each block's loads). Per
-// candidate and particle: one sqrt, one division, ~30 flops, no branch: r is floored at 1e-6 h and the
-// kernel factors are 0 outside the kernel, so each block of 16 candidates is one vector iteration.
+// Pass 2. Per candidate and particle: one sqrt, one division, ~30 flops, no branch: r is floored at 1e-6 h
+// and the kernel factors are 0 outside the kernel, so each block of 16 candidates is one vector iteration.
 template <bool kViscous>
 void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) const {
-  constexpr std::uint32_t L = UniformGrid::kLanes;
   const float h = h_, min_r2 = (1e-6f * h) * (1e-6f * h);
-  const float scale =
-      float(mass_ * kernels::spiky_gradient_coefficient(h_));  // = M 45/(pi h^6), both kernels
+  const float mu = float(mass_ * kernels::viscosity_laplacian_coefficient(h_)) * viscosity_;
   const float* pt = pressure_term_.data();
   const float* inv_rho = inv_density_.data();
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
+  float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
+  const std::size_t n = p.size();
+  std::fill(ax, ax + n, 0.0f);
+  std::fill(ay, ay + n, 0.0f);
+  std::fill(az, az + n, 0.0f);
   auto home = [&](std::uint32_t i) {
-    return Home{px[i], py[i], pz[i], pt[i], vx[i], vy[i], vz[i], kViscous ? viscosity_ * inv_rho[i] : 0.0f};
+    return Home{px[i], py[i], pz[i], pt[i], vx[i], vy[i], vz[i], kViscous ? mu * inv_rho[i] : 0.0f};
   };
-  auto finish = [&](std::uint32_t i, const float* acc) {
-    float f[3] = {0.0f, 0.0f, 0.0f};
-    for (int d = 0; d < 3; ++d)
-      for (std::uint32_t l = 0; l < L; ++l) f[d] += acc[d * L + l];
-    p.ax[i] = scale * f[0];
-    p.ay[i] = scale * f[1];
-    p.az[i] = scale * f[2];
-  };
-  grid.for_each_cell([&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
-    for (std::uint32_t i = begin; i < end; i += 2) {
-      const bool pair = i + 1 < end;
-      const Home a = home(i), b = pair ? home(i + 1) : a;
-      float acc[6 * L] = {};
-      grid.for_each_cell_range(c, [&](std::uint32_t rb, std::uint32_t re) {
-        for (std::uint32_t j = rb; j < re; j += L) {
-          if (pair)
-            force_block<2, kViscous>(px + j, py + j, pz + j, pt + j, inv_rho + j, vx + j, vy + j, vz + j,
-                                     re - j, a, b, h, min_r2, acc);
-          else
-            force_block<1, kViscous>(px + j, py + j, pz + j, pt + j, inv_rho + j, vx + j, vy + j, vz + j,
-                                     re - j, a, b, h, min_r2, acc);
-        }
-      });
-      finish(i, acc);
-      if (pair) finish(i + 1, acc + 3 * L);
+  for_each_home_pair(grid, [&](int k, std::uint32_t a, std::uint32_t b, const Ranges& r) {
+    float sum[6];
+    if (k == 2)
+      force_home<2, kViscous>(px, py, pz, pt, inv_rho, vx, vy, vz, ax, ay, az, r, home(a), home(b), b, h,
+                              min_r2, sum);
+    else
+      force_home<1, kViscous>(px, py, pz, pt, inv_rho, vx, vy, vz, ax, ay, az, r, home(a), home(a), b, h,
+                              min_r2, sum);
+    for (int i = 0; i < k; ++i) {
+      const std::uint32_t q = i == 0 ? a : b;
+      ax[q] += sum[3 * i], ay[q] += sum[3 * i + 1], az[q] += sum[3 * i + 2];
     }
   });
 }

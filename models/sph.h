@@ -38,7 +38,7 @@ class Sph final : public ForceModel {
   float mass_, rest_density_, rest_pressure_, gas_stiffness_, h_, viscosity_;
   std::size_t density_ = ParticleSet::npos, pressure_ = ParticleSet::npos;
   // Written by pass 1 for pass 2, in the particles' order (4 bytes per particle each, plus the slack).
-  std::vector<float> pressure_term_;  // p_i / rho_i^2
+  std::vector<float> pressure_term_;  // p_i / rho_i^2 times M 45/(pi h^6)
   std::vector<float> inv_density_;    // 1 / rho_i
 };
 

@@ -43,50 +43,52 @@ void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profi
     contact_pass<false, false>(p, grid);
 }
 
-// Per candidate: loads x, y, z of j and one compare; per contact one sqrt, one division, ~30 flops and the
-// velocity of j. At cell = d0 a cell holds about one particle, so the nine ranges are ~3 candidates long:
-// too short for a vector loop to pay; the scalar loop with a branch is faster here (bench/).
+// Meets every pair once, from the earlier of its two cells (UniformGrid::for_each_forward_range), and adds
+// its force to both particles, in layers so that no two threads write the same particle (see
+// UniformGrid::for_each_cell_in_layers). Per candidate: loads x, y, z of j and one compare; per contact one
+// sqrt, one division, ~30 flops, the velocity of j and its acceleration updated. At cell = d0 a cell holds
+// about one particle, so the ranges are ~3 candidates long: too short for a vector loop to pay; the scalar
+// loop with a branch is faster here (bench/). The constants are taken per unit mass, so the sums are the
+// accelerations.
 template <bool kShear, bool kAttraction>
 void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) const {
-  const float d0 = 2.0f * radius_;
+  const float d0 = 2.0f * radius_, d02 = d0 * d0;
   const float min_r2 = (1e-6f * d0) * (1e-6f * d0);
-  const float k = stiffness_, c = damping_, s = shear_, alpha = attraction_;
   const float inv_m = 1.0f / mass_;
-  const float* vx = p.vx.data();
-  const float* vy = p.vy.data();
-  const float* vz = p.vz.data();
-  const auto n = static_cast<std::int64_t>(p.size());
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    const float vxi = vx[i], vyi = vy[i], vzi = vz[i];
-    float fx = 0, fy = 0, fz = 0;
-    grid.for_each_neighbour(p, std::uint32_t(i), d0 * d0,
-                            [&](std::uint32_t j, float dx, float dy, float dz, float r2) {
-                              if (r2 < min_r2) return;  // i itself, or a coincident particle
-                              const float d = std::sqrt(r2);
-                              const float inv_d = 1.0f / d;
-                              const float nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;
-                              const float rvx = vx[j] - vxi, rvy = vy[j] - vyi, rvz = vz[j] - vzi;
-                              const float spring = -k * (d0 - d);
-                              fx += spring * nx + c * rvx;
-                              fy += spring * ny + c * rvy;
-                              fz += spring * nz + c * rvz;
-                              if constexpr (kShear) {
-                                const float vn = rvx * nx + rvy * ny + rvz * nz;
-                                fx += s * (rvx - vn * nx);
-                                fy += s * (rvy - vn * ny);
-                                fz += s * (rvz - vn * nz);
-                              }
-                              if constexpr (kAttraction) {
-                                fx += alpha * dx;
-                                fy += alpha * dy;
-                                fz += alpha * dz;
-                              }
-                            });
-    p.ax[i] = fx * inv_m;
-    p.ay[i] = fy * inv_m;
-    p.az[i] = fz * inv_m;
-  }
+  const float k = stiffness_ * inv_m, c = damping_ * inv_m, s = shear_ * inv_m, alpha = attraction_ * inv_m;
+  const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
+  const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
+  float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
+  std::fill(ax, ax + p.size(), 0.0f);
+  std::fill(ay, ay + p.size(), 0.0f);
+  std::fill(az, az + p.size(), 0.0f);
+  grid.for_each_cell_in_layers([&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
+    for (std::uint32_t i = begin; i < end; ++i) {
+      const float xi = px[i], yi = py[i], zi = pz[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
+      float fx = 0, fy = 0, fz = 0;  // on i; j receives minus each pair's share
+      grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+        for (std::uint32_t j = jb; j < je; ++j) {
+          const float dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
+          const float r2 = dx * dx + dy * dy + dz * dz;
+          if (r2 >= d02 || r2 < min_r2) continue;  // apart, or coincident
+          const float d = std::sqrt(r2);
+          const float inv_d = 1.0f / d;
+          const float nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;
+          const float rvx = vx[j] - vxi, rvy = vy[j] - vyi, rvz = vz[j] - vzi;
+          const float spring = -k * (d0 - d);
+          float gx = spring * nx + c * rvx, gy = spring * ny + c * rvy, gz = spring * nz + c * rvz;
+          if constexpr (kShear) {
+            const float vn = rvx * nx + rvy * ny + rvz * nz;
+            gx += s * (rvx - vn * nx), gy += s * (rvy - vn * ny), gz += s * (rvz - vn * nz);
+          }
+          if constexpr (kAttraction) gx += alpha * dx, gy += alpha * dy, gz += alpha * dz;
+          fx += gx, fy += gy, fz += gz;
+          ax[j] -= gx, ay[j] -= gy, az[j] -= gz;
+        }
+      });
+      ax[i] += fx, ay[i] += fy, az[i] += fz;
+    }
+  });
 }
 
 // Central springs: the largest eigenvalue of a particle's contact stiffness is at most 4k in close packing
