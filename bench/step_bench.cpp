@@ -28,25 +28,21 @@ struct Work {
 };
 
 // Neighbour pairs ({i, j}, r < radius, each once) and the candidate pairs one pass examines as the grid
-// holds them: for sph, which meets each pair once, the lanes of every 16-lane block of each particle's
-// forward ranges (K = 2 particles share a block: 2 candidates per lane); for spring_mass, which gathers
-// over all neighbours, its candidates themselves.
-Work count_work(const Simulation& sim, bool forward_blocks) {
+// holds them. Both models search each particle's forward ranges: sph in 16-lane blocks shared by two
+// particles of a cell (a block's padded lanes count once per particle), spring_mass one candidate at a time.
+Work count_work(const Simulation& sim, bool blocks) {
   const ParticleSet& p = sim.particles();
   const UniformGrid& g = sim.grid();
   const float r = sim.model().interaction_radius(), r2 = r * r;
   constexpr std::uint32_t L = UniformGrid::kLanes;
   Work w;
-  for (std::uint32_t i = 0; i < p.size(); ++i) {
+  for (std::uint32_t i = 0; i < p.size(); ++i)
     g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) { w.pairs += j > i; });
-    if (!forward_blocks)
-      g.for_each_neighbour_range(p, i, [&](std::uint32_t b, std::uint32_t e) { w.candidates += e - b; });
-  }
-  for (std::uint32_t c = 0; forward_blocks && c < std::uint32_t(g.cell_count()); ++c)
-    for (std::uint32_t a = g.first(c); a < g.end(c); a += 2) {
-      const double k = a + 1 < g.end(c) ? 2.0 : 1.0;
+  for (std::uint32_t c = 0; c < std::uint32_t(g.cell_count()); ++c)
+    for (std::uint32_t a = g.first(c); a < g.end(c); a += blocks ? 2 : 1) {
+      const double k = blocks && a + 1 < g.end(c) ? 2.0 : 1.0;
       g.for_each_forward_range(c, a + 1, [&](std::uint32_t b, std::uint32_t e) {
-        w.candidates += k * double((e - b + L - 1) / L * L);
+        w.candidates += k * double(blocks ? (e - b + L - 1) / L * L : e - b);
       });
     }
   return w;

@@ -1,7 +1,7 @@
 #pragma once
-// Bulk column arithmetic for integrators and external accelerations: each thread takes one contiguous chunk
-// (a static schedule) and works on it through Eigen array maps, which the compiler vectorises. Results are
-// element-wise, so identical for any thread count.
+// Bulk column arithmetic for integrators, external accelerations and the models' sums: each thread takes one
+// contiguous chunk (a static schedule) and works on it through Eigen array maps, which the compiler
+// vectorises. Results are element-wise, so identical for any thread count.
 #include <cstddef>
 
 #include <omp.h>
@@ -25,6 +25,13 @@ void for_each_chunk(std::size_t n, F&& f) {
     const std::size_t begin = n * t / threads, end = n * (t + 1) / threads;
     if (end > begin) f(begin, end - begin);
   }
+}
+
+// Sets [0, n) of each column to 0, a chunk per thread.
+template <class... Columns>
+void zero_columns(std::size_t n, Columns*... columns) {
+  for_each_chunk(
+      n, [&](std::size_t begin, std::size_t count) { (segment(columns, begin, count).setZero(), ...); });
 }
 
 }  // namespace forcelab

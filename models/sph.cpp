@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/columns.h"
 #include "models/sph_kernels.h"
 
 namespace forcelab {
@@ -190,7 +191,7 @@ void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
   float* rho = p.column(density_).data();  // the sums of pass 1 until the last loop
   float* pr = p.column(pressure_).data();
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
-  std::fill(rho, rho + n, 0.0f);
+  zero_columns(n, rho);
   for_each_home_pair(grid, [&](int k, std::uint32_t a, std::uint32_t b, const Ranges& r) {
     float sum[2];
     if (k == 2) {
@@ -226,9 +227,7 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) const {
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
   const std::size_t n = p.size();
-  std::fill(ax, ax + n, 0.0f);
-  std::fill(ay, ay + n, 0.0f);
-  std::fill(az, az + n, 0.0f);
+  zero_columns(n, ax, ay, az);
   auto home = [&](std::uint32_t i) {
     return Home{px[i], py[i], pz[i], pt[i], vx[i], vy[i], vz[i], kViscous ? mu * inv_rho[i] : 0.0f};
   };

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/columns.h"
+
 namespace forcelab {
 
 std::vector<ParamSpec> SpringMass::parameters() {
@@ -59,9 +61,7 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) const {
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
-  std::fill(ax, ax + p.size(), 0.0f);
-  std::fill(ay, ay + p.size(), 0.0f);
-  std::fill(az, az + p.size(), 0.0f);
+  zero_columns(p.size(), ax, ay, az);
   grid.for_each_cell_in_layers([&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
     for (std::uint32_t i = begin; i < end; ++i) {
       const float xi = px[i], yi = py[i], zi = pz[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
