@@ -24,8 +24,8 @@ BaselineSph::BaselineSph(const ParamValues& v, const Vec3f& box_min, const Vec3f
 }
 
 void BaselineSph::attach(ParticleSet& p) {
-  density_ = p.add_column("density");
-  pressure_ = p.add_column("pressure");
+  density_ = p.add_column("density", true);
+  pressure_ = p.add_column("pressure", true);
 }
 
 int BaselineSph::cell(float v, int axis) const {

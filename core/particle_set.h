@@ -2,7 +2,9 @@
 // ParticleSet: the simulation state as a structure of arrays. Core columns x y z vx vy vz ax ay az (float,
 // 4 bytes each per particle), a stable id (the particle's index in the initial set), and named extra columns
 // that models and integrators register (density, pressure, stage states). One permutation reorders every
-// column, so data registered by anyone follows the particles when the grid sorts them.
+// column, so data registered by anyone follows the particles when the grid sorts them; the grid's sort
+// skips the derived columns (the acceleration, and extras registered as derived), which every evaluation
+// recomputes after it.
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -34,8 +36,9 @@ class ParticleSet {
   std::array<float*, 3> acceleration() { return {ax.data(), ay.data(), az.data()}; }
 
   // Registers a zero-filled extra column and returns its handle; registering an existing name returns the
-  // existing handle, so a model and an integrator may share one.
-  std::size_t add_column(std::string_view name);
+  // existing handle, so a model and an integrator may share one. A derived column (a model's output, such
+  // as density, recomputed by every evaluation) is not carried through reorder_state().
+  std::size_t add_column(std::string_view name, bool derived = false);
   // Handle of a column, or npos if none has that name.
   std::size_t find_column(std::string_view name) const;
   static constexpr std::size_t npos = static_cast<std::size_t>(-1);
@@ -46,6 +49,9 @@ class ParticleSet {
 
   // Moves particle order[k] to position k in every column: new[k] = old[order[k]].
   void reorder(std::span<const std::uint32_t> order);
+  // The same for the state only: position, velocity, id and the extras not registered as derived. The
+  // acceleration and derived extras keep their old order, stale until the next evaluation fills them.
+  void reorder_state(std::span<const std::uint32_t> order);
 
   // Index of every particle by id (inverse of the id column).
   std::vector<std::uint32_t> index_by_id() const;
@@ -54,7 +60,9 @@ class ParticleSet {
   struct Column {
     std::string name;
     std::vector<float> data;
+    bool derived;
   };
+  void permute(std::span<const std::uint32_t> order, bool derived_too);
   std::vector<Column> extra_;
   std::vector<float> scratch_;
   std::vector<std::uint32_t> scratch_id_;

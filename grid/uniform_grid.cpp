@@ -169,7 +169,7 @@ void UniformGrid::build(ParticleSet& p) {
       for (std::uint32_t k = first; k < last; ++k) particle_cell_[k] = static_cast<std::uint32_t>(c);
     }
   }
-  p.reorder(order_);
+  p.reorder_state(order_);  // evaluations recompute the rest after the sort
   if (skin_ > 0.0f) built_x_ = p.x, built_y_ = p.y, built_z_ = p.z;
   ++builds_;
 }

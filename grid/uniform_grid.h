@@ -36,7 +36,9 @@ class UniformGrid {
   // row is (2 + 1/split_x) search sizes long instead of 3: fewer candidates, more cells.
   UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin = 0.0f, int split_x = 1);
 
-  // Sorts the particles into cells; afterwards their memory order is (cell, id).
+  // Sorts the particles into cells; afterwards their memory order is (cell, id). Only the state is
+  // reordered (ParticleSet::reorder_state): the acceleration and derived columns are stale until the next
+  // evaluation, which is what every build is for.
   void build(ParticleSet& p);
   // Builds if the particles have moved too far for the current cells (always when the skin is 0); returns
   // whether it did.

@@ -32,8 +32,8 @@ Sph::Sph(const ParamValues& v)
       viscosity_(float(param(v, "viscosity"))) {}
 
 void Sph::attach(ParticleSet& p) {
-  density_ = p.add_column("density");
-  pressure_ = p.add_column("pressure");
+  density_ = p.add_column("density", true);
+  pressure_ = p.add_column("pressure", true);
 }
 
 void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) {
