@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <random>
 #include <set>
 #include <sstream>
 
@@ -146,12 +147,14 @@ class Reader {
 };
 
 Block Reader::block(const toml::table& t, const std::string& prefix) const {
-  check_keys(t, prefix, {"min", "max", "count", "spacing", "velocity"});
+  check_keys(t, prefix, {"min", "max", "count", "spacing", "velocity", "jitter"});
   Block b;
   const Vec3d zero{0.0, 0.0, 0.0};
   b.min = vec3(&t, prefix, "min", nullptr);
   b.spacing = number(&t, prefix, {"spacing", 0.0, "m", 0.0, kInf, true, "lattice spacing"}, true);
   b.velocity = vec3(&t, prefix, "velocity", &zero);
+  b.jitter =
+      number(&t, prefix, {"jitter", 0.0, "spacings", 0.0, 0.5, false, "random offset per axis"}, false);
   const bool has_max = t.contains("max"), has_count = t.contains("count");
   if (has_max == has_count) fail(prefix + "max", nullptr, "give exactly one of 'max' and 'count'");
   if (has_max) {
@@ -358,17 +361,26 @@ ParticleSet make_particles(const Scene& scene) {
     throw InputError(fmt::format("{}: the scene has no [[block]] (and no --init file)", scene.source));
   ParticleSet p(static_cast<std::size_t>(total));
   std::size_t i = 0;
-  for (const auto& b : scene.blocks)
+  for (std::size_t n = 0; n < scene.blocks.size(); ++n) {
+    const Block& b = scene.blocks[n];
+    // The jitter's generator is seeded by the block's index, and its doubles are built from the raw
+    // 32-bit draws (the standard distributions differ between library implementations), so a scene's
+    // particles are the same everywhere.
+    std::mt19937 rng(std::uint32_t(n + 1));
+    auto offset = [&] {
+      return b.jitter > 0.0 ? b.jitter * (2.0 * double(rng()) / 4294967296.0 - 1.0) : 0.0;
+    };
     for (long kz = 0; kz < b.count[2]; ++kz)
       for (long ky = 0; ky < b.count[1]; ++ky)
         for (long kx = 0; kx < b.count[0]; ++kx, ++i) {
-          p.x[i] = float(b.min[0] + (double(kx) + 0.5) * b.spacing);
-          p.y[i] = float(b.min[1] + (double(ky) + 0.5) * b.spacing);
-          p.z[i] = float(b.min[2] + (double(kz) + 0.5) * b.spacing);
+          p.x[i] = float(b.min[0] + (double(kx) + 0.5 + offset()) * b.spacing);
+          p.y[i] = float(b.min[1] + (double(ky) + 0.5 + offset()) * b.spacing);
+          p.z[i] = float(b.min[2] + (double(kz) + 0.5 + offset()) * b.spacing);
           p.vx[i] = float(b.velocity[0]);
           p.vy[i] = float(b.velocity[1]);
           p.vz[i] = float(b.velocity[2]);
         }
+  }
   return p;
 }
 

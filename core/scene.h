@@ -16,12 +16,14 @@ namespace forcelab {
 
 using Vec3d = std::array<double, 3>;
 
-// A lattice of count[0] x count[1] x count[2] particles at min + (i + 1/2) spacing, all with one velocity.
+// A lattice of count[0] x count[1] x count[2] particles at min + (i + 1/2 + u) spacing, all with one
+// velocity; u is uniform in [-jitter, jitter] on each axis (0 by default: an exact lattice).
 struct Block {
   Vec3d min{};
   std::array<long, 3> count{};
   double spacing = 0.0;
   Vec3d velocity{};
+  double jitter = 0.0;  // in spacings, [0, 0.5]
   long particles() const { return count[0] * count[1] * count[2]; }
 };
 

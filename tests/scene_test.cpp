@@ -62,9 +62,28 @@ max = [1, 1, 1]
   CHECK(pa.z[pa.size() - 1] == Approx(0.55f));
 }
 
+TEST_CASE("block jitter moves each particle by at most jitter spacings, the same way every time", "[scene]") {
+  const Registry reg = builtin_registry();
+  const std::string base =
+      "[simulation]\nmodel = \"sph\"\nintegrator = \"leapfrog\"\ndt = 0.001\nsteps = 1\n"
+      "[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n"
+      "[[block]]\nmin = [0, 0, 0]\ncount = [4, 4, 4]\nspacing = 0.1\n";
+  const ParticleSet lattice = make_particles(parse_scene(base, "a", {}, reg));
+  const Scene jittered = parse_scene(base + "jitter = 0.25\n", "b", {}, reg);
+  const ParticleSet p = make_particles(jittered), again = make_particles(jittered);
+  CHECK(p.x == again.x);
+  double largest = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (double d : {p.x[i] - lattice.x[i], p.y[i] - lattice.y[i], p.z[i] - lattice.z[i]})
+      largest = std::max(largest, std::abs(d));
+  CHECK(largest <= 0.025 + 1e-6);
+  CHECK(largest > 0.02);  // of 192 uniform draws, all below 0.8 of the bound has probability 0.8^192 < 1e-18
+  CHECK_THROWS_AS(parse_scene(base + "jitter = 0.6\n", "c", {}, reg), InputError);
+}
+
 TEST_CASE("overrides set nested keys, array entries and bare strings", "[scene]") {
   const Registry reg = builtin_registry();
-  const Scene s = load_scene(test::source_path("scenes/dam_break.toml"),
+  const Scene s = load_scene(test::source_path("scenes/validation/dam_break.toml"),
                              {"sph.gas_stiffness=3", "domain.gravity=[0,0,0]", "walls.enabled=false",
                               "block.0.spacing=0.01", "simulation.integrator=rk4"},
                              reg);
@@ -73,8 +92,9 @@ TEST_CASE("overrides set nested keys, array entries and bare strings", "[scene]"
   CHECK_FALSE(s.walls);
   CHECK(s.blocks[0].spacing == 0.01);
   CHECK(s.integrator == "rk4");
-  CHECK_THROWS_AS(load_scene(test::source_path("scenes/dam_break.toml"), {"block.3.spacing=1"}, reg),
-                  InputError);
+  CHECK_THROWS_AS(
+      load_scene(test::source_path("scenes/validation/dam_break.toml"), {"block.3.spacing=1"}, reg),
+      InputError);
 }
 
 TEST_CASE("nearest names are suggested by edit distance", "[scene]") {
