@@ -32,7 +32,7 @@ if(FORCELAB_SANITIZE)
   target_link_options(forcelab_flags INTERFACE -fsanitize=address,undefined)
 endif()
 
-# The library: core, grid, models and integrators; each folder adds its own sources.
+# The library: core, grid, models, integrators and the validation cases; each folder adds its own sources.
 add_library(forcelab_lib STATIC)
 target_include_directories(forcelab_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(forcelab_lib PUBLIC Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus
@@ -42,6 +42,7 @@ add_subdirectory(core)
 add_subdirectory(grid)
 add_subdirectory(models)
 add_subdirectory(integrators)
+add_subdirectory(validation)
 add_subdirectory(apps)
 
 enable_testing()

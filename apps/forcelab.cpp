@@ -3,6 +3,8 @@
 //   forcelab run SCENE.toml [--model NAME] [--integrator NAME] [--steps N] [--dt S] [--threads N]
 //                [--set KEY=VALUE]... [--init FILE.csv] [--diagnostics FILE.csv] [--dump FILE.csv]
 //                [--timing FILE.csv]
+//   forcelab sweep [--case NAME]... [--model NAME]... [--full] [--own] [--set KEY=VALUE]...
+//                  [--out FILE.csv] [--scenes DIR] [--threads N]
 // Exit codes: 0 success, 2 bad input (one line on stderr naming file, key and value), 3 numerical failure.
 #include <sys/resource.h>
 #include <unistd.h>
@@ -24,6 +26,7 @@
 #include "core/error.h"
 #include "core/registry.h"
 #include "core/scene.h"
+#include "validation/sweep.h"
 
 namespace {
 
@@ -153,6 +156,46 @@ int run(const RunOptions& o, const Registry& registry) {
   return 0;
 }
 
+struct SweepOptions {
+  std::vector<std::string> cases, models, sets;
+  bool full = false, own = false;
+  std::string out = "sweep.csv", scenes = "scenes/validation";
+  int threads = 0;
+};
+
+// Runs the work-precision sweep, a progress line per run on stderr, a CSV row per run as it finishes.
+int sweep(const SweepOptions& o, const Registry& registry) {
+  for (const auto& name : o.cases)
+    if (!find_case(name)) {
+      std::vector<std::string> names;
+      for (const auto& c : validation_cases()) names.push_back(c.name);
+      throw InputError(fmt::format("--case {}: no such validation case (did you mean '{}'?)", name,
+                                   nearest_name(name, names)));
+    }
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+  std::vector<SweepRun> runs;
+  for (const auto& r : default_sweep(o.full))
+    if ((o.cases.empty() || std::find(o.cases.begin(), o.cases.end(), r.case_name) != o.cases.end()) &&
+        (o.models.empty() || std::find(o.models.begin(), o.models.end(), r.model) != o.models.end()))
+      runs.push_back(r);
+  SweepWriter writer(o.out);
+  const auto start = std::chrono::steady_clock::now();
+  std::size_t done = 0;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const SweepScene s = sweep_scene(runs[k], o.scenes, registry, o.sets);
+    if (o.own && !s.own_setting) continue;
+    const CaseResult r = find_case(runs[k].case_name)->run(s.scene, registry);
+    writer.write(s, runs[k].case_name, r);
+    ++done;
+    fmt::print(stderr, "[{}/{}] {} {} {} dt {:.3g} s, {} particles: {:.2f} s{}\n", k + 1, runs.size(),
+               runs[k].case_name, s.scene.model, s.scene.integrator, s.scene.dt, r.particles, r.wall_seconds,
+               r.finite ? "" : " (not finite)");
+  }
+  fmt::print("{} runs in {:.1f} s: {}\n", done,
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), o.out);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -175,10 +218,25 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--dump", o.dump, "write the final state as CSV, one row per particle in id order");
   run_cmd->add_option("--timing", o.timing, "write the phase timings as CSV");
 
+  CLI::App* sweep_cmd = app.add_subcommand(
+      "sweep", "run the validation cases over dt, resolution, stiffness, ...: one CSV row per run");
+  SweepOptions so;
+  sweep_cmd->add_option("--case", so.cases, "only this validation case (repeatable)");
+  sweep_cmd->add_option("--model", so.models, "only runs of this model (repeatable)");
+  sweep_cmd->add_flag("--full", so.full, "the larger sweep (finer resolutions, more integrators)");
+  sweep_cmd->add_flag("--own", so.own,
+                      "only each case's own setting (its scene unchanged but for the model)");
+  sweep_cmd->add_option("--set", so.sets,
+                        "override a key of every scene: KEY=VALUE, VALUE in TOML (repeatable)");
+  sweep_cmd->add_option("--out", so.out, "CSV to write (default sweep.csv)");
+  sweep_cmd->add_option("--scenes", so.scenes, "folder of the validation scenes (default scenes/validation)");
+  sweep_cmd->add_option("--threads", so.threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+
   const std::string first = argc > 1 ? argv[1] : "";
-  if (!first.empty() && first[0] != '-' && first != "list" && first != "run") {
+  if (!first.empty() && first[0] != '-' && first != "list" && first != "run" && first != "sweep") {
     fmt::print(stderr, "forcelab: unknown command '{}' (did you mean '{}'?)\n", first,
-               nearest_name(first, {"list", "run"}));
+               nearest_name(first, {"list", "run", "sweep"}));
     return 2;
   }
   try {
@@ -195,6 +253,7 @@ int main(int argc, char** argv) {
     const Registry registry = builtin_registry();
     if (*list_cmd) list(registry);
     if (*run_cmd) return run(o, registry);
+    if (*sweep_cmd) return sweep(so, registry);
     return 0;
   } catch (const InputError& e) {
     fmt::print(stderr, "forcelab: {}\n", e.what());

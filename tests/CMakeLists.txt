@@ -11,7 +11,7 @@ add_executable(forcelab_tests
   scene_test.cpp
   skip_paths_test.cpp
   sph_test.cpp
-  spring_pair_test.cpp
+  validation_test.cpp
   ${PROJECT_SOURCE_DIR}/bench/baseline_sph.cpp)
 target_link_libraries(forcelab_tests PRIVATE forcelab_lib Catch2::Catch2 forcelab_flags)
 target_include_directories(forcelab_tests PRIVATE ${PROJECT_SOURCE_DIR}/bench)
@@ -28,6 +28,7 @@ if(CLANG_FORMAT)
        ${PROJECT_SOURCE_DIR}/core/*.cpp ${PROJECT_SOURCE_DIR}/core/*.h ${PROJECT_SOURCE_DIR}/grid/*.cpp
        ${PROJECT_SOURCE_DIR}/grid/*.h ${PROJECT_SOURCE_DIR}/integrators/*.cpp ${PROJECT_SOURCE_DIR}/integrators/*.h
        ${PROJECT_SOURCE_DIR}/models/*.cpp ${PROJECT_SOURCE_DIR}/models/*.h ${PROJECT_SOURCE_DIR}/tests/*.cpp
-       ${PROJECT_SOURCE_DIR}/tests/*.h)
+       ${PROJECT_SOURCE_DIR}/tests/*.h ${PROJECT_SOURCE_DIR}/validation/*.cpp
+       ${PROJECT_SOURCE_DIR}/validation/*.h)
   add_test(NAME clang_format COMMAND ${CLANG_FORMAT} --dry-run -Werror ${FORMATTED_SOURCES})
 endif()

@@ -1,0 +1,129 @@
+// The validation cases (validation/cases.cpp) at their scenes' own settings, each against its reference,
+// and the sweep's command line. The analytic bounds are derived in each test; the bounds of the fluid cases
+// are measured values with the margin stated beside them.
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <catch2/catch.hpp>
+
+#include "core/error.h"
+#include "helpers.h"
+#include "validation/validation.h"
+
+using namespace forcelab;
+
+namespace {
+
+CaseResult run_case(const std::string& name, const std::vector<std::string>& overrides = {}) {
+  const Registry reg = builtin_registry();
+  const ValidationCase* c = find_case(name);
+  REQUIRE(c);
+  const Scene scene = load_scene(test::source_path("scenes/validation/" + name + ".toml"), overrides, reg);
+  CaseResult r = c->run(scene, reg);
+  REQUIRE(r.finite);
+  REQUIRE(r.metrics.size() == c->metrics.size());
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("spring pair: contact duration and restitution match the linear spring-dashpot solution",
+          "[validation]") {
+  // dt = 1e-6 s, w0 dt = 0.0014: leapfrog's errors measured 5e-6 (undamped) and 5e-4 (zeta = 0.283), so
+  // 1% leaves a wide margin and still catches a wrong contact law or a wrong reduced mass (factor sqrt 2).
+  for (const char* damping : {"0", "0.02"}) {
+    INFO("damping " << damping << " kg/s");
+    const CaseResult r = run_case("spring_pair", {std::string("spring_mass.damping=") + damping});
+    CHECK(r.metrics[0] < 0.01);  // duration
+    CHECK(r.metrics[1] < 0.01);  // restitution
+  }
+}
+
+TEST_CASE("oscillator: every integrator's error after two periods is its analytic leading term",
+          "[validation]") {
+  // w = 2000 rad/s, w dt = 0.0314, w t = 4 pi. Leading global errors for x'' = -w^2 x over time t:
+  //   leapfrog, symplectic Euler (at whole periods): phase lag w t (w dt)^2 / 24;
+  //   explicit Euler: amplitude growth (1 + (w dt)^2)^(t / 2 dt) - 1 = exp(w t w dt / 2) - 1;
+  //   rk4: w t (w dt)^4 / 120 = 1e-7, below float's resolution of the separation (~1e-6 of the amplitude).
+  const double w = 2000.0, dt = 1.5707963e-5, wt = w * 400 * dt, wdt = w * dt;
+  CHECK(run_case("oscillator").metrics[0] == Approx(wt * wdt * wdt / 24.0).epsilon(0.1));
+  CHECK(run_case("oscillator", {"simulation.integrator=\"symplectic_euler\""}).metrics[0] ==
+        Approx(wt * wdt * wdt / 24.0).epsilon(0.1));
+  CHECK(run_case("oscillator", {"simulation.integrator=\"explicit_euler\""}).metrics[0] ==
+        Approx(std::expm1(wt * wdt / 2.0)).epsilon(0.1));
+  CHECK(run_case("oscillator", {"simulation.integrator=\"rk4\""}).metrics[0] < 1e-5);
+  // Second order: halving dt (and doubling the steps) quarters leapfrog's error.
+  const double half =
+      run_case("oscillator", {"simulation.dt=7.8539815e-6", "simulation.steps=800"}).metrics[0];
+  CHECK(run_case("oscillator").metrics[0] / half == Approx(4.0).epsilon(0.05));
+}
+
+TEST_CASE("hydrostatic column: pressure follows the equation of state's exponential profile",
+          "[validation]") {
+  // Measured at 1 s: pressure 0.10, density 0.027 (the column is still relaxing: over the next second the
+  // density error wanders between 0.027 and 0.043). A sign or scale error in gravity or the equation of
+  // state gives errors of order 1.
+  const CaseResult r = run_case("hydrostatic");
+  CHECK(r.metrics[0] < 0.2);
+  CHECK(r.metrics[1] < 0.06);
+}
+
+TEST_CASE("dam break: both models' surge fronts against Martin & Moyce", "[validation]") {
+  // Measured RMS relative front errors over the 10 reference points up to T = 7.4: sph 0.176, spring_mass
+  // 0.337. Bounds 1.4x those: a column that stands still scores 0.76, one that explodes more than 1.
+  CHECK(run_case("dam_break").metrics[0] < 0.25);
+  CHECK(run_case("dam_break", {"simulation.model=\"spring_mass\""}).metrics[0] < 0.47);
+}
+
+TEST_CASE("resting block: interior density and volume hold", "[validation]") {
+  // Measured after 0.5 s: interior density error 0.0026, volume drift 0.080 (the surface particles, short
+  // of neighbours, read low densities, and the block contracts under their negative pressure).
+  const CaseResult r = run_case("resting_block");
+  CHECK(r.metrics[0] < 0.01);
+  CHECK(r.metrics[1] < 0.12);
+}
+
+TEST_CASE("a case refuses a scene it cannot judge", "[validation]") {
+  const Registry reg = builtin_registry();
+  const Scene scene =
+      load_scene(test::source_path("scenes/validation/oscillator.toml"), {"spring_mass.damping=0.01"}, reg);
+  CHECK_THROWS_AS(find_case("oscillator")->run(scene, reg), InputError);
+  const Scene sph = load_scene(test::source_path("scenes/validation/hydrostatic.toml"),
+                               {"simulation.model=\"spring_mass\""}, reg);
+  CHECK_THROWS_AS(find_case("hydrostatic")->run(sph, reg), InputError);
+}
+
+TEST_CASE("the surge-front reference is read and checked", "[validation]") {
+  const auto points =
+      read_front_reference(test::source_path("scenes/validation/martin_moyce_1952_surge_front.csv"));
+  REQUIRE(points.size() == 15);
+  CHECK(points.front().T == 0.832);
+  CHECK(points.back().Z == 13.970);
+  CHECK_THROWS_AS(read_front_reference(test::temp_file("front_bad.csv", "T,Z\n1,2\n0.5,3\n")), InputError);
+  CHECK_THROWS_AS(read_front_reference(test::temp_file("front_header.csv", "t,z\n1,2\n")), InputError);
+}
+
+TEST_CASE("forcelab sweep writes one row per run with every column", "[validation][cli]") {
+  const std::string out = test::temp_file("sweep.csv", "");
+  const auto r = test::run_forcelab("sweep --case oscillator --own --scenes " +
+                                    test::source_path("scenes/validation") + " --out " + out);
+  REQUIRE(r.exit_code == 0);
+  std::ifstream in(out);
+  std::string header, row, extra;
+  REQUIRE(std::getline(in, header));
+  REQUIRE(std::getline(in, row));
+  CHECK_FALSE(std::getline(in, extra));  // --own: the scene's own setting only
+  CHECK(header.rfind("case,model,integrator,dt,steps,spacing,stiffness,viscosity,damping,particles,wall_s,"
+                     "status,seed,",
+                     0) == 0);
+  CHECK(header.find("front_error") != std::string::npos);
+  CHECK(row.rfind("oscillator,spring_mass,leapfrog,", 0) == 0);
+  CHECK(row.find(",ok,1,") != std::string::npos);
+  auto count = [](const std::string& s) { return std::count(s.begin(), s.end(), ','); };
+  CHECK(count(row) == count(header));
+
+  const auto bad = test::run_forcelab("sweep --case osclilator --out " + out);
+  CHECK(bad.exit_code == 2);
+  CHECK(bad.err.find("did you mean 'oscillator'") != std::string::npos);
+}

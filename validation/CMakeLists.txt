@@ -1,0 +1,1 @@
+target_sources(forcelab_lib PRIVATE cases.cpp sweep.cpp)

@@ -1,0 +1,356 @@
+// The five validation cases. Each derives its reference from the scene's own parameters, so a sweep that
+// changes dt, spacing or stiffness is measured against the right solution.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <numeric>
+#include <sstream>
+
+#include <fmt/core.h>
+
+#include "core/error.h"
+#include "validation/validation.h"
+
+namespace forcelab {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool all_finite(const ParticleSet& p) {
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]) ||
+        !std::isfinite(p.vx[i]) || !std::isfinite(p.vy[i]) || !std::isfinite(p.vz[i]))
+      return false;
+  return true;
+}
+
+// Runs the scene's steps, calling observe(sim) after each, until the steps are done or observe returns
+// false; times the loop. The result's metrics are left to the caller.
+template <class Observe>
+CaseResult run_scene(Simulation& sim, const Scene& scene, Observe&& observe) {
+  CaseResult r;
+  r.particles = sim.particles().size();
+  const auto start = std::chrono::steady_clock::now();
+  for (long s = 0; s < scene.steps; ++s) {
+    sim.step(scene.dt);
+    ++r.steps;
+    if (!observe(sim)) break;
+  }
+  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.finite = all_finite(sim.particles());
+  return r;
+}
+
+double model_param(const Scene& scene, const char* name) {
+  return param(scene.model_parameters, name);
+}
+
+void require_model(const Scene& scene, const char* model, const char* case_name) {
+  if (scene.model != model)
+    throw InputError(
+        fmt::format("{}: the {} case needs model {}, not {}", scene.source, case_name, model, scene.model));
+}
+
+// The separation of the two particles and its rate, from the relative position and velocity.
+struct PairState {
+  double d, rate;
+};
+PairState pair_state(const ParticleSet& p) {
+  if (p.size() != 2) throw InputError("a pair case needs exactly two particles");
+  const double dx = double(p.x[1]) - p.x[0], dy = double(p.y[1]) - p.y[0], dz = double(p.z[1]) - p.z[0];
+  const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
+  const double dvx = double(p.vx[1]) - p.vx[0], dvy = double(p.vy[1]) - p.vy[0],
+               dvz = double(p.vz[1]) - p.vz[0];
+  return {d, (dx * dvx + dy * dvy + dz * dvz) / d};
+}
+
+// Spring pair. The overlap delta = d0 - d of a head-on contact obeys m delta'' = -k delta - c delta' with
+// m = M/2, so it lasts pi / w_d (w_d = w0 sqrt(1 - zeta^2), w0 = sqrt(k/m), zeta = c / (2 sqrt(k m))) and
+// the relative speed comes back scaled by e = exp(-zeta pi / sqrt(1 - zeta^2)). The contact's start and
+// end are found by linear interpolation of d(t) across d0.
+CaseResult spring_pair(const Scene& scene, const Registry& registry) {
+  require_model(scene, "spring_mass", "spring_pair");
+  const double d0 = 2.0 * model_param(scene, "particle_radius");
+  const double k = model_param(scene, "stiffness"), c = model_param(scene, "damping");
+  const double m = 0.5 * model_param(scene, "particle_mass");
+  const double zeta = c / (2.0 * std::sqrt(k * m));
+  if (!(k > 0.0) || zeta >= 1.0)
+    throw InputError(fmt::format(
+        "{}: the spring_pair case needs k > 0 and an underdamped contact (zeta = {:g})", scene.source, zeta));
+  const double wd = std::sqrt(k / m) * std::sqrt(1.0 - zeta * zeta);
+  const double e = std::exp(-zeta * std::numbers::pi / std::sqrt(1.0 - zeta * zeta));
+
+  Simulation sim = make_simulation(scene, registry, make_particles(scene));
+  const double impact = std::abs(pair_state(sim.particles()).rate);
+  double start = -1.0, end = -1.0, previous = pair_state(sim.particles()).d - d0;
+  CaseResult r = run_scene(sim, scene, [&](const Simulation& s) {
+    const double g = pair_state(s.particles()).d - d0;
+    const double t_cross = s.time() - scene.dt * g / (g - previous);  // where the chord crosses 0
+    if (previous >= 0.0 && g < 0.0) start = t_cross;
+    if (previous < 0.0 && g >= 0.0) end = t_cross;
+    previous = g;
+    return end < 0.0;
+  });
+  const bool done = r.finite && start >= 0.0 && end > start;
+  const double rebound = std::abs(pair_state(sim.particles()).rate);
+  r.metrics = {done ? std::abs((end - start) * wd / std::numbers::pi - 1.0) : kNaN,
+               done ? std::abs(rebound / (e * impact) - 1.0) : kNaN};
+  return r;
+}
+
+// Harmonic oscillator. Two particles in contact under spring and cohesion: along the line of centres
+// d'' = -w^2 (d - d*), w^2 = 2 (k + alpha) / M, d* = k d0 / (k + alpha), while d < d0. From (d_0, d'_0):
+// d(t) = d* + (d_0 - d*) cos(w t) + (d'_0 / w) sin(w t). The error is |(d, d'/w) - exact| over the
+// amplitude, at the end of the run.
+CaseResult oscillator(const Scene& scene, const Registry& registry) {
+  require_model(scene, "spring_mass", "oscillator");
+  const double d0 = 2.0 * model_param(scene, "particle_radius");
+  const double k = model_param(scene, "stiffness"), alpha = model_param(scene, "attraction");
+  const double M = model_param(scene, "particle_mass");
+  if (model_param(scene, "damping") != 0.0 || !(k + alpha > 0.0))
+    throw InputError(
+        fmt::format("{}: the oscillator case needs damping = 0 and k + attraction > 0", scene.source));
+  const double w = std::sqrt(2.0 * (k + alpha) / M), rest = k * d0 / (k + alpha);
+
+  Simulation sim = make_simulation(scene, registry, make_particles(scene));
+  const PairState s0 = pair_state(sim.particles());
+  const double x0 = s0.d - rest, u0 = s0.rate / w, amplitude = std::hypot(x0, u0);
+  bool in_contact = true;
+  CaseResult r = run_scene(sim, scene, [&](const Simulation& s) {
+    in_contact = in_contact && pair_state(s.particles()).d < d0;
+    return true;
+  });
+  const double t = sim.time();
+  const PairState s = pair_state(sim.particles());
+  const double ex = s.d - rest - (x0 * std::cos(w * t) + u0 * std::sin(w * t));
+  const double eu = s.rate / w - (-x0 * std::sin(w * t) + u0 * std::cos(w * t));
+  r.metrics = {r.finite && in_contact ? std::hypot(ex, eu) / amplitude : kNaN};
+  return r;
+}
+
+// Evaluates the final state (so density and pressure are those of the final positions, whatever the
+// integrator left) and returns the model's density and pressure columns.
+struct Fields {
+  std::span<const float> density, pressure;
+};
+Fields final_fields(Simulation& sim) {
+  sim.evaluate();
+  const ParticleSet& p = sim.particles();
+  const std::size_t rho = p.find_column("density"), pr = p.find_column("pressure");
+  if (rho == ParticleSet::npos || pr == ParticleSet::npos)
+    throw InputError("this case needs a model with density and pressure (sph)");
+  return {p.column(rho), p.column(pr)};
+}
+
+// Hydrostatic column. At rest dp/dz = -rho g with p = p_rest + k_gas (rho - rho_rest): rho(z) =
+// rho_rest exp(g (z_s - z) / k_gas), and the mass N M over the floor area A fixes the free surface,
+// z_s = (k_gas / g) ln(1 + g N M / (A rho_rest k_gas)) above the floor. Compared at the end over the
+// interior: particles more than h from the free surface, the floor and the side walls (those layers lack
+// neighbours, so their density is low by construction: there are no wall particles). Metrics: pressure
+// RMS error over the exact pressure at the floor, and mean relative density error.
+CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
+  require_model(scene, "sph", "hydrostatic");
+  const double kgas = model_param(scene, "gas_stiffness"), rho0 = model_param(scene, "rest_density");
+  const double p_rest = model_param(scene, "rest_pressure"), h = model_param(scene, "kernel_length");
+  const double M = model_param(scene, "particle_mass"), g = std::abs(scene.gravity[2]);
+  if (!(kgas > 0.0) || !(g > 0.0) || scene.gravity[0] != 0.0 || scene.gravity[1] != 0.0)
+    throw InputError(
+        fmt::format("{}: the hydrostatic case needs k_gas > 0 and gravity along -z", scene.source));
+  Simulation sim = make_simulation(scene, registry, make_particles(scene));
+  CaseResult r = run_scene(sim, scene, [](const Simulation&) { return true; });
+  const Fields f = final_fields(sim);
+  const ParticleSet& p = sim.particles();
+  const double area =
+      (scene.domain_max[0] - scene.domain_min[0]) * (scene.domain_max[1] - scene.domain_min[1]);
+  const double floor = scene.domain_min[2];
+  const double zs = kgas / g * std::log1p(g * double(p.size()) * M / (area * rho0 * kgas));
+  const double p_floor = kgas * rho0 * std::expm1(g * zs / kgas);
+  double sq = 0.0, rel = 0.0;
+  long n = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double depth = zs - (double(p.z[i]) - floor);
+    const bool inside = depth > h && double(p.z[i]) - floor > h && double(p.x[i]) - scene.domain_min[0] > h &&
+                        scene.domain_max[0] - double(p.x[i]) > h &&
+                        double(p.y[i]) - scene.domain_min[1] > h && scene.domain_max[1] - double(p.y[i]) > h;
+    if (!inside) continue;
+    const double rho_exact = rho0 * std::exp(g * depth / kgas);
+    const double p_exact = kgas * (rho_exact - rho0);
+    sq += (double(f.pressure[i]) - p_rest - p_exact) * (double(f.pressure[i]) - p_rest - p_exact);
+    rel += std::abs(f.density[i] / rho_exact - 1.0);
+    ++n;
+  }
+  const bool ok = r.finite && n > 0;
+  r.metrics = {ok ? std::sqrt(sq / double(n)) / p_floor : kNaN, ok ? rel / double(n) : kNaN};
+  return r;
+}
+
+// Dam break. The front is the largest x among particles with another particle within two spacings (so
+// one stray particle does not count), found where the run passes each reference time and interpolated
+// linearly in t between the two steps around it. Z = x_front / a and T = t sqrt(2 g / a), with a the
+// column's width as the particles fill it (count x spacing of the first block). Error: RMS of
+// (Z - Z_ref) / Z_ref over the Martin & Moyce points the run reaches.
+double front(const ParticleSet& p, double radius, std::vector<std::uint32_t>& order) {
+  order.resize(p.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](auto a, auto b) { return p.x[a] > p.x[b]; });
+  const double r2 = radius * radius;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const std::uint32_t i = order[k];
+    auto near = [&](std::size_t q) {
+      const std::uint32_t j = order[q];
+      const double dx = double(p.x[j]) - p.x[i], dy = double(p.y[j]) - p.y[i], dz = double(p.z[j]) - p.z[i];
+      return dx * dx + dy * dy + dz * dz < r2;
+    };
+    // The particles ahead of i have no neighbour, so none of them is i's: look behind only.
+    for (std::size_t q = k + 1; q < order.size() && double(p.x[i]) - p.x[order[q]] < radius; ++q)
+      if (near(q)) return p.x[i];
+  }
+  return kNaN;
+}
+
+CaseResult dam_break(const Scene& scene, const Registry& registry) {
+  if (scene.blocks.empty())
+    throw InputError(scene.source + ": the dam_break case needs the column as block 0");
+  const Block& column = scene.blocks[0];
+  const double a = double(column.count[0]) * column.spacing, g = std::abs(scene.gravity[2]);
+  const double radius = 2.0 * column.spacing, t_of_T = 1.0 / std::sqrt(2.0 * g / a);
+  const auto reference = read_front_reference(
+      (std::filesystem::path(scene.source).parent_path() / "martin_moyce_1952_surge_front.csv").string());
+  Simulation sim = make_simulation(scene, registry, make_particles(scene));
+  std::vector<std::uint32_t> order;
+  std::size_t next = 0;  // the next reference point to reach
+  double sum = 0.0, t_before = 0.0, x_before = kNaN;
+  long points = 0;
+  CaseResult r = run_scene(sim, scene, [&](const Simulation& s) {
+    const double t = s.time();
+    if (next >= reference.size()) return false;
+    const double t_next = reference[next].T * t_of_T;
+    if (t + scene.dt < t_next) return true;  // neither this step nor the next reaches it
+    const double x = front(s.particles(), radius, order);
+    while (next < reference.size() && reference[next].T * t_of_T <= t) {
+      const double tk = reference[next].T * t_of_T;
+      const double xk = t_before < tk && std::isfinite(x_before)
+                            ? x_before + (x - x_before) * (tk - t_before) / (t - t_before)
+                            : x;
+      const double e = xk / a / reference[next].Z - 1.0;
+      sum += e * e;
+      ++points;
+      ++next;
+    }
+    t_before = t, x_before = x;
+    return true;
+  });
+  r.metrics = {r.finite && points > 0 ? std::sqrt(sum / double(points)) : kNaN};
+  return r;
+}
+
+// Resting block. The interior (particles at least two spacings inside the block's faces at the start)
+// should stay at rho_rest; the SPH volume sum_i M / rho_i should not drift. Reports the interior's mean
+// |rho / rho_rest - 1| and |V / V_0 - 1| at the end.
+CaseResult resting_block(const Scene& scene, const Registry& registry) {
+  require_model(scene, "sph", "resting_block");
+  if (scene.blocks.size() != 1) throw InputError(scene.source + ": the resting_block case needs one block");
+  const double rho0 = model_param(scene, "rest_density"), M = model_param(scene, "particle_mass");
+  const Block& b = scene.blocks[0];
+  ParticleSet initial = make_particles(scene);
+  std::vector<char> interior(initial.size());
+  for (std::size_t i = 0; i < initial.size(); ++i) {
+    const double pos[3] = {initial.x[i], initial.y[i], initial.z[i]};
+    bool inside = true;
+    for (int k = 0; k < 3; ++k) {
+      const double lo = b.min[k], hi = b.min[k] + double(b.count[k]) * b.spacing;
+      inside = inside && pos[k] - lo > 2.0 * b.spacing && hi - pos[k] > 2.0 * b.spacing;
+    }
+    interior[initial.id[i]] = inside;
+  }
+  Simulation sim = make_simulation(scene, registry, std::move(initial));
+  auto volume = [&](std::span<const float> rho) {
+    double v = 0.0;
+    for (float x : rho) v += M / double(x);
+    return v;
+  };
+  const double v0 = volume(final_fields(sim).density);
+  CaseResult r = run_scene(sim, scene, [](const Simulation&) { return true; });
+  const Fields f = final_fields(sim);
+  const ParticleSet& p = sim.particles();
+  double rel = 0.0;
+  long n = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (interior[p.id[i]]) rel += std::abs(double(f.density[i]) / rho0 - 1.0), ++n;
+  const bool ok = r.finite && n > 0;
+  r.metrics = {ok ? rel / double(n) : kNaN, ok ? std::abs(volume(f.density) / v0 - 1.0) : kNaN};
+  return r;
+}
+
+}  // namespace
+
+std::vector<FrontPoint> read_front_reference(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open the surge-front reference", path));
+  std::vector<FrontPoint> points;
+  std::string line;
+  bool header = false;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.empty() || line[0] == '#') continue;
+    if (!header) {
+      if (line.rfind("T,Z", 0) != 0)
+        throw InputError(fmt::format("{}:{}: expected the header T,Z", path, number));
+      header = true;
+      continue;
+    }
+    std::istringstream row(line);
+    FrontPoint q{};
+    char comma = 0;
+    if (!(row >> q.T >> comma >> q.Z) || comma != ',' || !(q.T > 0.0) || !(q.Z > 0.0))
+      throw InputError(fmt::format("{}:{}: expected T,Z with positive numbers: '{}'", path, number, line));
+    if (!points.empty() && q.T <= points.back().T)
+      throw InputError(fmt::format("{}:{}: T must increase", path, number));
+    points.push_back(q);
+  }
+  if (points.empty()) throw InputError(fmt::format("{}: no reference points", path));
+  return points;
+}
+
+const std::vector<ValidationCase>& validation_cases() {
+  static const std::vector<ValidationCase> cases = {
+      {"spring_pair",
+       "head-on contact against the linear spring-dashpot solution",
+       {"spring_mass"},
+       {"duration_error", "restitution_error"},
+       spring_pair},
+      {"oscillator",
+       "a pair held in contact by cohesion: the exact harmonic solution",
+       {"spring_mass"},
+       {"state_error"},
+       oscillator},
+      {"hydrostatic",
+       "a settled column against the equation of state's exponential profile",
+       {"sph"},
+       {"pressure_error", "density_error"},
+       hydrostatic},
+      {"dam_break",
+       "the surge front against Martin & Moyce (1952)",
+       {"sph", "spring_mass"},
+       {"front_error"},
+       dam_break},
+      {"resting_block",
+       "a block at rest in zero gravity: interior density and volume drift",
+       {"sph"},
+       {"density_error", "volume_drift"},
+       resting_block},
+  };
+  return cases;
+}
+
+const ValidationCase* find_case(const std::string& name) {
+  for (const auto& c : validation_cases())
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+}  // namespace forcelab

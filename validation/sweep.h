@@ -1,0 +1,60 @@
+#pragma once
+// The work-precision sweep: every validation case over dt, resolution, stiffness, viscosity, integrator and
+// model, one CSV row per run (what it cost and each error metric), for reports/work_precision.py.
+//
+// A run's settings are relative to its scene, so one table of factors serves every case:
+//   spacing  the particle spacing times spacing_factor; the particle mass scales with its cube, sph's kernel
+//            length and spring_mass's particle radius with it, so density and neighbour counts stay those
+//            of the scene;
+//   dt       the scene's dt times dt_factor times spacing_factor (the stable step shrinks with the spacing),
+//            with the number of steps chosen to keep the scene's simulated time;
+//   stiffness, viscosity, damping  the model's gas_stiffness or stiffness, sph's viscosity, spring_mass's
+//            damping, where given.
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/registry.h"
+#include "validation/validation.h"
+
+namespace forcelab {
+
+struct SweepRun {
+  std::string case_name, model, integrator;
+  double dt_factor = 1.0, spacing_factor = 1.0;
+  std::optional<double> stiffness, viscosity, damping;
+};
+
+// The default sweep (a few minutes on two cores), or with `full` a finer and larger one.
+std::vector<SweepRun> default_sweep(bool full);
+
+// The scene of a run: the case's scene under scenes_dir with the run's settings as overrides.
+struct SweepScene {
+  Scene scene;
+  bool own_setting;  // the scene file's setting unchanged but for the model: the seed's, where it uses
+                     // Table 6.2
+};
+// `extra` overrides (KEY=VALUE, as for forcelab run --set) are applied first, for every run.
+SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const Registry& registry,
+                       const std::vector<std::string>& extra = {});
+
+// Writes the CSV header, then one row per run as it finishes:
+//   case,model,integrator,dt,steps,spacing,stiffness,viscosity,damping,particles,wall_s,status,seed,<metrics>
+// status is ok, nonfinite (a position or velocity stopped being finite) or unmeasured (the run ended
+// before the case could measure, e.g. a contact that had not finished); seed is 1 for the scene's own
+// setting (SweepScene::own_setting). <metrics> is the union of every case's metric names, empty where a
+// case has none or could not measure.
+class SweepWriter {
+ public:
+  explicit SweepWriter(const std::string& path);
+  void write(const SweepScene& run, const std::string& case_name, const CaseResult& result);
+
+ private:
+  std::string path_;
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file_;
+  std::vector<std::string> metrics_;
+};
+
+}  // namespace forcelab

@@ -1,0 +1,42 @@
+#pragma once
+// Validation cases: a scene in scenes/validation/, the error metrics it is judged by and the reference each
+// is measured against (an analytic solution or published data; see the README's "Validation"). A case runs
+// its scene, with any overrides, to the end and returns its metrics and what the run cost; the sweep
+// (validation/sweep.h) runs every case over dt, resolution, stiffness, viscosity, integrator and model.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/registry.h"
+#include "core/scene.h"
+
+namespace forcelab {
+
+struct CaseResult {
+  std::size_t particles = 0;
+  long steps = 0;
+  double wall_seconds = 0.0;    // the steps and the measurements taken during them; not the setup
+  bool finite = true;           // false: a position or velocity stopped being finite (the metrics are NaN)
+  std::vector<double> metrics;  // in the order of ValidationCase::metrics
+};
+
+struct ValidationCase {
+  std::string name;  // also the scene's file name: scenes/validation/<name>.toml
+  std::string description;
+  std::vector<std::string> models;   // the models it applies to
+  std::vector<std::string> metrics;  // relative errors (dimensionless); the first is the headline
+  std::function<CaseResult(const Scene&, const Registry&)> run;
+};
+
+const std::vector<ValidationCase>& validation_cases();
+
+// nullptr when there is none of that name.
+const ValidationCase* find_case(const std::string& name);
+
+// The Martin & Moyce (1952) surge-front points (T, Z), read from the CSV beside the dam-break scene.
+struct FrontPoint {
+  double T, Z;
+};
+std::vector<FrontPoint> read_front_reference(const std::string& path);
+
+}  // namespace forcelab
