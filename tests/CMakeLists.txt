@@ -20,6 +20,16 @@ target_compile_definitions(forcelab_tests PRIVATE FORCELAB_SOURCE_DIR="${PROJECT
 add_dependencies(forcelab_tests forcelab)
 catch_discover_tests(forcelab_tests)
 
+# The work-precision summary reads the committed sweep and writes its tables (figures where matplotlib is).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME work_precision_summary
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/reports/work_precision.py
+                   ${PROJECT_SOURCE_DIR}/reports/results/amd-epyc-2core-avx512/sweep.csv
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/work_precision)
+  set_tests_properties(work_precision_summary PROPERTIES PASS_REGULAR_EXPRESSION "## dam_break, sph")
+endif()
+
 # The committed .clang-format is applied to every source file.
 find_program(CLANG_FORMAT clang-format)
 if(CLANG_FORMAT)

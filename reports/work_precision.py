@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""Work-precision summary of a `forcelab sweep` CSV: error against wall time for every validation case.
+
+For each case and model: the runs' headline error (the case's first metric) against their wall seconds,
+the Pareto front (the runs no other run beats on both), the scene's own setting (the seed's Table 6.2 for
+the sph fluid cases) placed on it, the best error reached, and the cheapest run that reaches each target
+error. Writes work_precision.md and, where matplotlib is importable, one figure per case
+(work_precision_<case>.png). Standard library otherwise.
+Usage: work_precision.py SWEEP.csv [--out DIR] [--targets 0.05,0.10]
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+# Each case's headline metric: the first of its metrics in the sweep's columns (validation/cases.cpp).
+HEADLINE = {
+    "spring_pair": "duration_error",
+    "oscillator": "state_error",
+    "hydrostatic": "pressure_error",
+    "dam_break": "front_error",
+    "resting_block": "density_error",
+}
+
+
+def load(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    groups = {}
+    for r in rows:
+        metric = HEADLINE.get(r["case"])
+        if metric is None:
+            sys.exit(f"{path}: unknown case '{r['case']}'")
+        value = r.get(metric, "")
+        r["error"] = float(value) if r["status"] == "ok" and value else math.nan
+        r["wall"] = float(r["wall_s"])
+        groups.setdefault((r["case"], r["model"]), []).append(r)
+    return groups
+
+
+def pareto(runs):
+    """Runs with a finite error that no cheaper run matches: sorted by wall time, error strictly falling."""
+    front, best = [], math.inf
+    for r in sorted((r for r in runs if math.isfinite(r["error"])), key=lambda r: (r["wall"], r["error"])):
+        if r["error"] < best:
+            front.append(r)
+            best = r["error"]
+    return front
+
+
+def setting(r):
+    parts = [r["integrator"], f"dt {float(r['dt']):.3g} s", f"{int(r['particles']):,} particles"]
+    if r["case"] not in ("spring_pair", "oscillator"):
+        parts.append(f"spacing {float(r['spacing']) * 1e3:.3g} mm")
+    if r["stiffness"]:
+        parts.append(("k_gas " if r["model"] == "sph" else "k ") + f"{float(r['stiffness']):g}")
+    if r["viscosity"] and r["case"] == "dam_break":
+        parts.append(f"mu {float(r['viscosity']):g}")
+    if r["damping"] and r["case"] == "spring_pair":
+        parts.append(f"c {float(r['damping']):g}")
+    return ", ".join(parts)
+
+
+def summarise(groups, targets):
+    lines = ["# Work precision", "",
+             "Headline error of each validation case against the wall time of its run; the Pareto front is the "
+             "runs that no other run beats on both. `seed` marks the scene's own setting (Table 6.2 for the sph "
+             "fluid cases).", ""]
+    for (case, model), runs in groups.items():
+        metric = HEADLINE[case]
+        ok = [r for r in runs if math.isfinite(r["error"])]
+        front = pareto(runs)
+        lines += [f"## {case}, {model} ({metric})", "",
+                  f"{len(runs)} runs, {len(runs) - len(ok)} without a finite error (unstable or unmeasured).", ""]
+        lines += ["| on the front | wall s | error | setting |", "|---|---|---|---|"]
+        for r in front:
+            lines.append(f"| {'seed ' if r['seed'] == '1' else ''}yes | {r['wall']:.3g} | {r['error']:.3g} | "
+                         f"{setting(r)} |")
+        for r in runs:
+            if r["seed"] == "1" and r not in front:
+                err = f"{r['error']:.3g}" if math.isfinite(r["error"]) else r["status"]
+                lines.append(f"| seed, no | {r['wall']:.3g} | {err} | {setting(r)} |")
+        lines.append("")
+        for t in targets:
+            reach = [r for r in front if r["error"] <= t]
+            lines.append(f"- error {t:.0%}: " + (f"cheapest run {reach[0]['wall']:.3g} s ({setting(reach[0])})"
+                                                 if reach else "not reached by any run"))
+        if front:
+            lines.append(f"- best error reached: {front[-1]['error']:.3g} ({setting(front[-1])})")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def figures(groups, out):
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("work_precision: matplotlib is not importable by this python3; no figures "
+              "(install python3-matplotlib)", file=sys.stderr)
+        return []
+    written = []
+    for case in dict.fromkeys(c for c, _ in groups):
+        fig, ax = plt.subplots(figsize=(6, 4))
+        for (c, model), runs in groups.items():
+            if c != case:
+                continue
+            ok = [r for r in runs if math.isfinite(r["error"]) and r["error"] > 0]
+            pts = ax.scatter([r["wall"] for r in ok], [r["error"] for r in ok], s=14, alpha=0.6, label=model)
+            front = [r for r in pareto(runs) if r["error"] > 0]
+            ax.step([r["wall"] for r in front], [r["error"] for r in front], where="post",
+                    color=pts.get_facecolor()[0], lw=1)
+            for r in ok:
+                if r["seed"] == "1":
+                    ax.scatter([r["wall"]], [r["error"]], marker="*", s=160, color=pts.get_facecolor()[0],
+                               edgecolor="black", zorder=3)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time of the run (s)")
+        ax.set_ylabel(HEADLINE[case].replace("_", " "))
+        ax.set_title(f"{case}: error against cost (star: the scene's own setting)")
+        ax.legend()
+        ax.grid(True, which="both", alpha=0.3)
+        path = os.path.join(out, f"work_precision_{case}.png")
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("sweep", help="CSV written by forcelab sweep")
+    ap.add_argument("--out", default=".", help="folder for work_precision.md and the figures")
+    ap.add_argument("--targets", default="0.05,0.10", help="target errors to find the cheapest run for")
+    args = ap.parse_args()
+    groups = load(args.sweep)
+    os.makedirs(args.out, exist_ok=True)
+    text = summarise(groups, [float(t) for t in args.targets.split(",")])
+    path = os.path.join(args.out, "work_precision.md")
+    with open(path, "w") as f:
+        f.write(text + "\n")
+    print(text)
+    for p in [path] + figures(groups, args.out):
+        print(f"written: {p}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
