@@ -49,6 +49,25 @@ def pareto(runs):
     return front
 
 
+def observed_orders(runs, low=1e-5, high=0.3):
+    """Least-squares slope of log(error) against log(dt) per integrator, over the runs whose error lies in
+    [low, high]: above float's floor (the oscillator's separation resolves ~1e-6 of its amplitude) and
+    below saturation."""
+    by = {}
+    for r in runs:
+        if math.isfinite(r["error"]) and low <= r["error"] <= high:
+            by.setdefault(r["integrator"], []).append((math.log(float(r["dt"])), math.log(r["error"])))
+    orders = {}
+    for integrator, pts in by.items():
+        if len(pts) < 2:
+            continue
+        mx = sum(x for x, _ in pts) / len(pts)
+        my = sum(y for _, y in pts) / len(pts)
+        sxx = sum((x - mx) ** 2 for x, _ in pts)
+        orders[integrator] = (sum((x - mx) * (y - my) for x, y in pts) / sxx, len(pts))
+    return orders
+
+
 def setting(r):
     parts = [r["integrator"], f"dt {float(r['dt']):.3g} s", f"{int(r['particles']):,} particles"]
     if r["case"] not in ("spring_pair", "oscillator"):
@@ -88,6 +107,10 @@ def summarise(groups, targets):
                                                  if reach else "not reached by any run"))
         if front:
             lines.append(f"- best error reached: {front[-1]['error']:.3g} ({setting(front[-1])})")
+        if case == "oscillator":
+            for integrator, (order, n) in observed_orders(runs).items():
+                lines.append(f"- observed order, {integrator}: {order:.2f} (slope over {n} runs with error in "
+                             "[1e-5, 0.3])")
         lines.append("")
     return "\n".join(lines)
 

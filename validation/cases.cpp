@@ -192,8 +192,9 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
 // Dam break. The front is the largest x among particles with another particle within two spacings (so
 // one stray particle does not count), found where the run passes each reference time and interpolated
 // linearly in t between the two steps around it. Z = x_front / a and T = t sqrt(2 g / a), with a the
-// column's width as the particles fill it (count x spacing of the first block). Error: RMS of
-// (Z - Z_ref) / Z_ref over the Martin & Moyce points the run reaches.
+// column's width as the particles fill it (count x spacing of the first block). Errors: the mean of
+// |Z - Z_ref| / Z_ref over the Martin & Moyce points with T <= 5, and its RMS over every point the run
+// reaches.
 double front(const ParticleSet& p, double radius, std::vector<std::uint32_t>& order) {
   order.resize(p.size());
   std::iota(order.begin(), order.end(), 0u);
@@ -213,6 +214,8 @@ double front(const ParticleSet& p, double radius, std::vector<std::uint32_t>& or
   return kNaN;
 }
 
+constexpr double kEarly = 5.0;  // the T up to which the headline error is taken
+
 CaseResult dam_break(const Scene& scene, const Registry& registry) {
   if (scene.blocks.empty())
     throw InputError(scene.source + ": the dam_break case needs the column as block 0");
@@ -224,8 +227,8 @@ CaseResult dam_break(const Scene& scene, const Registry& registry) {
   Simulation sim = make_simulation(scene, registry, make_particles(scene));
   std::vector<std::uint32_t> order;
   std::size_t next = 0;  // the next reference point to reach
-  double sum = 0.0, t_before = 0.0, x_before = kNaN;
-  long points = 0;
+  double sum = 0.0, sum_early = 0.0, t_before = 0.0, x_before = kNaN;
+  long points = 0, early = 0;
   CaseResult r = run_scene(sim, scene, [&](const Simulation& s) {
     const double t = s.time();
     if (next >= reference.size()) return false;
@@ -240,12 +243,16 @@ CaseResult dam_break(const Scene& scene, const Registry& registry) {
       const double e = xk / a / reference[next].Z - 1.0;
       sum += e * e;
       ++points;
+      if (reference[next].T <= kEarly) sum_early += std::abs(e), ++early;
       ++next;
     }
     t_before = t, x_before = x;
     return true;
   });
-  r.metrics = {r.finite && points > 0 ? std::sqrt(sum / double(points)) : kNaN};
+  const bool reached = r.finite && early == std::count_if(reference.begin(), reference.end(),
+                                                          [](const FrontPoint& q) { return q.T <= kEarly; });
+  r.metrics = {reached ? sum_early / double(early) : kNaN,
+               r.finite && points > 0 ? std::sqrt(sum / double(points)) : kNaN};
   return r;
 }
 
