@@ -70,10 +70,15 @@ TEST_CASE("hydrostatic column: pressure follows the equation of state's exponent
 }
 
 TEST_CASE("dam break: both models' surge fronts against Martin & Moyce", "[validation]") {
-  // Measured RMS relative front errors over the 10 reference points up to T = 7.4: sph 0.176, spring_mass
-  // 0.337. Bounds 1.4x those: a column that stands still scores 0.76, one that explodes more than 1.
-  CHECK(run_case("dam_break").metrics[0] < 0.25);
-  CHECK(run_case("dam_break", {"simulation.model=\"spring_mass\""}).metrics[0] < 0.47);
+  // Measured mean relative front errors over the 7 reference points with T <= 5: sph 0.180, spring_mass
+  // 0.267 (RMS over the 10 points up to T = 7.4: 0.176, 0.337). Bounds 1.4x the measured: a column that
+  // stands still (spring_mass without the jitter) scores 0.60, one that explodes more than 1.
+  const CaseResult sph = run_case("dam_break");
+  CHECK(sph.metrics[0] < 0.25);
+  CHECK(sph.metrics[1] < 0.25);
+  const CaseResult spring = run_case("dam_break", {"simulation.model=\"spring_mass\""});
+  CHECK(spring.metrics[0] < 0.37);
+  CHECK(spring.metrics[1] < 0.47);
 }
 
 TEST_CASE("resting block: interior density and volume hold", "[validation]") {

@@ -343,7 +343,7 @@ const std::vector<ValidationCase>& validation_cases() {
       {"dam_break",
        "the surge front against Martin & Moyce (1952)",
        {"sph", "spring_mass"},
-       {"front_error"},
+       {"front_error", "front_error_rms"},
        dam_break},
       {"resting_block",
        "a block at rest in zero gravity: interior density and volume drift",
