@@ -172,6 +172,13 @@ int sweep(const SweepOptions& o, const Registry& registry) {
       throw InputError(fmt::format("--case {}: no such validation case (did you mean '{}'?)", name,
                                    nearest_name(name, names)));
     }
+  for (const auto& name : o.models)
+    if (!registry.find_model(name)) {
+      std::vector<std::string> names;
+      for (const auto& m : registry.models()) names.push_back(m.name);
+      throw InputError(
+          fmt::format("--model {}: no such model (did you mean '{}'?)", name, nearest_name(name, names)));
+    }
   if (o.threads > 0) omp_set_num_threads(o.threads);
   std::vector<SweepRun> runs;
   for (const auto& r : default_sweep(o.full))

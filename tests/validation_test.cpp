@@ -131,4 +131,7 @@ TEST_CASE("forcelab sweep writes one row per run with every column", "[validatio
   const auto bad = test::run_forcelab("sweep --case osclilator --out " + out);
   CHECK(bad.exit_code == 2);
   CHECK(bad.err.find("did you mean 'oscillator'") != std::string::npos);
+  const auto bad_model = test::run_forcelab("sweep --model sfh --out " + out);
+  CHECK(bad_model.exit_code == 2);
+  CHECK(bad_model.err.find("did you mean 'sph'") != std::string::npos);
 }
