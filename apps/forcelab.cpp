@@ -143,10 +143,18 @@ int run(const RunOptions& o, const Registry& registry) {
     sim.evaluate();  // densities for row 0; the first step reuses this evaluation
     diagnostics->write(0, 0.0, measure(sim.particles(), sim.model().particle_mass()));
   }
-  for (long s = 1; s <= scene.steps; ++s) {
-    sim.step(scene.dt);
-    if (diagnostics) diagnostics->write(s, sim.time(), measure(sim.particles(), sim.model().particle_mass()));
-    progress.update(s, elapsed());
+  if (!o.dump.empty()) sim.keep_last_good(true);
+  try {
+    for (long s = 1; s <= scene.steps; ++s) {
+      sim.step(scene.dt);
+      if (diagnostics)
+        diagnostics->write(s, sim.time(), measure(sim.particles(), sim.model().particle_mass()));
+      progress.update(s, elapsed());
+    }
+  } catch (const NumericalError&) {
+    // The failed state is never written: --dump gets the last good one, as it was before the step.
+    if (!o.dump.empty() && sim.last_good()) write_state_csv(o.dump, *sim.last_good());
+    throw;
   }
   summarise(sim, elapsed(), o.timing);
   if (!o.dump.empty()) {
@@ -196,7 +204,7 @@ int sweep(const SweepOptions& o, const Registry& registry) {
     ++done;
     fmt::print(stderr, "[{}/{}] {} {} {} dt {:.3g} s, {} particles: {:.2f} s{}\n", k + 1, runs.size(),
                runs[k].case_name, s.scene.model, s.scene.integrator, s.scene.dt, r.particles, r.wall_seconds,
-               r.finite ? "" : " (not finite)");
+               r.failure.empty() ? "" : " (stopped: " + r.failure + ")");
   }
   fmt::print("{} runs in {:.1f} s: {}\n", done,
              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), o.out);

@@ -24,7 +24,7 @@ class BaselineSph final : public ForceModel {
   float interaction_radius() const override { return 0.0f; }
   void attach(ParticleSet& p) override;
   void compute(ParticleSet& p, const UniformGrid& unused, Profile& profile) override;
-  double max_stable_dt(const ParticleSet&) const override { return 0.0; }
+  double stable_dt(const StateBounds&) const override { return 0.0; }
 
  private:
   int cell(float v, int axis) const;

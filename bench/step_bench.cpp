@@ -95,7 +95,8 @@ void BM_Skip(benchmark::State& state, const std::string& model, const std::strin
 
 // Each phase on its own, on the seed scene's particles after two steps: "grid" (a full build: cell index,
 // counting sort, reorder), "model" (the model's passes, split in the counters), "external" (gravity and
-// walls), "integrate" (the integrator's own arithmetic, with an evaluation that does nothing).
+// walls), "integrate" (the integrator's own arithmetic, with an evaluation that does nothing), "guard"
+// (the run guard's pass over the state, scan_state).
 void BM_Phase(benchmark::State& state, const std::string& model, const std::string& phase) {
   omp_set_num_threads(int(state.range(1)));
   const Scene scene = seed_scene(model, state.range(0));
@@ -116,6 +117,8 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
       grid.build(p);
     else if (phase == "model")
       m->compute(p, grid, profile);
+    else if (phase == "guard")
+      benchmark::DoNotOptimize(scan_state(p));
     else if (phase == "external")
       add_external(p, e);
     else
@@ -164,7 +167,7 @@ int main(int argc, char** argv) {
   }
   configure(benchmark::RegisterBenchmark("BM_BaselineStep/sph", BM_BaselineStep));
   for (const char* model : {"sph", "spring_mass"})
-    for (const char* phase : {"grid", "model", "external", "integrate"}) {
+    for (const char* phase : {"grid", "model", "external", "integrate", "guard"}) {
       const std::string name = std::string("BM_Phase/") + model + "/" + phase;
       auto* ph = benchmark::RegisterBenchmark(name.c_str(), BM_Phase, std::string(model), std::string(phase));
       ph->ArgNames({"particles", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -5,6 +5,7 @@
 
 #include "core/particle_set.h"
 #include "core/profile.h"
+#include "core/state_scan.h"
 #include "grid/uniform_grid.h"
 
 namespace forcelab {
@@ -26,8 +27,15 @@ class ForceModel {
   // Overwrites ax, ay, az with the model's acceleration at the current positions and velocities. The grid
   // was built from these positions. Each pass is timed into the profile under "<model>.<pass>".
   virtual void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) = 0;
-  // Largest time step [s] at which an explicit integrator stays stable for this state.
-  virtual double max_stable_dt(const ParticleSet& p) const = 0;
+  // Largest time step [s] at which an explicit integrator stays stable, for a state with these extremes
+  // (the estimate, with its safety factors; README "Stability").
+  virtual double stable_dt(const StateBounds& b) const = 0;
+  // Whether stable_dt reads b.max_acceleration (if not, the guard does not scan the acceleration).
+  virtual bool stable_dt_needs_acceleration() const { return true; }
+  // The same for a state: one pass to find its extremes.
+  double max_stable_dt(const ParticleSet& p) const {
+    return stable_dt(scan_state(p, stable_dt_needs_acceleration()).bounds);
+  }
 };
 
 }  // namespace forcelab

@@ -1,6 +1,11 @@
 #include "core/simulation.h"
 
 #include <chrono>
+#include <cmath>
+
+#include <fmt/core.h>
+
+#include "core/error.h"
 
 namespace forcelab {
 
@@ -41,8 +46,16 @@ void Simulation::evaluate() {
   acceleration_current_ = true;
 }
 
+void Simulation::keep_last_good(bool keep) {
+  if (keep)
+    last_good_.emplace(particles_);
+  else
+    last_good_.reset();
+}
+
 void Simulation::step(double dt) {
   if (!acceleration_current_) evaluate();
+  if (last_good_) *last_good_ = particles_;
   // The integrator's own time is its total less the evaluations it called, which time themselves.
   auto evaluated = [this] {
     double s = 0.0;
@@ -60,6 +73,28 @@ void Simulation::step(double dt) {
   acceleration_current_ = integrator_->ends_with_current_acceleration();
   time_ += dt;
   ++steps_;
+  guard(dt);
+}
+
+void Simulation::guard(double dt) {
+  const StateScan s = scan_state(particles_, model_->stable_dt_needs_acceleration());
+  const ParticleSet& p = particles_;
+  if (s.first_bad != StateScan::npos) {
+    const std::size_t i = s.first_bad;
+    const bool position = !std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]);
+    throw NumericalError(fmt::format(
+        "step {}, t = {:.6g} s: particle {} has a non-finite {} (dt = {:g} s; the model's stable step at the "
+        "state before was {:.3g} s)",
+        steps_, time_, p.id[i], position ? "position" : "velocity", dt, model_->stable_dt(last_bounds_)));
+  }
+  const double stable = model_->stable_dt(s.bounds);
+  if (dt > kGuardFactor * stable)
+    throw NumericalError(fmt::format(
+        "step {}, t = {:.6g} s: dt = {:g} s is more than {:g} times the model's stable step {:.3g} s at this "
+        "state (|v| max {:.3g} m/s at particle {}, |a| max {:.3g} m/s^2 at particle {})",
+        steps_, time_, dt, kGuardFactor, stable, s.bounds.max_speed, p.id[fastest(p)],
+        s.bounds.max_acceleration, p.id[most_accelerated(p)]));
+  last_bounds_ = s.bounds;
 }
 
 }  // namespace forcelab

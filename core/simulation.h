@@ -1,8 +1,12 @@
 #pragma once
 // Simulation: owns the particles, the grid, one force model and one integrator, and advances them.
 //
-//   step(dt):  [evaluate if the acceleration is stale]  then  integrator.advance(dt, evaluate)
+//   step(dt):  [evaluate if the acceleration is stale]  then  integrator.advance(dt, evaluate)  then  guard
 //   evaluate:  grid.build (reorders the particles)  ->  model.compute  ->  external accelerations
+//
+// The guard is one pass over the new state (scan_state): a non-finite position or velocity, or a dt more
+// than kGuardFactor times the model's stable step for that state, stops the run with a NumericalError
+// naming the step, the time, the particle and what went wrong, and the dt that would have been stable.
 //
 // Each phase is timed into profile(): "grid", the model's passes, "external", "integrate" (the integrator's
 // own arithmetic, without the evaluations it calls).
@@ -14,18 +18,29 @@
 #include "core/integrator.h"
 #include "core/particle_set.h"
 #include "core/profile.h"
+#include "core/state_scan.h"
 #include "grid/uniform_grid.h"
 
 namespace forcelab {
 
 class Simulation {
  public:
+  // The models' stable-step estimates carry safety factors (README "Stability"): a dt somewhat above one
+  // is still stable, one more than twice it is not trusted.
+  static constexpr double kGuardFactor = 2.0;
+
   // skin: the grid's Verlet skin as a fraction of the model's interaction radius (0: rebuild every
   // evaluation).
   Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model, std::unique_ptr<Integrator> integrator,
              const External& external, float skin = 0.0f);
 
+  // Throws NumericalError when the guard trips; the state is then the failed one, last_good() the one
+  // before (when kept).
   void step(double dt);
+  // Keeps a copy of the state before each step (a copy per step: for writing the last good state out
+  // when a run fails).
+  void keep_last_good(bool keep);
+  const ParticleSet* last_good() const { return last_good_ ? &*last_good_ : nullptr; }
   // Fills the acceleration (and model columns such as density) at the current state.
   void evaluate();
 
@@ -39,6 +54,7 @@ class Simulation {
 
  private:
   void evaluate_into(ParticleSet& p);
+  void guard(double dt);
 
   ParticleSet particles_;
   std::unique_ptr<ForceModel> model_;
@@ -46,6 +62,8 @@ class Simulation {
   External external_;
   UniformGrid grid_;  // unused (empty) for a model with no interaction radius
   Profile profile_;
+  std::optional<ParticleSet> last_good_;
+  StateBounds last_bounds_;  // of the state before the step
   bool acceleration_current_ = false;
   double time_ = 0.0;
   long steps_ = 0;

@@ -250,17 +250,10 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) const {
 //   CFL       0.4 h / (c + |v|max),  c = sqrt(dp/drho) = sqrt(k_gas)
 //   force     0.25 sqrt(h / |a|max)
 //   viscous   0.125 h^2 rho_rest / mu
-double Sph::max_stable_dt(const ParticleSet& p) const {
-  double v2max = 0.0, a2max = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    v2max =
-        std::max(v2max, double(p.vx[i]) * p.vx[i] + double(p.vy[i]) * p.vy[i] + double(p.vz[i]) * p.vz[i]);
-    a2max =
-        std::max(a2max, double(p.ax[i]) * p.ax[i] + double(p.ay[i]) * p.ay[i] + double(p.az[i]) * p.az[i]);
-  }
+double Sph::stable_dt(const StateBounds& b) const {
   const double h = h_;
-  double dt = 0.4 * h / (std::sqrt(double(gas_stiffness_)) + std::sqrt(v2max));
-  if (a2max > 0.0) dt = std::min(dt, 0.25 * std::sqrt(h / std::sqrt(a2max)));
+  double dt = 0.4 * h / (std::sqrt(double(gas_stiffness_)) + b.max_speed);
+  if (b.max_acceleration > 0.0) dt = std::min(dt, 0.25 * std::sqrt(h / b.max_acceleration));
   if (viscosity_ > 0.0f) dt = std::min(dt, 0.125 * h * h * rest_density_ / viscosity_);
   return dt;
 }

@@ -91,14 +91,20 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) const {
   });
 }
 
-// Central springs: the largest eigenvalue of a particle's contact stiffness is at most 4k in close packing
-// (12 contacts, sum of n n^T = 4 I), so omega_max^2 <= 2 * 4k / M over the pair's relative motion; explicit
-// schemes need dt < 2 / omega_max. The dashpots (c + s on at most the same 4 directions) add dt < M / (4 (c +
-// s)).
-double SpringMass::max_stable_dt(const ParticleSet&) const {
+// Three limits, the smallest wins:
+//   springs   the largest eigenvalue of a particle's contact stiffness is at most 4k + 12 alpha in close
+//             packing (12 contacts; the central springs sum n n^T to 4 I, cohesion alpha (x_j - x_i) adds
+//             alpha I per contact), so omega_max^2 <= 2 (4k + 12 alpha) / M over the pair's relative motion,
+//             and explicit schemes need dt < 2 / omega_max;
+//   dashpots  c + s on at most the same 4 directions: dt < M / (4 (c + s));
+//   speed     no particle moves more than a fifth of a contact diameter per step, 0.2 d0 / |v|max, so
+//             contacts are met and resolved rather than passed through.
+double SpringMass::stable_dt(const StateBounds& b) const {
   double dt = std::numeric_limits<double>::infinity();
-  if (stiffness_ > 0.0f) dt = 2.0 / std::sqrt(8.0 * stiffness_ / mass_);
+  const double stiffness = 4.0 * double(stiffness_) + 12.0 * double(attraction_);
+  if (stiffness > 0.0) dt = 2.0 / std::sqrt(2.0 * stiffness / mass_);
   if (damping_ + shear_ > 0.0f) dt = std::min(dt, double(mass_) / (4.0 * (damping_ + shear_)));
+  if (b.max_speed > 0.0) dt = std::min(dt, 0.2 * 2.0 * double(radius_) / b.max_speed);
   return dt;
 }
 

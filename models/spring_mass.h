@@ -24,7 +24,8 @@ class SpringMass final : public ForceModel {
   double particle_mass() const override { return mass_; }
   float interaction_radius() const override { return 2.0f * radius_; }
   void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) override;
-  double max_stable_dt(const ParticleSet& p) const override;
+  double stable_dt(const StateBounds& b) const override;
+  bool stable_dt_needs_acceleration() const override { return false; }
 
  private:
   template <bool kShear, bool kAttraction>

@@ -4,6 +4,7 @@ add_executable(forcelab_tests
   main.cpp
   helpers.cpp
   cli_test.cpp
+  guard_test.cpp
   grid_test.cpp
   integrator_test.cpp
   kernel_test.cpp

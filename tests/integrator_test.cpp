@@ -21,7 +21,7 @@ class Harmonic final : public ForceModel {
   void compute(ParticleSet& p, const UniformGrid&, Profile&) override {
     for (std::size_t i = 0; i < p.size(); ++i) p.ax[i] = -p.x[i], p.ay[i] = -p.y[i], p.az[i] = -p.z[i];
   }
-  double max_stable_dt(const ParticleSet&) const override { return 2.0; }
+  double stable_dt(const StateBounds&) const override { return 2.0; }
 };
 
 // Global error |(x, v) - exact| at t = T (w = 1) after T/dt steps.

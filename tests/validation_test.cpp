@@ -21,7 +21,7 @@ CaseResult run_case(const std::string& name, const std::vector<std::string>& ove
   REQUIRE(c);
   const Scene scene = load_scene(test::source_path("scenes/validation/" + name + ".toml"), overrides, reg);
   CaseResult r = c->run(scene, reg);
-  REQUIRE(r.finite);
+  REQUIRE(r.failure.empty());
   REQUIRE(r.metrics.size() == c->metrics.size());
   return r;
 }

@@ -21,28 +21,24 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool all_finite(const ParticleSet& p) {
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]) ||
-        !std::isfinite(p.vx[i]) || !std::isfinite(p.vy[i]) || !std::isfinite(p.vz[i]))
-      return false;
-  return true;
-}
-
-// Runs the scene's steps, calling observe(sim) after each, until the steps are done or observe returns
-// false; times the loop. The result's metrics are left to the caller.
+// Runs the scene's steps, calling observe(sim) after each, until the steps are done, observe returns false
+// or the run guard stops the run (its message goes to the result); times the loop. The result's metrics
+// are left to the caller.
 template <class Observe>
 CaseResult run_scene(Simulation& sim, const Scene& scene, Observe&& observe) {
   CaseResult r;
   r.particles = sim.particles().size();
   const auto start = std::chrono::steady_clock::now();
-  for (long s = 0; s < scene.steps; ++s) {
-    sim.step(scene.dt);
-    ++r.steps;
-    if (!observe(sim)) break;
+  try {
+    for (long s = 0; s < scene.steps; ++s) {
+      sim.step(scene.dt);
+      ++r.steps;
+      if (!observe(sim)) break;
+    }
+  } catch (const NumericalError& e) {
+    r.failure = e.what();
   }
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  r.finite = all_finite(sim.particles());
   return r;
 }
 
@@ -96,7 +92,7 @@ CaseResult spring_pair(const Scene& scene, const Registry& registry) {
     previous = g;
     return end < 0.0;
   });
-  const bool done = r.finite && start >= 0.0 && end > start;
+  const bool done = r.failure.empty() && start >= 0.0 && end > start;
   const double rebound = std::abs(pair_state(sim.particles()).rate);
   r.metrics = {done ? std::abs((end - start) * wd / std::numbers::pi - 1.0) : kNaN,
                done ? std::abs(rebound / (e * impact) - 1.0) : kNaN};
@@ -129,7 +125,7 @@ CaseResult oscillator(const Scene& scene, const Registry& registry) {
   const PairState s = pair_state(sim.particles());
   const double ex = s.d - rest - (x0 * std::cos(w * t) + u0 * std::sin(w * t));
   const double eu = s.rate / w - (-x0 * std::sin(w * t) + u0 * std::cos(w * t));
-  r.metrics = {r.finite && in_contact ? std::hypot(ex, eu) / amplitude : kNaN};
+  r.metrics = {r.failure.empty() && in_contact ? std::hypot(ex, eu) / amplitude : kNaN};
   return r;
 }
 
@@ -163,6 +159,10 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
         fmt::format("{}: the hydrostatic case needs k_gas > 0 and gravity along -z", scene.source));
   Simulation sim = make_simulation(scene, registry, make_particles(scene));
   CaseResult r = run_scene(sim, scene, [](const Simulation&) { return true; });
+  if (!r.failure.empty()) {
+    r.metrics = {kNaN, kNaN};
+    return r;
+  }
   const Fields f = final_fields(sim);
   const ParticleSet& p = sim.particles();
   const double area =
@@ -184,7 +184,7 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
     rel += std::abs(f.density[i] / rho_exact - 1.0);
     ++n;
   }
-  const bool ok = r.finite && n > 0;
+  const bool ok = r.failure.empty() && n > 0;
   r.metrics = {ok ? std::sqrt(sq / double(n)) / p_floor : kNaN, ok ? rel / double(n) : kNaN};
   return r;
 }
@@ -249,10 +249,11 @@ CaseResult dam_break(const Scene& scene, const Registry& registry) {
     t_before = t, x_before = x;
     return true;
   });
-  const bool reached = r.finite && early == std::count_if(reference.begin(), reference.end(),
-                                                          [](const FrontPoint& q) { return q.T <= kEarly; });
+  const bool reached =
+      r.failure.empty() && early == std::count_if(reference.begin(), reference.end(),
+                                                  [](const FrontPoint& q) { return q.T <= kEarly; });
   r.metrics = {reached ? sum_early / double(early) : kNaN,
-               r.finite && points > 0 ? std::sqrt(sum / double(points)) : kNaN};
+               r.failure.empty() && points > 0 ? std::sqrt(sum / double(points)) : kNaN};
   return r;
 }
 
@@ -283,13 +284,17 @@ CaseResult resting_block(const Scene& scene, const Registry& registry) {
   };
   const double v0 = volume(final_fields(sim).density);
   CaseResult r = run_scene(sim, scene, [](const Simulation&) { return true; });
+  if (!r.failure.empty()) {
+    r.metrics = {kNaN, kNaN};
+    return r;
+  }
   const Fields f = final_fields(sim);
   const ParticleSet& p = sim.particles();
   double rel = 0.0;
   long n = 0;
   for (std::size_t i = 0; i < p.size(); ++i)
     if (interior[p.id[i]]) rel += std::abs(double(f.density[i]) / rho0 - 1.0), ++n;
-  const bool ok = r.finite && n > 0;
+  const bool ok = r.failure.empty() && n > 0;
   r.metrics = {ok ? rel / double(n) : kNaN, ok ? std::abs(volume(f.density) / v0 - 1.0) : kNaN};
   return r;
 }

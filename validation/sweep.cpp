@@ -106,7 +106,7 @@ void SweepWriter::write(const SweepScene& run, const std::string& case_name, con
   };
   bool measured = true;
   for (double m : result.metrics) measured = measured && std::isfinite(m);
-  const char* status = !result.finite ? "nonfinite" : measured ? "ok" : "unmeasured";
+  const char* status = !result.failure.empty() ? "unstable" : measured ? "ok" : "unmeasured";
   fmt::print(file_.get(), "{},{},{},{:.9g},{},{:.9g},{},{},{},{},{:.6g},{},{}", c.name, scene.model,
              scene.integrator, scene.dt, result.steps, scene.blocks.empty() ? 0.0 : scene.blocks[0].spacing,
              value(scene.model == "sph" ? "gas_stiffness" : "stiffness"), value("viscosity"),

@@ -42,7 +42,7 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
 
 // Writes the CSV header, then one row per run as it finishes:
 //   case,model,integrator,dt,steps,spacing,stiffness,viscosity,damping,particles,wall_s,status,seed,<metrics>
-// status is ok, nonfinite (a position or velocity stopped being finite) or unmeasured (the run ended
+// status is ok, unstable (the run guard stopped the run: Simulation::step) or unmeasured (the run ended
 // before the case could measure, e.g. a contact that had not finished); seed is 1 for the scene's own
 // setting (SweepScene::own_setting). <metrics> is the union of every case's metric names, empty where a
 // case has none or could not measure.

@@ -15,8 +15,8 @@ namespace forcelab {
 struct CaseResult {
   std::size_t particles = 0;
   long steps = 0;
-  double wall_seconds = 0.0;    // the steps and the measurements taken during them; not the setup
-  bool finite = true;           // false: a position or velocity stopped being finite (the metrics are NaN)
+  double wall_seconds = 0.0;  // the steps and the measurements taken during them; not the setup
+  std::string failure;  // why the run guard stopped the run (the metrics are then NaN); empty if it did not
   std::vector<double> metrics;  // in the order of ValidationCase::metrics
 };
 

@@ -1,0 +1,68 @@
+#include "core/state_scan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+namespace forcelab {
+
+namespace {
+
+// x - x is 0 for a finite x and NaN for NaN or an infinity, and so is v2 - v2 for a finite speed.
+inline bool finite_state(const ParticleSet& p, std::size_t i, float v2) {
+  return (p.x[i] - p.x[i]) + (p.y[i] - p.y[i]) + (p.z[i] - p.z[i]) + (v2 - v2) == 0.0f;
+}
+
+}  // namespace
+
+// The common case, a healthy state, is one vectorised reduction over the columns; only a state that fails
+// the finiteness test, or a caller that wants the particles, pays for a second pass that finds them.
+StateScan scan_state(const ParticleSet& p, bool with_acceleration) {
+  const auto n = static_cast<std::int64_t>(p.size());
+  const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
+  const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
+  const float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
+  float v2max = 0.0f, a2max = 0.0f, bad = 0.0f;
+#pragma omp parallel for simd schedule(static) reduction(max : v2max) reduction(+ : bad)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const float v2 = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
+    const float s = (x[i] - x[i]) + (y[i] - y[i]) + (z[i] - z[i]) + (v2 - v2);
+    bad += s == 0.0f ? 0.0f : 1.0f;
+    v2max = std::max(v2max, v2);
+  }
+  if (with_acceleration) {
+#pragma omp parallel for simd schedule(static) reduction(max : a2max)
+    for (std::int64_t i = 0; i < n; ++i)
+      a2max = std::max(a2max, ax[i] * ax[i] + ay[i] * ay[i] + az[i] * az[i]);
+  }
+  StateScan s;
+  s.bounds.max_speed = std::sqrt(double(v2max));
+  s.bounds.max_acceleration = std::sqrt(double(a2max));
+  if (bad > 0.0f)
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (!finite_state(p, i, vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i])) {
+        s.first_bad = i;
+        break;
+      }
+  return s;
+}
+
+std::size_t fastest(const ParticleSet& p) {
+  std::size_t best = StateScan::npos;
+  float v2max = -1.0f;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (const float v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]; v2 > v2max)
+      v2max = v2, best = i;
+  return best;
+}
+
+std::size_t most_accelerated(const ParticleSet& p) {
+  std::size_t best = StateScan::npos;
+  float a2max = -1.0f;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (const float a2 = p.ax[i] * p.ax[i] + p.ay[i] * p.ay[i] + p.az[i] * p.az[i]; a2 > a2max)
+      a2max = a2, best = i;
+  return best;
+}
+
+}  // namespace forcelab

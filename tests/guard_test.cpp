@@ -1,0 +1,111 @@
+// The run guard (Simulation::step): a non-finite state or a dt far beyond the model's stable step stops a
+// run with one message naming the step, the time and the particle, exit code 3 from the command line, and
+// never a NaN in an output file.
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <catch2/catch.hpp>
+
+#include "core/error.h"
+#include "core/registry.h"
+#include "core/scene.h"
+#include "helpers.h"
+
+using namespace forcelab;
+
+namespace {
+
+// A 6 x 6 x 6 block of the seed's water in a closed box.
+const std::string kScene = R"(
+[simulation]
+model = "sph"
+dt = 0.0005
+steps = 20
+[domain]
+min = [0, 0, 0]
+max = [0.05, 0.05, 0.05]
+[[block]]
+min = [0, 0, 0]
+count = [6, 6, 6]
+spacing = 0.0036535
+)";
+
+bool all_finite(const ParticleSet& p) {
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (float v : {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i]})
+      if (!std::isfinite(v)) return false;
+  return true;
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+TEST_CASE("the guard stops an sph run whose dt is far above its CFL step before anything is non-finite",
+          "[guard]") {
+  const Registry reg = builtin_registry();
+  // At rest the CFL step is 0.4 h / sqrt(k_gas) = 2.1 ms; 20 ms is ten times it.
+  const Scene scene = parse_scene(kScene, "guard", {"simulation.dt=0.02"}, reg);
+  Simulation sim = make_simulation(scene, reg, make_particles(scene));
+  sim.keep_last_good(true);
+  std::string message;
+  try {
+    for (long s = 0; s < scene.steps; ++s) sim.step(scene.dt);
+  } catch (const NumericalError& e) {
+    message = e.what();
+  }
+  INFO(message);
+  CHECK(message.find("step 1,") == 0);
+  CHECK(message.find("stable step") != std::string::npos);
+  CHECK(all_finite(sim.particles()));  // stopped on the dt, not on a NaN
+  REQUIRE(sim.last_good());
+  const ParticleSet& before = *sim.last_good();  // the state before the failed step: the initial one
+  const ParticleSet initial = make_particles(scene);
+  bool same = true;
+  for (std::size_t i = 0; i < before.size(); ++i)
+    same = same && before.x[i] == initial.x[before.id[i]] && before.vx[i] == 0.0f;
+  CHECK(same);
+}
+
+TEST_CASE("the guard names the particle that stopped being finite", "[guard]") {
+  const Registry reg = builtin_registry();
+  // Two particles 2 cm apart, beyond each other's reach (h = 6.4 mm), so only the broken one goes bad.
+  const Scene scene = parse_scene(kScene, "guard", {"block.0.count=[2,1,1]", "block.0.spacing=0.02"}, reg);
+  ParticleSet p = make_particles(scene);
+  p.vx[1] = std::numeric_limits<float>::infinity();  // id 1
+  Simulation sim = make_simulation(scene, reg, std::move(p));
+  try {
+    sim.step(scene.dt);
+    FAIL("no error");
+  } catch (const NumericalError& e) {
+    const std::string m = e.what();
+    INFO(m);
+    CHECK(m.find("step 1, t = 0.0005 s: particle 1 has a non-finite position") == 0);
+  }
+}
+
+TEST_CASE("forcelab run: a run the guard stops exits 3 with one line and writes no NaN", "[guard][cli]") {
+  const std::string scene = test::temp_file("guard.toml", kScene);
+  const std::string dump = test::temp_file("guard_dump.csv", ""),
+                    diag = test::temp_file("guard_diag.csv", "");
+  const auto r = test::run_forcelab("run " + scene + " --dt 0.02 --dump " + dump + " --diagnostics " + diag);
+  INFO(r.err);
+  CHECK(r.exit_code == 3);
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  CHECK(r.err.find("step 1, t = 0.02 s: dt = 0.02 s is more than 2 times the model's stable step") !=
+        std::string::npos);
+  const std::string dumped = read(dump), diagnosed = read(diag);
+  CHECK(std::count(dumped.begin(), dumped.end(), '\n') == 1 + 216);  // the last good state: the initial one
+  CHECK(std::count(diagnosed.begin(), diagnosed.end(), '\n') == 1 + 1);  // header and the initial row
+  for (const std::string* text : {&dumped, &diagnosed}) {
+    CHECK(text->find("nan") == std::string::npos);
+    CHECK(text->find("inf") == std::string::npos);
+  }
+}
