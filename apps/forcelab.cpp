@@ -141,14 +141,15 @@ int run(const RunOptions& o, const Registry& registry) {
   if (!o.diagnostics.empty()) {
     diagnostics.emplace(o.diagnostics);
     sim.evaluate();  // densities for row 0; the first step reuses this evaluation
-    diagnostics->write(0, 0.0, measure(sim.particles(), sim.model().particle_mass()));
+    diagnostics->write(0, 0.0, 0.0, measure(sim.particles(), sim.model().particle_mass()));
   }
   if (!o.dump.empty()) sim.keep_last_good(true);
   try {
     for (long s = 1; s <= scene.steps; ++s) {
-      sim.step(scene.dt);
+      const double dt = scene.auto_dt ? scene.dt_safety * sim.stable_dt() : scene.dt;
+      sim.step(dt);
       if (diagnostics)
-        diagnostics->write(s, sim.time(), measure(sim.particles(), sim.model().particle_mass()));
+        diagnostics->write(s, sim.time(), dt, measure(sim.particles(), sim.model().particle_mass()));
       progress.update(s, elapsed());
     }
   } catch (const NumericalError&) {

@@ -93,15 +93,16 @@ void write_state_csv(const std::string& path, const ParticleSet& p) {
 
 DiagnosticsWriter::DiagnosticsWriter(const std::string& path)
     : path_(path), file_(open_for_writing(path), std::fclose) {
-  fmt::print(file_.get(),
-             "step,time,kinetic_energy,momentum_x,momentum_y,momentum_z,max_speed,min_density,mean_density,"
-             "max_density\n");
+  fmt::print(
+      file_.get(),
+      "step,time,dt,kinetic_energy,momentum_x,momentum_y,momentum_z,max_speed,min_density,mean_density,"
+      "max_density\n");
 }
 
-void DiagnosticsWriter::write(long step, double time, const Diagnostics& d) {
-  fmt::print(file_.get(), "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.9g},{:.9g},{:.9g},{:.9g}\n", step,
-             time, d.kinetic_energy, d.momentum[0], d.momentum[1], d.momentum[2], d.max_speed, d.min_density,
-             d.mean_density, d.max_density);
+void DiagnosticsWriter::write(long step, double time, double dt, const Diagnostics& d) {
+  fmt::print(file_.get(), "{},{:.17g},{:.9g},{:.17g},{:.17g},{:.17g},{:.17g},{:.9g},{:.9g},{:.9g},{:.9g}\n",
+             step, time, dt, d.kinetic_energy, d.momentum[0], d.momentum[1], d.momentum[2], d.max_speed,
+             d.min_density, d.mean_density, d.max_density);
   if (std::ferror(file_.get())) throw InputError(fmt::format("{}: write error", path_));
 }
 

@@ -16,11 +16,12 @@ ParticleSet read_particles_csv(const std::string& path);
 // One row per particle in id order: id,x,y,z,vx,vy,vz,ax,ay,az,density,pressure (0 where the model has none).
 void write_state_csv(const std::string& path, const ParticleSet& p);
 
-// step,time,kinetic_energy,momentum_x,momentum_y,momentum_z,max_speed,min_density,mean_density,max_density
+// step,time,dt,kinetic_energy,momentum_x,momentum_y,momentum_z,max_speed,min_density,mean_density,
+// max_density (dt: the step that led to the row; 0 on the initial row)
 class DiagnosticsWriter {
  public:
   explicit DiagnosticsWriter(const std::string& path);
-  void write(long step, double time, const Diagnostics& d);
+  void write(long step, double time, double dt, const Diagnostics& d);
 
  private:
   std::string path_;

@@ -192,11 +192,21 @@ Scene Reader::read(const toml::table& root) const {
   Scene s;
   s.source = source_;
   const toml::table* sim = table(root, "simulation", true);
-  check_keys(*sim, "simulation.", {"model", "integrator", "dt", "steps"});
+  check_keys(*sim, "simulation.", {"model", "integrator", "dt", "dt_safety", "steps"});
   s.model = string(sim, "simulation.", "model", nullptr);
   const std::string leapfrog = "leapfrog";
   s.integrator = string(sim, "simulation.", "integrator", &leapfrog);
-  s.dt = number(sim, "simulation.", {"dt", 0.0, "s", 0.0, kInf, true, "time step"}, true);
+  // dt is a number of seconds, or "auto": each step dt_safety times the model's stable step.
+  const toml::node* dt = sim->get("dt");
+  if (dt && dt->is_string()) {
+    if (dt->value<std::string>() != "auto") fail("simulation.dt", dt, "expected a number in s or \"auto\"");
+    s.auto_dt = true;
+  } else {
+    s.dt = number(sim, "simulation.", {"dt", 0.0, "s", 0.0, kInf, true, "time step"}, true);
+  }
+  s.dt_safety = number(
+      sim, "simulation.",
+      {"dt_safety", 0.5, "", 0.0, 1.0, true, "fraction of the stable step, with dt = \"auto\""}, false);
   s.steps = integer(sim, "simulation.", "steps", 100, 0);
 
   std::vector<std::string> names;

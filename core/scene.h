@@ -31,7 +31,9 @@ struct Scene {
   std::string source;  // the file it came from, for messages
   std::string model;
   std::string integrator;
-  double dt = 0.0;  // s
+  double dt = 0.0;       // s; unused with auto_dt
+  bool auto_dt = false;  // dt = "auto": each step dt_safety times the model's stable step for the state
+  double dt_safety = 0.5;
   long steps = 0;
   Vec3d domain_min{}, domain_max{};  // m
   Vec3d gravity{};                   // m/s^2

@@ -53,6 +53,14 @@ void Simulation::keep_last_good(bool keep) {
     last_good_.reset();
 }
 
+double Simulation::stable_dt() {
+  if (steps_ == 0) {
+    if (!acceleration_current_) evaluate();
+    last_bounds_ = scan_state(particles_, model_->stable_dt_needs_acceleration()).bounds;
+  }
+  return model_->stable_dt(last_bounds_);
+}
+
 void Simulation::step(double dt) {
   if (!acceleration_current_) evaluate();
   if (last_good_) *last_good_ = particles_;

@@ -40,6 +40,9 @@ class Simulation {
   // Keeps a copy of the state before each step (a copy per step: for writing the last good state out
   // when a run fails).
   void keep_last_good(bool keep);
+  // The model's stable step for the current state (for dt = "auto"): from the guard's scan after a step,
+  // from a scan of its own (after an evaluation, for the acceleration) before the first.
+  double stable_dt();
   const ParticleSet* last_good() const { return last_good_ ? &*last_good_ : nullptr; }
   // Fills the acceleration (and model columns such as density) at the current state.
   void evaluate();

@@ -134,11 +134,33 @@ TEST_CASE("cli: --init, --diagnostics and the run summary", "[cli]") {
     CHECK(r.out.find(phase) != std::string::npos);
   const auto rows = read_csv(diag);
   REQUIRE(rows.size() == 1 + 4);  // header, the initial state, 3 steps
-  CHECK(rows[0].size() == 10);
+  CHECK(rows[0].size() == 11);
   CHECK(rows[0][0] == "step");
-  CHECK(rows[0][9] == "max_density");
+  CHECK(rows[0][2] == "dt");
+  CHECK(rows[0][10] == "max_density");
   // 2 particles of 5e-5 kg at 1 m/s: E = 5e-5 J, momentum 0
-  CHECK(std::stod(rows[1][2]) == Approx(5e-5).epsilon(1e-6));
-  CHECK(std::abs(std::stod(rows[1][3])) < 1e-12);
+  CHECK(std::stod(rows[1][3]) == Approx(5e-5).epsilon(1e-6));
+  CHECK(std::abs(std::stod(rows[1][4])) < 1e-12);
   CHECK(std::stod(rows[4][1]) == Approx(3 * 0.0005));
+  CHECK(std::stod(rows[4][2]) == 0.0005);
+}
+
+TEST_CASE("forcelab run: dt = \"auto\" takes dt_safety of the stable step every step, and says so", "[cli]") {
+  const std::string scene =
+      test::temp_file("auto.toml", replaced(kScene, "dt = 0.0005", "dt = \"auto\"\ndt_safety = 0.25"));
+  const std::string diag = test::temp_file("auto_diag.csv", "");
+  const auto r = test::run_forcelab("run " + scene + " --steps 5 --diagnostics " + diag);
+  REQUIRE(r.exit_code == 0);
+  const auto rows = read_csv(diag);
+  REQUIRE(rows.size() == 1 + 6);
+  double time = 0.0;
+  for (std::size_t k = 2; k < rows.size(); ++k) {
+    const double dt = std::stod(rows[k][2]);
+    // sph's CFL step at rest is 0.4 h / sqrt(k_gas) = 2.09 ms; the force and viscous limits are smaller
+    CHECK(dt > 0.0);
+    CHECK(dt <= 0.25 * 2.1e-3);
+    time += dt;
+    CHECK(std::stod(rows[k][1]) == Approx(time).epsilon(1e-9));
+  }
+  expect_bad_input("run " + scene + " --set simulation.dt=soon", {"simulation.dt", "soon", "auto"});
 }

@@ -21,7 +21,8 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Runs the scene's steps, calling observe(sim) after each, until the steps are done, observe returns false
+// Runs the scene's steps (at the scene's dt, or with dt = "auto" at dt_safety times the stable step of each
+// state), calling observe(sim, dt) after each, until the steps are done, observe returns false
 // or the run guard stops the run (its message goes to the result); times the loop. The result's metrics
 // are left to the caller.
 template <class Observe>
@@ -31,9 +32,10 @@ CaseResult run_scene(Simulation& sim, const Scene& scene, Observe&& observe) {
   const auto start = std::chrono::steady_clock::now();
   try {
     for (long s = 0; s < scene.steps; ++s) {
-      sim.step(scene.dt);
+      const double dt = scene.auto_dt ? scene.dt_safety * sim.stable_dt() : scene.dt;
+      sim.step(dt);
       ++r.steps;
-      if (!observe(sim)) break;
+      if (!observe(sim, dt)) break;
     }
   } catch (const NumericalError& e) {
     r.failure = e.what();
@@ -84,9 +86,9 @@ CaseResult spring_pair(const Scene& scene, const Registry& registry) {
   Simulation sim = make_simulation(scene, registry, make_particles(scene));
   const double impact = std::abs(pair_state(sim.particles()).rate);
   double start = -1.0, end = -1.0, previous = pair_state(sim.particles()).d - d0;
-  CaseResult r = run_scene(sim, scene, [&](const Simulation& s) {
+  CaseResult r = run_scene(sim, scene, [&](const Simulation& s, double dt) {
     const double g = pair_state(s.particles()).d - d0;
-    const double t_cross = s.time() - scene.dt * g / (g - previous);  // where the chord crosses 0
+    const double t_cross = s.time() - dt * g / (g - previous);  // where the chord crosses 0
     if (previous >= 0.0 && g < 0.0) start = t_cross;
     if (previous < 0.0 && g >= 0.0) end = t_cross;
     previous = g;
@@ -117,7 +119,7 @@ CaseResult oscillator(const Scene& scene, const Registry& registry) {
   const PairState s0 = pair_state(sim.particles());
   const double x0 = s0.d - rest, u0 = s0.rate / w, amplitude = std::hypot(x0, u0);
   bool in_contact = true;
-  CaseResult r = run_scene(sim, scene, [&](const Simulation& s) {
+  CaseResult r = run_scene(sim, scene, [&](const Simulation& s, double) {
     in_contact = in_contact && pair_state(s.particles()).d < d0;
     return true;
   });
@@ -158,7 +160,7 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
     throw InputError(
         fmt::format("{}: the hydrostatic case needs k_gas > 0 and gravity along -z", scene.source));
   Simulation sim = make_simulation(scene, registry, make_particles(scene));
-  CaseResult r = run_scene(sim, scene, [](const Simulation&) { return true; });
+  CaseResult r = run_scene(sim, scene, [](const Simulation&, double) { return true; });
   if (!r.failure.empty()) {
     r.metrics = {kNaN, kNaN};
     return r;
@@ -229,11 +231,11 @@ CaseResult dam_break(const Scene& scene, const Registry& registry) {
   std::size_t next = 0;  // the next reference point to reach
   double sum = 0.0, sum_early = 0.0, t_before = 0.0, x_before = kNaN;
   long points = 0, early = 0;
-  CaseResult r = run_scene(sim, scene, [&](const Simulation& s) {
+  CaseResult r = run_scene(sim, scene, [&](const Simulation& s, double dt) {
     const double t = s.time();
     if (next >= reference.size()) return false;
     const double t_next = reference[next].T * t_of_T;
-    if (t + scene.dt < t_next) return true;  // neither this step nor the next reaches it
+    if (t + dt < t_next) return true;  // neither this step nor the next reaches it
     const double x = front(s.particles(), radius, order);
     while (next < reference.size() && reference[next].T * t_of_T <= t) {
       const double tk = reference[next].T * t_of_T;
@@ -283,7 +285,7 @@ CaseResult resting_block(const Scene& scene, const Registry& registry) {
     return v;
   };
   const double v0 = volume(final_fields(sim).density);
-  CaseResult r = run_scene(sim, scene, [](const Simulation&) { return true; });
+  CaseResult r = run_scene(sim, scene, [](const Simulation&, double) { return true; });
   if (!r.failure.empty()) {
     r.metrics = {kNaN, kNaN};
     return r;
