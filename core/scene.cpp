@@ -206,7 +206,7 @@ Scene Reader::read(const toml::table& root) const {
   }
   s.dt_safety = number(
       sim, "simulation.",
-      {"dt_safety", 0.5, "", 0.0, 1.0, true, "fraction of the stable step, with dt = \"auto\""}, false);
+      {"dt_safety", 0.5, "(a fraction)", 0.0, 1.0, true, "of the stable step, with dt = \"auto\""}, false);
   s.steps = integer(sim, "simulation.", "steps", 100, 0);
 
   std::vector<std::string> names;
