@@ -5,6 +5,7 @@
 //                [--timing FILE.csv]
 //   forcelab sweep [--case NAME]... [--model NAME]... [--full] [--own] [--set KEY=VALUE]...
 //                  [--out FILE.csv] [--scenes DIR] [--threads N]
+//   forcelab stability [--model NAME]... [--out DIR] [--scenes DIR] [--threads N]
 // Exit codes: 0 success, 2 bad input (one line on stderr naming file, key and value), 3 numerical failure.
 #include <sys/resource.h>
 #include <unistd.h>
@@ -26,6 +27,7 @@
 #include "core/error.h"
 #include "core/registry.h"
 #include "core/scene.h"
+#include "validation/stability.h"
 #include "validation/sweep.h"
 
 namespace {
@@ -212,6 +214,55 @@ int sweep(const SweepOptions& o, const Registry& registry) {
   return 0;
 }
 
+struct StabilityOptions {
+  std::vector<std::string> models;
+  std::string out = ".", scenes = "scenes/validation";
+  int threads = 0;
+};
+
+std::unique_ptr<std::FILE, int (*)(std::FILE*)> open_csv(const std::string& path) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "w"), std::fclose);
+  if (!f) throw InputError(fmt::format("{}: cannot open for writing", path));
+  return f;
+}
+
+// Maps every model x integrator pair over dt (log spaced around the prediction) and stiffness, finds each
+// critical dt by bisection, and writes both as CSV (validation/stability.h).
+int stability(const StabilityOptions& o, const Registry& registry) {
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+  auto map_file = open_csv(o.out + "/stability_map.csv");
+  auto critical_file = open_csv(o.out + "/stability_critical.csv");
+  fmt::print(map_file.get(), "model,integrator,stiffness,dt,outcome,energy_ratio,late_growth\n");
+  fmt::print(critical_file.get(),
+             "model,integrator,stiffness,measured_dt,predicted_dt,measured_over_predicted,"
+             "lowest_dt_tried,theory\n");
+  fmt::print("{:<12} {:<17} {:>9} {:>12} {:>12} {:>9}  theory\n", "model", "integrator", "stiffness",
+             "measured s", "predicted s", "ratio");
+  for (const char* model : {"spring_mass", "sph"}) {
+    if (!o.models.empty() && std::find(o.models.begin(), o.models.end(), model) == o.models.end()) continue;
+    for (const auto& integrator : registry.integrators())
+      for (double k : stability_stiffnesses(model)) {
+        std::vector<StabilityPoint> map;
+        const double reference = reference_energy(model, k, o.scenes, registry);
+        const CriticalDt c = find_critical(model, integrator.name, k, reference, o.scenes, registry, map);
+        const double scale = c.predicted;
+        for (int e = -3; e <= 3; ++e)
+          map.push_back(stability_run(model, integrator.name, k, scale * std::ldexp(1.0, e), reference,
+                                      o.scenes, registry));
+        for (const auto& p : map)
+          fmt::print(map_file.get(), "{},{},{:g},{:.6g},{},{:.6g},{:.6g}\n", p.model, p.integrator,
+                     p.stiffness, p.dt, outcome_name(p.outcome), p.energy_ratio, p.late_growth);
+        const double ratio = c.measured / c.predicted;
+        fmt::print(critical_file.get(), "{},{},{:g},{:.6g},{:.6g},{:.4g},{:.6g},{}\n", c.model, c.integrator,
+                   c.stiffness, c.measured, c.predicted, ratio, c.lowest, c.theory);
+        fmt::print("{:<12} {:<17} {:>9g} {:>12.4g} {:>12.4g} {:>9.3f}  {}\n", c.model, c.integrator,
+                   c.stiffness, c.measured, c.predicted, ratio, c.theory);
+        std::fflush(stdout);
+      }
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -249,10 +300,22 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--threads", so.threads, "OpenMP threads (default: all cores)")
       ->check(CLI::PositiveNumber);
 
+  CLI::App* stability_cmd =
+      app.add_subcommand("stability", "measure each model x integrator's critical dt against theory");
+  StabilityOptions sto;
+  stability_cmd->add_option("--model", sto.models, "only this model (repeatable)");
+  stability_cmd->add_option("--out", sto.out, "folder for stability_map.csv and stability_critical.csv");
+  stability_cmd->add_option("--scenes", sto.scenes,
+                            "folder of the validation scenes (default scenes/validation)");
+  stability_cmd->add_option("--threads", sto.threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+
   const std::string first = argc > 1 ? argv[1] : "";
-  if (!first.empty() && first[0] != '-' && first != "list" && first != "run" && first != "sweep") {
+  const std::vector<std::string> commands = {"list", "run", "sweep", "stability"};
+  if (!first.empty() && first[0] != '-' &&
+      std::find(commands.begin(), commands.end(), first) == commands.end()) {
     fmt::print(stderr, "forcelab: unknown command '{}' (did you mean '{}'?)\n", first,
-               nearest_name(first, {"list", "run", "sweep"}));
+               nearest_name(first, commands));
     return 2;
   }
   try {
@@ -270,6 +333,7 @@ int main(int argc, char** argv) {
     if (*list_cmd) list(registry);
     if (*run_cmd) return run(o, registry);
     if (*sweep_cmd) return sweep(so, registry);
+    if (*stability_cmd) return stability(sto, registry);
     return 0;
   } catch (const InputError& e) {
     fmt::print(stderr, "forcelab: {}\n", e.what());

@@ -96,7 +96,7 @@ void Simulation::guard(double dt) {
         steps_, time_, p.id[i], position ? "position" : "velocity", dt, model_->stable_dt(last_bounds_)));
   }
   const double stable = model_->stable_dt(s.bounds);
-  if (dt > kGuardFactor * stable) {
+  if (dt > guard_factor_ * stable) {
     std::string extremes =
         fmt::format("|v| max {:.3g} m/s at particle {}", s.bounds.max_speed, p.id[fastest(p)]);
     if (model_->stable_dt_needs_acceleration())
@@ -105,7 +105,7 @@ void Simulation::guard(double dt) {
     throw NumericalError(fmt::format(
         "step {}, t = {:.6g} s: dt = {:g} s is more than {:g} times the model's stable step {:.3g} s "
         "at this state ({})",
-        steps_, time_, dt, kGuardFactor, stable, extremes));
+        steps_, time_, dt, guard_factor_, stable, extremes));
   }
   last_bounds_ = s.bounds;
 }

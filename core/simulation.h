@@ -5,7 +5,7 @@
 //   evaluate:  grid.build (reorders the particles)  ->  model.compute  ->  external accelerations
 //
 // The guard is one pass over the new state (scan_state): a non-finite position or velocity, or a dt more
-// than kGuardFactor times the model's stable step for that state, stops the run with a NumericalError
+// than guard_factor() times the model's stable step for that state, stops the run with a NumericalError
 // naming the step, the time, the particle and what went wrong, and the dt that would have been stable.
 //
 // Each phase is timed into profile(): "grid", the model's passes, "external", "integrate" (the integrator's
@@ -28,6 +28,10 @@ class Simulation {
   // The models' stable-step estimates carry safety factors (README "Stability"): a dt somewhat above one
   // is still stable, one more than twice it is not trusted.
   static constexpr double kGuardFactor = 2.0;
+  // The guard's limit on dt, in stable steps; infinity leaves only the finiteness check (for measuring
+  // where a scheme really goes unstable: validation/stability.h).
+  void set_guard_factor(double factor) { guard_factor_ = factor; }
+  double guard_factor() const { return guard_factor_; }
 
   // skin: the grid's Verlet skin as a fraction of the model's interaction radius (0: rebuild every
   // evaluation).
@@ -67,6 +71,7 @@ class Simulation {
   Profile profile_;
   std::optional<ParticleSet> last_good_;
   StateBounds last_bounds_;  // of the state before the step
+  double guard_factor_ = kGuardFactor;
   bool acceleration_current_ = false;
   double time_ = 0.0;
   long steps_ = 0;
