@@ -5,8 +5,10 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <random>
 #include <sstream>
 
+#include <fmt/core.h>
 #include <catch2/catch.hpp>
 
 #include "core/error.h"
@@ -127,4 +129,57 @@ TEST_CASE("stability: measured critical dt of the undamped oscillator against th
     CHECK(std::any_of(map.begin(), map.end(),
                       [](const StabilityPoint& p) { return p.outcome != Outcome::stable; }));
   }
+}
+
+TEST_CASE("stress: random scenes either stay finite or stop with the guard's message, never NaN",
+          "[guard][stress]") {
+  // 300 scenes: 1 to 400 particles scattered in the box or crowded into one cell, some coincident, some
+  // outside the box (one 10 m away), velocities up to 50 m/s, either model and integrator, stiffness and
+  // viscosity or damping across their ranges (0 included), walls on or off, dt from 1 us to 20 ms. Each
+  // runs 20 steps.
+  const Registry reg = builtin_registry();
+  std::mt19937 rng(2026);
+  auto uniform = [&](double lo, double hi) { return lo + (hi - lo) * (double(rng()) / 4294967296.0); };
+  auto log_uniform = [&](double lo, double hi) { return lo * std::pow(hi / lo, uniform(0.0, 1.0)); };
+  const char* integrators[] = {"explicit_euler", "symplectic_euler", "leapfrog", "rk4"};
+  int stopped = 0, finished = 0;
+  for (int run = 0; run < 300; ++run) {
+    const bool sph = rng() % 2 == 0;
+    std::vector<std::string> o = {
+        fmt::format("simulation.model=\"{}\"", sph ? "sph" : "spring_mass"),
+        fmt::format("simulation.integrator=\"{}\"", integrators[rng() % 4]),
+        fmt::format("simulation.dt={:.6g}", log_uniform(1e-6, 2e-2)),
+        fmt::format("walls.enabled={}", rng() % 2 == 0 ? "true" : "false"),
+        sph ? fmt::format("sph.gas_stiffness={:.6g}", log_uniform(0.01, 1e3))
+            : fmt::format("spring_mass.stiffness={:.6g}", log_uniform(0.01, 1e4)),
+        sph ? fmt::format("sph.viscosity={:.6g}", rng() % 4 == 0 ? 0.0 : log_uniform(1e-4, 10.0))
+            : fmt::format("spring_mass.damping={:.6g}", rng() % 4 == 0 ? 0.0 : log_uniform(1e-5, 1.0))};
+    INFO("run " << run);
+    const Scene scene = parse_scene(kScene, "stress", o, reg);
+    const std::size_t n = run < 2 ? std::size_t(run) + 1 : 1 + rng() % 400;  // one and two particles too
+    // A fifth of the scenes crowd every particle into one cell's width (0.1 mm); the rest fill the box.
+    const double lo = rng() % 5 == 0 ? 0.02 : -0.01, hi = lo == 0.02 ? 0.0201 : 0.06;  // box [0, 0.05]^3
+    ParticleSet p(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t twin = i > 0 && rng() % 10 == 0 ? rng() % i : n;  // a tenth coincide with another
+      for (auto [x, v] : {std::pair{&p.x, &p.vx}, std::pair{&p.y, &p.vy}, std::pair{&p.z, &p.vz}}) {
+        (*x)[i] = twin < n ? (*x)[twin] : float(uniform(lo, hi));
+        (*v)[i] = float(uniform(-1.0, 1.0) * (rng() % 8 == 0 ? 50.0 : 1.0));  // an eighth hit walls fast
+      }
+    }
+    if (rng() % 10 == 0) p.x[0] = 10.0f;  // far outside the domain
+    Simulation sim = make_simulation(scene, reg, std::move(p));
+    try {
+      for (int s = 0; s < 20; ++s) sim.step(scene.dt);
+      CHECK(all_finite(sim.particles()));
+      ++finished;
+    } catch (const NumericalError& e) {
+      const std::string m = e.what();
+      CHECK(m.rfind("step ", 0) == 0);
+      CHECK(m.find("particle ") != std::string::npos);
+      ++stopped;
+    }
+  }
+  CHECK(finished > 0);  // both outcomes occur: the scenes span stable and unstable settings
+  CHECK(stopped > 0);
 }
