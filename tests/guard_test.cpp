@@ -183,3 +183,69 @@ TEST_CASE("stress: random scenes either stay finite or stop with the guard's mes
   CHECK(finished > 0);  // both outcomes occur: the scenes span stable and unstable settings
   CHECK(stopped > 0);
 }
+
+namespace {
+
+// Total energy of a spring_mass state with shear and damping off: kinetic plus, for each pair in contact
+// (d < d0), U(d) = k (d0 - d)^2 / 2 + alpha d^2 / 2, whose force is the contact law's spring and cohesion.
+double spring_energy(const ParticleSet& p, double mass, double k, double alpha, double d0) {
+  double e = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    e += 0.5 * mass * (double(p.vx[i]) * p.vx[i] + double(p.vy[i]) * p.vy[i] + double(p.vz[i]) * p.vz[i]);
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      const double dx = double(p.x[j]) - p.x[i], dy = double(p.y[j]) - p.y[i], dz = double(p.z[j]) - p.z[i];
+      const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (d < d0) e += 0.5 * k * (d0 - d) * (d0 - d) + 0.5 * alpha * d * d;
+    }
+  }
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("soak: 100,000 leapfrog steps of an undamped spring chain keep its energy", "[guard][soak]") {
+  // A chain of 16 particles along x held together by cohesion: k = 3 alpha puts its rest spacing at
+  // 0.75 d0, so only neighbours touch (the next ones sit at 1.5 d0). (A cubic lattice of central springs
+  // has no shear stiffness and folds until its diagonals touch.) Random velocities along x of w times 0.1%
+  // of the spacing make a vibration of that size, far from moving any pair across d0, where the energy is
+  // a smooth function of the state. The test holds the vibration energy (the total less that of the chain
+  // at rest) to 1%: at w_max dt = 0.12 leapfrog's energy error oscillates by about (w dt)^2 / 8 = 0.2%.
+  const Registry reg = builtin_registry();
+  const double k = 30.0, alpha = 10.0, d0 = 0.002, spacing = 0.75 * d0, mass = 5e-5;
+  const std::string scene_text = fmt::format(R"(
+[simulation]
+model = "spring_mass"
+dt = 1.0
+[domain]
+min = [-0.05, -0.05, -0.05]
+max = [0.05, 0.05, 0.05]
+gravity = [0, 0, 0]
+[walls]
+enabled = false
+[[block]]
+min = [0, 0, 0]
+count = [16, 1, 1]
+spacing = {}
+[spring_mass]
+particle_mass = {}
+particle_radius = {}
+stiffness = {}
+attraction = {}
+damping = 0
+shear = 0
+)",
+                                             spacing, mass, d0 / 2, k, alpha);
+  const Scene scene = parse_scene(scene_text, "soak", {}, reg);
+  REQUIRE(scene.integrator == "leapfrog");
+  ParticleSet p = make_particles(scene);
+  std::mt19937 rng(7);
+  const double w = std::sqrt(2.0 * (k + alpha) / mass), kick = w * 1e-3 * spacing;
+  const double rest = spring_energy(p, mass, k, alpha, d0);  // velocities still 0
+  for (std::size_t i = 0; i < p.size(); ++i)
+    p.vx[i] = float(kick * (2.0 * double(rng()) / 4294967296.0 - 1.0));
+  Simulation sim = make_simulation(scene, reg, std::move(p));
+  const double dt = 0.1 * sim.stable_dt();
+  const double e0 = spring_energy(sim.particles(), mass, k, alpha, d0) - rest;
+  for (int s = 0; s < 100000; ++s) sim.step(dt);
+  CHECK(spring_energy(sim.particles(), mass, k, alpha, d0) - rest == Approx(e0).epsilon(0.01));
+}
