@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 namespace forcelab {
 
@@ -47,22 +48,26 @@ StateScan scan_state(const ParticleSet& p, bool with_acceleration) {
   return s;
 }
 
-std::size_t fastest(const ParticleSet& p) {
+namespace {
+
+// The index of the largest |(c0, c1, c2)| over the particles, the first of equals.
+std::size_t largest(const std::vector<float>& c0, const std::vector<float>& c1, const std::vector<float>& c2,
+                    std::size_t n) {
   std::size_t best = StateScan::npos;
-  float v2max = -1.0f;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (const float v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]; v2 > v2max)
-      v2max = v2, best = i;
+  float max2 = -1.0f;
+  for (std::size_t i = 0; i < n; ++i)
+    if (const float m2 = c0[i] * c0[i] + c1[i] * c1[i] + c2[i] * c2[i]; m2 > max2) max2 = m2, best = i;
   return best;
 }
 
+}  // namespace
+
+std::size_t fastest(const ParticleSet& p) {
+  return largest(p.vx, p.vy, p.vz, p.size());
+}
+
 std::size_t most_accelerated(const ParticleSet& p) {
-  std::size_t best = StateScan::npos;
-  float a2max = -1.0f;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (const float a2 = p.ax[i] * p.ax[i] + p.ay[i] * p.ay[i] + p.az[i] * p.az[i]; a2 > a2max)
-      a2max = a2, best = i;
-  return best;
+  return largest(p.ax, p.ay, p.az, p.size());
 }
 
 }  // namespace forcelab

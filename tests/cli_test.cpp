@@ -11,19 +11,7 @@ using namespace forcelab;
 
 namespace {
 
-const char* kScene = R"(
-[simulation]
-model = "sph"
-dt = 0.0005
-steps = 2
-[domain]
-min = [0, 0, 0]
-max = [0.05, 0.05, 0.05]
-[[block]]
-min = [0, 0, 0]
-count = [6, 6, 6]
-spacing = 0.0036535
-)";
+const char* kScene = test::kSmallScene;
 
 std::string replaced(std::string text, const std::string& from, const std::string& to) {
   const auto at = text.find(from);

@@ -21,20 +21,7 @@ using namespace forcelab;
 
 namespace {
 
-// A 6 x 6 x 6 block of the seed's water in a closed box.
-const std::string kScene = R"(
-[simulation]
-model = "sph"
-dt = 0.0005
-steps = 20
-[domain]
-min = [0, 0, 0]
-max = [0.05, 0.05, 0.05]
-[[block]]
-min = [0, 0, 0]
-count = [6, 6, 6]
-spacing = 0.0036535
-)";
+const std::string kScene = test::kSmallScene;
 
 bool all_finite(const ParticleSet& p) {
   for (std::size_t i = 0; i < p.size(); ++i)
@@ -56,7 +43,7 @@ TEST_CASE("the guard stops an sph run whose dt is far above its CFL step before 
           "[guard]") {
   const Registry reg = builtin_registry();
   // At rest the CFL step is 0.4 h / sqrt(k_gas) = 2.1 ms; 20 ms is ten times it.
-  const Scene scene = parse_scene(kScene, "guard", {"simulation.dt=0.02"}, reg);
+  const Scene scene = parse_scene(kScene, "guard", {"simulation.dt=0.02", "simulation.steps=20"}, reg);
   Simulation sim = make_simulation(scene, reg, make_particles(scene));
   sim.keep_last_good(true);
   std::string message;

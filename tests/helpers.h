@@ -21,6 +21,21 @@ inline ParticleSet random_cloud(std::size_t n, float lo, float hi, float vmax, s
   return p;
 }
 
+// A 6 x 6 x 6 block of the seed's water (216 particles) in a closed 5 cm box, 2 steps of sph.
+inline const char* kSmallScene = R"(
+[simulation]
+model = "sph"
+dt = 0.0005
+steps = 2
+[domain]
+min = [0, 0, 0]
+max = [0.05, 0.05, 0.05]
+[[block]]
+min = [0, 0, 0]
+count = [6, 6, 6]
+spacing = 0.0036535
+)";
+
 struct CommandResult {
   int exit_code;
   std::string err;
