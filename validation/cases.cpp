@@ -44,6 +44,12 @@ CaseResult run_scene(Simulation& sim, const Scene& scene, Observe&& observe) {
   return r;
 }
 
+// A run the guard stopped measures nothing.
+CaseResult with_nan_metrics(CaseResult r, std::size_t count) {
+  r.metrics.assign(count, kNaN);
+  return r;
+}
+
 double model_param(const Scene& scene, const char* name) {
   return param(scene.model_parameters, name);
 }
@@ -161,10 +167,7 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
         fmt::format("{}: the hydrostatic case needs k_gas > 0 and gravity along -z", scene.source));
   Simulation sim = make_simulation(scene, registry, make_particles(scene));
   CaseResult r = run_scene(sim, scene, [](const Simulation&, double) { return true; });
-  if (!r.failure.empty()) {
-    r.metrics = {kNaN, kNaN};
-    return r;
-  }
+  if (!r.failure.empty()) return with_nan_metrics(r, 2);
   const Fields f = final_fields(sim);
   const ParticleSet& p = sim.particles();
   const double area =
@@ -286,10 +289,7 @@ CaseResult resting_block(const Scene& scene, const Registry& registry) {
   };
   const double v0 = volume(final_fields(sim).density);
   CaseResult r = run_scene(sim, scene, [](const Simulation&, double) { return true; });
-  if (!r.failure.empty()) {
-    r.metrics = {kNaN, kNaN};
-    return r;
-  }
+  if (!r.failure.empty()) return with_nan_metrics(r, 2);
   const Fields f = final_fields(sim);
   const ParticleSet& p = sim.particles();
   double rel = 0.0;
