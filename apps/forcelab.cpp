@@ -2,7 +2,7 @@
 //   forcelab list
 //   forcelab run SCENE.toml [--model NAME] [--integrator NAME] [--steps N] [--dt S] [--threads N]
 //                [--set KEY=VALUE]... [--init FILE.csv] [--diagnostics FILE.csv] [--dump FILE.csv]
-//                [--timing FILE.csv]
+//                [--timing FILE.csv] [--vtk DIR [--every K]]
 //   forcelab sweep [--case NAME]... [--model NAME]... [--full] [--own] [--set KEY=VALUE]...
 //                  [--out FILE.csv] [--scenes DIR] [--threads N]
 //   forcelab stability [--model NAME]... [--out DIR] [--scenes DIR] [--threads N]
@@ -27,6 +27,7 @@
 #include "core/error.h"
 #include "core/registry.h"
 #include "core/scene.h"
+#include "core/vtk_io.h"
 #include "validation/stability.h"
 #include "validation/sweep.h"
 
@@ -39,7 +40,8 @@ struct RunOptions {
   std::string model, integrator, steps, dt;
   int threads = 0;
   std::vector<std::string> sets;
-  std::string init, diagnostics, dump, timing;
+  std::string init, diagnostics, dump, timing, vtk;
+  long every = 1;
 };
 
 template <class Entry>
@@ -145,6 +147,12 @@ int run(const RunOptions& o, const Registry& registry) {
     sim.evaluate();  // densities for row 0; the first step reuses this evaluation
     diagnostics->write(0, 0.0, 0.0, measure(sim.particles(), sim.model().particle_mass()));
   }
+  std::optional<VtkWriter> vtk;
+  if (!o.vtk.empty()) {
+    vtk.emplace(o.vtk);
+    sim.evaluate();  // densities for frame 0; the first step reuses this evaluation
+    vtk->write(sim.particles(), 0.0);
+  }
   if (!o.dump.empty()) sim.keep_last_good(true);
   try {
     for (long s = 1; s <= scene.steps; ++s) {
@@ -152,6 +160,7 @@ int run(const RunOptions& o, const Registry& registry) {
       sim.step(dt);
       if (diagnostics)
         diagnostics->write(s, sim.time(), dt, measure(sim.particles(), sim.model().particle_mass()));
+      if (vtk && s % o.every == 0) vtk->write(sim.particles(), sim.time());
       progress.update(s, elapsed());
     }
   } catch (const NumericalError&) {
@@ -284,6 +293,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--diagnostics", o.diagnostics, "write one CSV row of observables per step");
   run_cmd->add_option("--dump", o.dump, "write the final state as CSV, one row per particle in id order");
   run_cmd->add_option("--timing", o.timing, "write the phase timings as CSV");
+  run_cmd->add_option("--vtk", o.vtk, "write VTK frames (DIR/frame_NNNNN.vtp) and their index DIR/run.pvd");
+  run_cmd->add_option("--every", o.every, "with --vtk: a frame every K steps (default 1; frame 0 always)")
+      ->check(CLI::PositiveNumber);
 
   CLI::App* sweep_cmd = app.add_subcommand(
       "sweep", "run the validation cases over dt, resolution, stiffness, ...: one CSV row per run");

@@ -29,6 +29,11 @@ if(Python3_Interpreter_FOUND)
                    ${PROJECT_SOURCE_DIR}/reports/results/amd-epyc-2core-avx512/sweep.csv
                    --out ${CMAKE_CURRENT_BINARY_DIR}/work_precision)
   set_tests_properties(work_precision_summary PROPERTIES PASS_REGULAR_EXPRESSION "## dam_break, sph")
+  # forcelab run --vtk, read back with Python's XML parser and checked against --dump.
+  add_test(NAME vtk_output
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/vtk_check.py --forcelab $<TARGET_FILE:forcelab>
+                   --scene ${PROJECT_SOURCE_DIR}/scenes/validation/dam_break.toml
+                   --work ${CMAKE_CURRENT_BINARY_DIR}/vtk_check)
 endif()
 
 # The committed .clang-format is applied to every source file.
