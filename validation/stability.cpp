@@ -136,19 +136,17 @@ CriticalDt find_critical(const std::string& model, const std::string& integrator
                          double reference, const std::string& scenes_dir, const Registry& registry,
                          std::vector<StabilityPoint>& map) {
   CriticalDt c = predicted_critical(model, integrator, stiffness, scenes_dir, registry);
-  // Explicit Euler has no stable dt: bracket it around the other schemes' limit.
-  const double scale = c.predicted > 0.0
-                           ? c.predicted
-                           : predicted_critical(model, "leapfrog", stiffness, scenes_dir, registry).predicted;
+  const double scale = c.predicted;
   auto run = [&](double dt) {
     map.push_back(stability_run(model, integrator, stiffness, dt, reference, scenes_dir, registry));
     return map.back().outcome == Outcome::stable;
   };
   double lo = scale / 8.0, hi = scale * 8.0;
-  while (!run(lo) && lo > scale / 512.0) hi = lo, lo /= 4.0;
+  bool hi_known_unstable = false;
+  while (!run(lo) && lo > scale / 512.0) hi = lo, lo /= 4.0, hi_known_unstable = true;
   c.lowest = lo;
   if (map.back().outcome != Outcome::stable) return c;  // unstable at every dt tried
-  if (run(hi)) {
+  if (!hi_known_unstable && run(hi)) {
     c.measured = hi;  // stable up to the largest dt tried
     return c;
   }
