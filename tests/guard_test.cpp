@@ -193,10 +193,12 @@ double spring_energy(const ParticleSet& p, double mass, double k, double alpha, 
 TEST_CASE("soak: 100,000 leapfrog steps of an undamped spring chain keep its energy", "[guard][soak]") {
   // A chain of 16 particles along x held together by cohesion: k = 3 alpha puts its rest spacing at
   // 0.75 d0, so only neighbours touch (the next ones sit at 1.5 d0). (A cubic lattice of central springs
-  // has no shear stiffness and folds until its diagonals touch.) Random velocities along x of w times 0.1%
-  // of the spacing make a vibration of that size, far from moving any pair across d0, where the energy is
+  // has no shear stiffness and folds until its diagonals touch.) Random velocities along x of w times 1%
+  // of the spacing make a vibration of that size (large enough that float rounding of the positions,
+  // 2e-9 m, stays far below it), far from moving any pair across d0, where the energy is
   // a smooth function of the state. The test holds the vibration energy (the total less that of the chain
-  // at rest) to 1%: at w_max dt = 0.12 leapfrog's energy error oscillates by about (w dt)^2 / 8 = 0.2%.
+  // at rest) to 1%: at w_max dt = 0.12 leapfrog's energy error oscillates by about (w dt)^2 / 8 = 0.2%;
+  // measured 0.21% (release build) and 0.06% (without -march=native).
   const Registry reg = builtin_registry();
   const double k = 30.0, alpha = 10.0, d0 = 0.002, spacing = 0.75 * d0, mass = 5e-5;
   const std::string scene_text = fmt::format(R"(
@@ -226,7 +228,7 @@ shear = 0
   REQUIRE(scene.integrator == "leapfrog");
   ParticleSet p = make_particles(scene);
   std::mt19937 rng(7);
-  const double w = std::sqrt(2.0 * (k + alpha) / mass), kick = w * 1e-3 * spacing;
+  const double w = std::sqrt(2.0 * (k + alpha) / mass), kick = w * 1e-2 * spacing;
   const double rest = spring_energy(p, mass, k, alpha, d0);  // velocities still 0
   for (std::size_t i = 0; i < p.size(); ++i)
     p.vx[i] = float(kick * (2.0 * double(rng()) / 4294967296.0 - 1.0));
