@@ -112,8 +112,7 @@ void summarise(const Simulation& sim, double seconds, const std::string& timing_
     phased += ph.seconds;
   }
   if (!timing_path.empty()) {
-    std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(timing_path.c_str(), "w"), std::fclose);
-    if (!f) throw InputError(fmt::format("{}: cannot open for writing", timing_path));
+    const OutputFile f = open_output(timing_path);
     fmt::print(f.get(), "model,integrator,particles,steps,phase,seconds,ms_per_step\n");
     auto row = [&](const std::string& phase, double s) {
       fmt::print(f.get(), "{},{},{},{},{},{:.9g},{:.9g}\n", sim.model().name(), sim.integrator().name(),
@@ -229,18 +228,12 @@ struct StabilityOptions {
   int threads = 0;
 };
 
-std::unique_ptr<std::FILE, int (*)(std::FILE*)> open_csv(const std::string& path) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "w"), std::fclose);
-  if (!f) throw InputError(fmt::format("{}: cannot open for writing", path));
-  return f;
-}
-
 // Maps every model x integrator pair over dt (log spaced around the prediction) and stiffness, finds each
 // critical dt by bisection, and writes both as CSV (validation/stability.h).
 int stability(const StabilityOptions& o, const Registry& registry) {
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  auto map_file = open_csv(o.out + "/stability_map.csv");
-  auto critical_file = open_csv(o.out + "/stability_critical.csv");
+  auto map_file = open_output(o.out + "/stability_map.csv");
+  auto critical_file = open_output(o.out + "/stability_critical.csv");
   fmt::print(map_file.get(), "model,integrator,stiffness,dt,outcome,energy_ratio,late_growth\n");
   fmt::print(critical_file.get(),
              "model,integrator,stiffness,measured_dt,predicted_dt,measured_over_predicted,"

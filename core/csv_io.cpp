@@ -28,13 +28,13 @@ std::vector<std::string> split_fields(const std::string& line) {
   }
 }
 
-std::FILE* open_for_writing(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
+}  // namespace
+
+OutputFile open_output(const std::string& path) {
+  OutputFile f(std::fopen(path.c_str(), "w"), std::fclose);
   if (!f) throw InputError(fmt::format("{}: cannot open for writing", path));
   return f;
 }
-
-}  // namespace
 
 ParticleSet read_particles_csv(const std::string& path) {
   std::ifstream in(path);
@@ -77,7 +77,7 @@ ParticleSet read_particles_csv(const std::string& path) {
 }
 
 void write_state_csv(const std::string& path, const ParticleSet& p) {
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(open_for_writing(path), std::fclose);
+  const OutputFile f = open_output(path);
   const std::size_t hd = p.find_column("density"), hp = p.find_column("pressure");
   fmt::print(f.get(), "id,x,y,z,vx,vy,vz,ax,ay,az,density,pressure\n");
   for (std::uint32_t i : p.index_by_id()) {
@@ -91,8 +91,7 @@ void write_state_csv(const std::string& path, const ParticleSet& p) {
   if (std::ferror(f.get())) throw InputError(fmt::format("{}: write error", path));
 }
 
-DiagnosticsWriter::DiagnosticsWriter(const std::string& path)
-    : path_(path), file_(open_for_writing(path), std::fclose) {
+DiagnosticsWriter::DiagnosticsWriter(const std::string& path) : path_(path), file_(open_output(path)) {
   fmt::print(
       file_.get(),
       "step,time,dt,kinetic_energy,momentum_x,momentum_y,momentum_z,max_speed,min_density,mean_density,"

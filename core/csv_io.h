@@ -9,6 +9,12 @@
 
 namespace forcelab {
 
+// A file open for writing, closed when it goes out of scope.
+using OutputFile = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
+
+// Opens path for writing; throws InputError naming it when it cannot.
+OutputFile open_output(const std::string& path);
+
 // Particles from a CSV with header "x,y,z" or "x,y,z,vx,vy,vz" (m, m/s). Throws InputError naming the file
 // and line on a missing file, a wrong header, a short row or a value that is not a finite number.
 ParticleSet read_particles_csv(const std::string& path);
@@ -25,7 +31,7 @@ class DiagnosticsWriter {
 
  private:
   std::string path_;
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file_;
+  OutputFile file_;
 };
 
 }  // namespace forcelab

@@ -2,23 +2,15 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <memory>
 
 #include <fmt/core.h>
 
+#include "core/csv_io.h"
 #include "core/error.h"
 
 namespace forcelab {
 
 namespace {
-
-using File = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
-
-File open(const std::string& path) {
-  File f(std::fopen(path.c_str(), "w"), std::fclose);
-  if (!f) throw InputError(fmt::format("{}: cannot open for writing", path));
-  return f;
-}
 
 std::string frame_name(std::size_t n) {
   return fmt::format("frame_{:05d}.vtp", n);
@@ -37,7 +29,7 @@ void VtkWriter::write(const ParticleSet& p, double time) {
   const std::vector<std::uint32_t> order = p.index_by_id();
   const std::size_t hd = p.find_column("density"), hp = p.find_column("pressure");
   {
-    File f = open(dir_ + "/" + frame_name(times_.size()));
+    const OutputFile f = open_output(dir_ + "/" + frame_name(times_.size()));
     std::FILE* o = f.get();
     fmt::print(
         o,
@@ -70,7 +62,7 @@ void VtkWriter::write(const ParticleSet& p, double time) {
     if (std::ferror(o)) throw InputError(fmt::format("{}: write error", dir_));
   }
   times_.push_back(time);
-  File c = open(dir_ + "/run.pvd");
+  const OutputFile c = open_output(dir_ + "/run.pvd");
   fmt::print(c.get(),
              "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
   for (std::size_t k = 0; k < times_.size(); ++k)

@@ -5,6 +5,7 @@
 
 #include <fmt/core.h>
 
+#include "core/csv_io.h"
 #include "core/error.h"
 
 namespace forcelab {
@@ -84,9 +85,7 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
   return {std::move(scene), own};
 }
 
-SweepWriter::SweepWriter(const std::string& path)
-    : path_(path), file_(std::fopen(path.c_str(), "w"), std::fclose) {
-  if (!file_) throw InputError(fmt::format("{}: cannot open for writing", path));
+SweepWriter::SweepWriter(const std::string& path) : path_(path), file_(open_output(path)) {
   for (const auto& c : validation_cases())
     for (const auto& m : c.metrics)
       if (std::find(metrics_.begin(), metrics_.end(), m) == metrics_.end()) metrics_.push_back(m);

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/csv_io.h"
 #include "core/registry.h"
 #include "validation/validation.h"
 
@@ -53,7 +54,7 @@ class SweepWriter {
 
  private:
   std::string path_;
-  std::unique_ptr<std::FILE, int (*)(std::FILE*)> file_;
+  OutputFile file_;
   std::vector<std::string> metrics_;
 };
 
