@@ -141,21 +141,16 @@ int run(const RunOptions& o, const Registry& registry) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
   std::optional<DiagnosticsWriter> diagnostics;
-  if (!o.diagnostics.empty()) {
-    diagnostics.emplace(o.diagnostics);
-    sim.evaluate();  // densities for row 0; the first step reuses this evaluation
-    diagnostics->write(0, 0.0, 0.0, measure(sim.particles(), sim.model().particle_mass()));
-  }
   std::optional<VtkWriter> vtk;
-  if (!o.vtk.empty()) {
-    vtk.emplace(o.vtk);
-    sim.evaluate();  // densities for frame 0; the first step reuses this evaluation
-    vtk->write(sim.particles(), 0.0);
-  }
+  if (!o.vtk.empty()) vtk.emplace(o.vtk);
+  if (!o.diagnostics.empty()) diagnostics.emplace(o.diagnostics);
+  if (diagnostics || vtk) sim.evaluate();  // densities for step 0; the first step reuses this evaluation
+  if (diagnostics) diagnostics->write(0, 0.0, 0.0, measure(sim.particles(), sim.model().particle_mass()));
+  if (vtk) vtk->write(sim.particles(), 0.0);
   if (!o.dump.empty()) sim.keep_last_good(true);
   try {
     for (long s = 1; s <= scene.steps; ++s) {
-      const double dt = scene.auto_dt ? scene.dt_safety * sim.stable_dt() : scene.dt;
+      const double dt = next_dt(scene, sim);
       sim.step(dt);
       if (diagnostics)
         diagnostics->write(s, sim.time(), dt, measure(sim.particles(), sim.model().particle_mass()));

@@ -416,4 +416,8 @@ Simulation make_simulation(const Scene& scene, const Registry& registry, Particl
                     integrator->make(scene.integrator_parameters), external_of(scene), float(scene.skin));
 }
 
+double next_dt(const Scene& scene, Simulation& sim) {
+  return scene.auto_dt ? scene.dt_safety * sim.stable_dt() : scene.dt;
+}
+
 }  // namespace forcelab

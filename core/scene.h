@@ -61,6 +61,10 @@ External external_of(const Scene& scene);
 
 Simulation make_simulation(const Scene& scene, const Registry& registry, ParticleSet particles);
 
+// The dt of the simulation's next step: the scene's, or with dt = "auto" dt_safety times the model's
+// stable step for the current state.
+double next_dt(const Scene& scene, Simulation& sim);
+
 // The name in `candidates` closest to `name` by edit distance ("" when there are none).
 std::string nearest_name(const std::string& name, const std::vector<std::string>& candidates);
 

@@ -53,16 +53,19 @@ void Simulation::keep_last_good(bool keep) {
     last_good_.reset();
 }
 
+void Simulation::prepare() {
+  if (!acceleration_current_) evaluate();
+  // Before the first step the guard has not scanned yet: its report of the last good state needs this one.
+  if (steps_ == 0) last_bounds_ = scan_state(particles_, model_->stable_dt_needs_acceleration()).bounds;
+}
+
 double Simulation::stable_dt() {
-  if (steps_ == 0) {
-    if (!acceleration_current_) evaluate();
-    last_bounds_ = scan_state(particles_, model_->stable_dt_needs_acceleration()).bounds;
-  }
+  prepare();
   return model_->stable_dt(last_bounds_);
 }
 
 void Simulation::step(double dt) {
-  if (!acceleration_current_) evaluate();
+  prepare();
   if (last_good_) *last_good_ = particles_;
   // The integrator's own time is its total less the evaluations it called, which time themselves.
   auto evaluated = [this] {

@@ -62,6 +62,8 @@ class Simulation {
  private:
   void evaluate_into(ParticleSet& p);
   void guard(double dt);
+  // Evaluates if the acceleration is stale, and before the first step finds the state's bounds.
+  void prepare();
 
   ParticleSet particles_;
   std::unique_ptr<ForceModel> model_;

@@ -32,7 +32,7 @@ CaseResult run_scene(Simulation& sim, const Scene& scene, Observe&& observe) {
   const auto start = std::chrono::steady_clock::now();
   try {
     for (long s = 0; s < scene.steps; ++s) {
-      const double dt = scene.auto_dt ? scene.dt_safety * sim.stable_dt() : scene.dt;
+      const double dt = next_dt(scene, sim);
       sim.step(dt);
       ++r.steps;
       if (!observe(sim, dt)) break;
