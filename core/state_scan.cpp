@@ -9,9 +9,10 @@ namespace forcelab {
 
 namespace {
 
-// x - x is 0 for a finite x and NaN for NaN or an infinity, and so is v2 - v2 for a finite speed.
-inline bool finite_state(const ParticleSet& p, std::size_t i, float v2) {
-  return (p.x[i] - p.x[i]) + (p.y[i] - p.y[i]) + (p.z[i] - p.z[i]) + (v2 - v2) == 0.0f;
+// 0 for a finite position and speed, NaN otherwise: x - x is 0 for a finite x and NaN for NaN or an
+// infinity. Plain arithmetic, so the scan's loop vectorises.
+inline float finiteness(float x, float y, float z, float v2) {
+  return (x - x) + (y - y) + (z - z) + (v2 - v2);
 }
 
 }  // namespace
@@ -27,8 +28,7 @@ StateScan scan_state(const ParticleSet& p, bool with_acceleration) {
 #pragma omp parallel for simd schedule(static) reduction(max : v2max) reduction(+ : bad)
   for (std::int64_t i = 0; i < n; ++i) {
     const float v2 = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
-    const float s = (x[i] - x[i]) + (y[i] - y[i]) + (z[i] - z[i]) + (v2 - v2);
-    bad += s == 0.0f ? 0.0f : 1.0f;
+    bad += finiteness(x[i], y[i], z[i], v2) == 0.0f ? 0.0f : 1.0f;
     v2max = std::max(v2max, v2);
   }
   if (with_acceleration) {
@@ -41,7 +41,7 @@ StateScan scan_state(const ParticleSet& p, bool with_acceleration) {
   s.bounds.max_acceleration = std::sqrt(double(a2max));
   if (bad > 0.0f)
     for (std::size_t i = 0; i < p.size(); ++i)
-      if (!finite_state(p, i, vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i])) {
+      if (!(finiteness(x[i], y[i], z[i], vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) == 0.0f)) {
         s.first_bad = i;
         break;
       }
