@@ -68,13 +68,6 @@ class UniformGrid {
   std::uint32_t first(std::uint32_t c) const { return cell_start_[c]; }
   std::uint32_t end(std::uint32_t c) const { return cell_start_[c + 1]; }
 
-  // Calls range(begin, end) for the (up to) 9 ranges around cell c, none culled: every particle of the cell
-  // may use them.
-  template <class Range>
-  inline void for_each_cell_range(std::uint32_t c, Range&& range) const {
-    for_each_row(c, [&](int, int, std::uint32_t b, std::uint32_t e) { range(b, e); });
-  }
-
   // The ranges around the cell particle i was binned into, less the rows that no neighbour of i can be
   // in: a corner row (one cell off in both y and z) lies wholly beyond the search size from i about a
   // fifth of the time. The test uses i's current position against the rows' bounds, with the reach of
