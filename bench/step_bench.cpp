@@ -8,12 +8,14 @@
 // sim_s_cost_ms: ms of wall time per simulated second at the model's own largest stable dt.
 #include <fstream>
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include <benchmark/benchmark.h>
 #include <omp.h>
 
 #include "baseline_sph.h"
+#include "core/diagnostics.h"
 #include "seed_scene.h"
 
 using namespace forcelab;
@@ -96,7 +98,8 @@ void BM_Skip(benchmark::State& state, const std::string& model, const std::strin
 // Each phase on its own, on the seed scene's particles after two steps: "grid" (a full build: cell index,
 // counting sort, reorder), "model" (the model's passes, split in the counters), "external" (gravity and
 // walls), "integrate" (the integrator's own arithmetic, with an evaluation that does nothing), "guard"
-// (the run guard's pass over the state, scan_state).
+// (the run guard's pass over the state, scan_state), "energy" (the sums of the guard's energy check, which
+// runs every Simulation::kEnergyEvery steps; spring_mass only, sph has no potential energy).
 void BM_Phase(benchmark::State& state, const std::string& model, const std::string& phase) {
   omp_set_num_threads(int(state.range(1)));
   const Scene scene = seed_scene(model, state.range(0));
@@ -119,7 +122,11 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
       m->compute(p, grid, profile);
     else if (phase == "guard")
       benchmark::DoNotOptimize(scan_state(p));
-    else if (phase == "external")
+    else if (phase == "energy") {
+      benchmark::DoNotOptimize(m->potential_energy(p, grid));
+      benchmark::DoNotOptimize(external_potential_energy(p, e, m->particle_mass()));
+      benchmark::DoNotOptimize(measure(p, m->particle_mass()));
+    } else if (phase == "external")
       add_external(p, e);
     else
       integrator->advance(p, float(kDt), nothing);
@@ -167,7 +174,8 @@ int main(int argc, char** argv) {
   }
   configure(benchmark::RegisterBenchmark("BM_BaselineStep/sph", BM_BaselineStep));
   for (const char* model : {"sph", "spring_mass"})
-    for (const char* phase : {"grid", "model", "external", "integrate", "guard"}) {
+    for (const char* phase : {"grid", "model", "external", "integrate", "guard", "energy"}) {
+      if (std::string_view(phase) == "energy" && std::string_view(model) == "sph") continue;
       const std::string name = std::string("BM_Phase/") + model + "/" + phase;
       auto* ph = benchmark::RegisterBenchmark(name.c_str(), BM_Phase, std::string(model), std::string(phase));
       ph->ArgNames({"particles", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -26,4 +26,21 @@ void add_external(ParticleSet& p, const External& e) {
   });
 }
 
+double external_potential_energy(const ParticleSet& p, const External& e, double mass) {
+  double c[3];
+  for (int k = 0; k < 3; ++k) c[k] = e.gravity[k] < 0.0f ? e.box_min[k] : e.box_max[k];
+  const float* x[3] = {p.x.data(), p.y.data(), p.z.data()};
+  double gravity = 0.0, walls = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double xi = x[k][i];
+      gravity -= double(e.gravity[k]) * (xi - c[k]);
+      if (e.walls) {
+        const double d = xi < e.box_min[k] ? e.box_min[k] - xi : xi > e.box_max[k] ? xi - e.box_max[k] : 0.0;
+        walls += d * d;
+      }
+    }
+  return mass * (gravity + 0.5 * double(e.wall_stiffness) * walls);
+}
+
 }  // namespace forcelab

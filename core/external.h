@@ -21,4 +21,9 @@ struct External {
 
 void add_external(ParticleSet& p, const External& e);
 
+// Potential energy [J] of these accelerations for particles of this mass: M k_w d^2 / 2 per wall crossed
+// by d, and -M g . (x - c) for gravity, with c the corner of the domain box furthest along g, so that it is
+// positive inside the box. Summed in memory order. (The walls' damping only dissipates.)
+double external_potential_energy(const ParticleSet& p, const External& e, double mass);
+
 }  // namespace forcelab

@@ -1,6 +1,7 @@
 #pragma once
 // ForceModel: the interface every force model implements. It is called once per evaluation (a virtual call
 // per step or stage, never per pair); the pair loop lives inside compute() as an inlined template.
+#include <optional>
 #include <string_view>
 
 #include "core/particle_set.h"
@@ -32,6 +33,12 @@ class ForceModel {
   virtual double stable_dt(const StateBounds& b) const = 0;
   // Whether stable_dt reads b.max_acceleration (if not, the guard does not scan the acceleration).
   virtual bool stable_dt_needs_acceleration() const { return true; }
+  // The potential energy [J] of the model's conservative forces at the state the grid was built from, for
+  // a model whose exact dynamics never gain energy (its other forces only dissipate); nullopt for a model
+  // without such an energy. The run guard watches the total for growth (Simulation).
+  virtual std::optional<double> potential_energy(const ParticleSet&, const UniformGrid&) const {
+    return std::nullopt;
+  }
   // The same for a state: one pass to find its extremes.
   double max_stable_dt(const ParticleSet& p) const {
     return stable_dt(scan_state(p, stable_dt_needs_acceleration()).bounds);

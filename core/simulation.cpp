@@ -2,9 +2,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include <fmt/core.h>
 
+#include "core/diagnostics.h"
 #include "core/error.h"
 
 namespace forcelab {
@@ -56,7 +58,20 @@ void Simulation::keep_last_good(bool keep) {
 void Simulation::prepare() {
   if (!acceleration_current_) evaluate();
   // Before the first step the guard has not scanned yet: its report of the last good state needs this one.
-  if (steps_ == 0) last_bounds_ = scan_state(particles_, model_->stable_dt_needs_acceleration()).bounds;
+  if (steps_ == 0) {
+    last_bounds_ = scan_state(particles_, model_->stable_dt_needs_acceleration()).bounds;
+    if (energy_limit_ < std::numeric_limits<double>::infinity() && !initial_energy_)
+      initial_energy_ = energy();
+  }
+}
+
+std::optional<Simulation::Energy> Simulation::energy() {
+  if (!acceleration_current_) evaluate();
+  const std::optional<double> model = model_->potential_energy(particles_, grid_);
+  if (!model) return std::nullopt;
+  const double mass = model_->particle_mass();
+  return Energy{measure(particles_, mass).kinetic_energy, *model,
+                external_potential_energy(particles_, external_, mass)};
 }
 
 double Simulation::stable_dt() {
@@ -111,6 +126,23 @@ void Simulation::guard(double dt) {
         steps_, time_, dt, guard_factor_, stable, extremes));
   }
   last_bounds_ = s.bounds;
+  if (initial_energy_ && steps_ % kEnergyEvery == 0) guard_energy(dt);
+}
+
+// Evaluates now where the next step would have (an integrator that does not end with the acceleration at
+// the new state), so the check costs the energy sums alone.
+void Simulation::guard_energy(double dt) {
+  const Energy& e0 = *initial_energy_;
+  const double now = energy()->total();
+  const double in_play = e0.kinetic + std::abs(e0.model) + std::abs(e0.external);
+  if (now - e0.total() > energy_limit_ * in_play)
+    throw NumericalError(fmt::format(
+        "step {}, t = {:.6g} s: the total energy has grown from {:.6g} J to {:.6g} J, more than {:g} times "
+        "the "
+        "{:.3g} J in play at the start, which this model's forces never add: {} is unstable at dt = {:g} s "
+        "(the model's stable step at this state is {:.3g} s)",
+        steps_, time_, e0.total(), now, energy_limit_, in_play, integrator_->name(), dt,
+        model_->stable_dt(last_bounds_)));
 }
 
 }  // namespace forcelab

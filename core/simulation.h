@@ -8,6 +8,13 @@
 // than guard_factor() times the model's stable step for that state, stops the run with a NumericalError
 // naming the step, the time, the particle and what went wrong, and the dt that would have been stable.
 //
+// For a model with a potential energy (ForceModel::potential_energy), the guard also watches the total
+// energy, every kEnergyEvery steps: the exact dynamics never gain energy, so a total more than
+// energy_limit() times the energy in play at the start (kinetic plus the magnitude of each potential) above
+// its initial value stops the run. This catches a scheme that gains energy while staying finite and slow,
+// such as explicit Euler on springs. A symplectic scheme near its stability limit can trip it too: its
+// measured energy then swings by more than its value, and its results are no better.
+//
 // Each phase is timed into profile(): "grid", the model's passes, "external", "integrate" (the integrator's
 // own arithmetic, without the evaluations it calls).
 #include <memory>
@@ -32,6 +39,12 @@ class Simulation {
   // where a scheme really goes unstable: validation/stability.h).
   void set_guard_factor(double factor) { guard_factor_ = factor; }
   double guard_factor() const { return guard_factor_; }
+  static constexpr double kEnergyLimit = 1.0;
+  static constexpr long kEnergyEvery = 128;
+  // The guard's limit on energy growth, in initial energies in play; infinity switches the energy check off.
+  // Set before the first step.
+  void set_energy_limit(double limit) { energy_limit_ = limit; }
+  double energy_limit() const { return energy_limit_; }
 
   // skin: the grid's Verlet skin as a fraction of the model's interaction radius (0: rebuild every
   // evaluation).
@@ -50,6 +63,13 @@ class Simulation {
   const ParticleSet* last_good() const { return last_good_ ? &*last_good_ : nullptr; }
   // Fills the acceleration (and model columns such as density) at the current state.
   void evaluate();
+  // Kinetic energy, the model's potential energy and that of the external accelerations [J], at the
+  // current state (evaluating first if needed, for the grid); nullopt for a model without a potential.
+  struct Energy {
+    double kinetic, model, external;
+    double total() const { return kinetic + model + external; }
+  };
+  std::optional<Energy> energy();
 
   const ParticleSet& particles() const { return particles_; }
   const ForceModel& model() const { return *model_; }
@@ -62,6 +82,7 @@ class Simulation {
  private:
   void evaluate_into(ParticleSet& p);
   void guard(double dt);
+  void guard_energy(double dt);
   // Evaluates if the acceleration is stale, and before the first step finds the state's bounds.
   void prepare();
 
@@ -74,6 +95,8 @@ class Simulation {
   std::optional<ParticleSet> last_good_;
   StateBounds last_bounds_;  // of the state before the step
   double guard_factor_ = kGuardFactor;
+  double energy_limit_ = kEnergyLimit;
+  std::optional<Energy> initial_energy_;  // for the energy check, from the first prepare()
   bool acceleration_current_ = false;
   double time_ = 0.0;
   long steps_ = 0;

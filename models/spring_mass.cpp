@@ -91,6 +91,33 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) const {
   });
 }
 
+std::optional<double> SpringMass::potential_energy(const ParticleSet& p, const UniformGrid& grid) const {
+  const double d0 = 2.0 * double(radius_), d02 = d0 * d0, k = stiffness_, alpha = attraction_;
+  const float d02f = float(d02);
+  // Each pair's energy goes to the earlier particle; the per-particle sums are then added in memory order,
+  // so the total is the same for any thread count.
+  std::vector<double> e(p.size(), 0.0);
+  grid.for_each_cell_in_layers([&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
+    for (std::uint32_t i = begin; i < end; ++i) {
+      const float xi = p.x[i], yi = p.y[i], zi = p.z[i];
+      double sum = 0.0;
+      grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+        for (std::uint32_t j = jb; j < je; ++j) {
+          const float dx = p.x[j] - xi, dy = p.y[j] - yi, dz = p.z[j] - zi;
+          const float r2 = dx * dx + dy * dy + dz * dz;
+          if (r2 >= d02f) continue;
+          const double d = std::sqrt(double(r2));
+          sum += 0.5 * k * (d0 - d) * (d0 - d) + 0.5 * alpha * (double(r2) - d02);
+        }
+      });
+      e[i] = sum;
+    }
+  });
+  double total = 0.0;
+  for (double v : e) total += v;
+  return total;
+}
+
 // Three limits, the smallest wins:
 //   springs   the largest eigenvalue of a particle's contact stiffness is at most 4k + 12 alpha in close
 //             packing (12 contacts; the central springs sum n n^T to 4 I, cohesion alpha (x_j - x_i) adds

@@ -26,6 +26,9 @@ class SpringMass final : public ForceModel {
   void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) override;
   double stable_dt(const StateBounds& b) const override;
   bool stable_dt_needs_acceleration() const override { return false; }
+  // Sum over pairs in contact of U(d) = k (d0 - d)^2 / 2 + alpha (d^2 - d0^2) / 2, whose force is the
+  // spring and the cohesion, and which is 0 at d0 as it is beyond; the dashpots only dissipate.
+  std::optional<double> potential_energy(const ParticleSet& p, const UniformGrid& grid) const override;
 
  private:
   template <bool kShear, bool kAttraction>

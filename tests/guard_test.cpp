@@ -1,6 +1,7 @@
-// The run guard (Simulation::step): a non-finite state or a dt far beyond the model's stable step stops a
-// run with one message naming the step, the time and the particle, exit code 3 from the command line, and
-// never a NaN in an output file. And the stability tool's critical dt against theory.
+// The run guard (Simulation::step): a non-finite state, a dt far beyond the model's stable step or a growing
+// energy stops a run with one message naming the step, the time and the particle (or the energy), exit code 3
+// from the command line, and never a NaN in an output file. And the stability tool's critical dt against
+// theory.
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -173,37 +174,42 @@ TEST_CASE("stress: random scenes either stay finite or stop with the guard's mes
 
 namespace {
 
-// Total energy of a spring_mass state with shear and damping off: kinetic plus, for each pair in contact
-// (d < d0), U(d) = k (d0 - d)^2 / 2 + alpha d^2 / 2, whose force is the contact law's spring and cohesion.
+// Total energy of a spring_mass state with shear and damping off, by brute force: kinetic plus, for each
+// pair in contact (d < d0), U(d) = k (d0 - d)^2 / 2 + alpha (d^2 - d0^2) / 2, whose force is the contact
+// law's spring and cohesion.
 double spring_energy(const ParticleSet& p, double mass, double k, double alpha, double d0) {
   double e = 0.0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     e += 0.5 * mass * (double(p.vx[i]) * p.vx[i] + double(p.vy[i]) * p.vy[i] + double(p.vz[i]) * p.vz[i]);
     for (std::size_t j = i + 1; j < p.size(); ++j) {
       const double dx = double(p.x[j]) - p.x[i], dy = double(p.y[j]) - p.y[i], dz = double(p.z[j]) - p.z[i];
-      const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
-      if (d < d0) e += 0.5 * k * (d0 - d) * (d0 - d) + 0.5 * alpha * d * d;
+      const double d2 = dx * dx + dy * dy + dz * dz, d = std::sqrt(d2);
+      if (d < d0) e += 0.5 * k * (d0 - d) * (d0 - d) + 0.5 * alpha * (d2 - d0 * d0);
     }
   }
   return e;
 }
 
-}  // namespace
+// A chain of 16 particles along x held together by cohesion: k = 3 alpha puts its rest spacing at
+// 0.75 d0, so only neighbours touch (the next ones sit at 1.5 d0). (A cubic lattice of central springs
+// has no shear stiffness and folds until its diagonals touch.) Random velocities along x of w times 1%
+// of the spacing make a vibration of that size (large enough that float rounding of the positions,
+// 2e-9 m, stays far below it), far from moving any pair across d0, where the energy is a smooth function
+// of the state.
+struct Chain {
+  static constexpr double k = 30.0, alpha = 10.0, d0 = 0.002, spacing = 0.75 * d0, mass = 5e-5;
+  Simulation sim;
+  double rest;  // the energy of the chain at rest
+  double energy() const { return spring_energy(sim.particles(), mass, k, alpha, d0); }
+};
 
-TEST_CASE("soak: 100,000 leapfrog steps of an undamped spring chain keep its energy", "[guard][soak]") {
-  // A chain of 16 particles along x held together by cohesion: k = 3 alpha puts its rest spacing at
-  // 0.75 d0, so only neighbours touch (the next ones sit at 1.5 d0). (A cubic lattice of central springs
-  // has no shear stiffness and folds until its diagonals touch.) Random velocities along x of w times 1%
-  // of the spacing make a vibration of that size (large enough that float rounding of the positions,
-  // 2e-9 m, stays far below it), far from moving any pair across d0, where the energy is
-  // a smooth function of the state. The test holds the vibration energy (the total less that of the chain
-  // at rest) to 1%: at w_max dt = 0.12 leapfrog's energy error oscillates by about (w dt)^2 / 8 = 0.2%;
-  // measured 0.21% (release build) and 0.06% (without -march=native).
+Chain vibrating_chain(const std::string& integrator) {
   const Registry reg = builtin_registry();
-  const double k = 30.0, alpha = 10.0, d0 = 0.002, spacing = 0.75 * d0, mass = 5e-5;
-  const std::string scene_text = fmt::format(R"(
+  const std::string scene_text =
+      fmt::format(R"(
 [simulation]
 model = "spring_mass"
+integrator = "{}"
 dt = 1.0
 [domain]
 min = [-0.05, -0.05, -0.05]
@@ -223,18 +229,49 @@ attraction = {}
 damping = 0
 shear = 0
 )",
-                                             spacing, mass, d0 / 2, k, alpha);
+                  integrator, Chain::spacing, Chain::mass, Chain::d0 / 2, Chain::k, Chain::alpha);
   const Scene scene = parse_scene(scene_text, "soak", {}, reg);
-  REQUIRE(scene.integrator == "leapfrog");
   ParticleSet p = make_particles(scene);
   std::mt19937 rng(7);
-  const double w = std::sqrt(2.0 * (k + alpha) / mass), kick = w * 1e-2 * spacing;
-  const double rest = spring_energy(p, mass, k, alpha, d0);  // velocities still 0
+  const double w = std::sqrt(2.0 * (Chain::k + Chain::alpha) / Chain::mass), kick = w * 1e-2 * Chain::spacing;
+  const double rest = spring_energy(p, Chain::mass, Chain::k, Chain::alpha, Chain::d0);  // velocities still 0
   for (std::size_t i = 0; i < p.size(); ++i)
     p.vx[i] = float(kick * (2.0 * double(rng()) / 4294967296.0 - 1.0));
-  Simulation sim = make_simulation(scene, reg, std::move(p));
-  const double dt = 0.1 * sim.stable_dt();
-  const double e0 = spring_energy(sim.particles(), mass, k, alpha, d0) - rest;
-  for (int s = 0; s < 100000; ++s) sim.step(dt);
-  CHECK(spring_energy(sim.particles(), mass, k, alpha, d0) - rest == Approx(e0).epsilon(0.01));
+  return {make_simulation(scene, reg, std::move(p)), rest};
+}
+
+}  // namespace
+
+TEST_CASE("soak: 100,000 leapfrog steps of an undamped spring chain keep its energy", "[guard][soak]") {
+  // The test holds the vibration energy (the total less that of the chain at rest) to 1%: at
+  // w_max dt = 0.12 leapfrog's energy error oscillates by about (w dt)^2 / 8 = 0.2%; measured 0.21%
+  // (release build) and 0.06% (without -march=native). The guard watches the energy all along.
+  Chain c = vibrating_chain("leapfrog");
+  const double dt = 0.1 * c.sim.stable_dt();
+  const double e0 = c.energy() - c.rest;
+  // The model's energy (grid pair pass) is the brute-force sum's; the difference is rounding in
+  // float positions, 1e-9 relative to the binding energy (15 bonds of 5e-6 J).
+  CHECK(c.sim.energy()->total() == Approx(c.energy()).margin(1e-12));
+  for (int s = 0; s < 100000; ++s) c.sim.step(dt);
+  CHECK(c.energy() - c.rest == Approx(e0).epsilon(0.01));
+}
+
+TEST_CASE("soak: the guard stops explicit Euler on the same chain when its energy grows", "[guard][soak]") {
+  // Explicit Euler multiplies each mode's energy by 1 + (w dt)^2 per step, 1.4% at the stiffest mode: the
+  // chain gains energy until it comes apart, finite and slow all along (the guard's other checks pass).
+  Chain c = vibrating_chain("explicit_euler");
+  const double dt = 0.1 * c.sim.stable_dt();
+  long stopped_at = -1;
+  std::string message;
+  try {
+    for (int s = 0; s < 100000; ++s) c.sim.step(dt);
+  } catch (const NumericalError& e) {
+    stopped_at = c.sim.steps_done();
+    message = e.what();
+  }
+  INFO(message);
+  REQUIRE(stopped_at > 0);
+  CHECK(message.find("total energy has grown") != std::string::npos);
+  CHECK(message.find("explicit_euler is unstable") != std::string::npos);
+  CHECK(all_finite(c.sim.particles()));
 }
