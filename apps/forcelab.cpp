@@ -4,7 +4,7 @@
 //                [--set KEY=VALUE]... [--init FILE.csv] [--diagnostics FILE.csv] [--dump FILE.csv]
 //                [--timing FILE.csv] [--vtk DIR [--every K]]
 //   forcelab sweep [--case NAME]... [--model NAME]... [--full] [--own] [--set KEY=VALUE]...
-//                  [--out FILE.csv] [--scenes DIR] [--threads N]
+//                  [--out FILE.csv] [--curves FILE.csv] [--scenes DIR] [--threads N]
 //   forcelab stability [--model NAME]... [--out DIR] [--scenes DIR] [--threads N]
 // Exit codes: 0 success, 2 bad input (one line on stderr naming file, key and value), 3 numerical failure.
 #include <sys/resource.h>
@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -173,7 +174,7 @@ int run(const RunOptions& o, const Registry& registry) {
 struct SweepOptions {
   std::vector<std::string> cases, models, sets;
   bool full = false, own = false;
-  std::string out = "sweep.csv", scenes = "scenes/validation";
+  std::string out = "sweep.csv", scenes = "scenes/validation", curves;
   int threads = 0;
 };
 
@@ -199,7 +200,7 @@ int sweep(const SweepOptions& o, const Registry& registry) {
     if ((o.cases.empty() || std::find(o.cases.begin(), o.cases.end(), r.case_name) != o.cases.end()) &&
         (o.models.empty() || std::find(o.models.begin(), o.models.end(), r.model) != o.models.end()))
       runs.push_back(r);
-  SweepWriter writer(o.out);
+  SweepWriter writer(o.out, o.curves);
   const auto start = std::chrono::steady_clock::now();
   std::size_t done = 0;
   for (std::size_t k = 0; k < runs.size(); ++k) {
@@ -237,15 +238,21 @@ int stability(const StabilityOptions& o, const Registry& registry) {
              "measured s", "predicted s", "ratio");
   for (const char* model : {"spring_mass", "sph"}) {
     if (!o.models.empty() && std::find(o.models.begin(), o.models.end(), model) == o.models.end()) continue;
+    // The reference run depends on the stiffness alone: one per stiffness, not per integrator.
+    std::map<double, double> references;
+    for (double k : stability_stiffnesses(model))
+      references[k] = reference_energy(model, k, o.scenes, registry);
     for (const auto& integrator : registry.integrators())
       for (double k : stability_stiffnesses(model)) {
         std::vector<StabilityPoint> map;
-        const double reference = reference_energy(model, k, o.scenes, registry);
+        const double reference = references.at(k);
         const CriticalDt c = find_critical(model, integrator.name, k, reference, o.scenes, registry, map);
         const double scale = c.predicted;
-        for (int e = -3; e <= 3; ++e)
-          map.push_back(stability_run(model, integrator.name, k, scale * std::ldexp(1.0, e), reference,
-                                      o.scenes, registry));
+        for (int e = -3; e <= 3; ++e) {
+          const double dt = scale * std::ldexp(1.0, e);  // exact, as the bisection's first tries are
+          if (std::none_of(map.begin(), map.end(), [&](const StabilityPoint& p) { return p.dt == dt; }))
+            map.push_back(stability_run(model, integrator.name, k, dt, reference, o.scenes, registry));
+        }
         for (const auto& p : map)
           fmt::print(map_file.get(), "{},{},{:g},{:.6g},{},{:.6g},{:.6g}\n", p.model, p.integrator,
                      p.stiffness, p.dt, outcome_name(p.outcome), p.energy_ratio, p.late_growth);
@@ -296,6 +303,8 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--set", so.sets,
                         "override a key of every scene: KEY=VALUE, VALUE in TOML (repeatable)");
   sweep_cmd->add_option("--out", so.out, "CSV to write (default sweep.csv)");
+  sweep_cmd->add_option("--curves", so.curves,
+                        "also write each run's measured curve (the dam-break front Z(T)) to this CSV");
   sweep_cmd->add_option("--scenes", so.scenes, "folder of the validation scenes (default scenes/validation)");
   sweep_cmd->add_option("--threads", so.threads, "OpenMP threads (default: all cores)")
       ->check(CLI::PositiveNumber);

@@ -234,6 +234,7 @@ CaseResult dam_break(const Scene& scene, const Registry& registry) {
   std::size_t next = 0;  // the next reference point to reach
   double sum = 0.0, sum_early = 0.0, t_before = 0.0, x_before = kNaN;
   long points = 0, early = 0;
+  std::vector<std::array<double, 2>> r_curve;
   CaseResult r = run_scene(sim, scene, [&](const Simulation& s, double dt) {
     const double t = s.time();
     if (next >= reference.size()) return false;
@@ -246,6 +247,7 @@ CaseResult dam_break(const Scene& scene, const Registry& registry) {
                             ? x_before + (x - x_before) * (tk - t_before) / (t - t_before)
                             : x;
       const double e = xk / a / reference[next].Z - 1.0;
+      r_curve.push_back({reference[next].T, xk / a});
       sum += e * e;
       ++points;
       if (reference[next].T <= kEarly) sum_early += std::abs(e), ++early;
@@ -259,6 +261,7 @@ CaseResult dam_break(const Scene& scene, const Registry& registry) {
                                                   [](const FrontPoint& q) { return q.T <= kEarly; });
   r.metrics = {reached ? sum_early / double(early) : kNaN,
                r.failure.empty() && points > 0 ? std::sqrt(sum / double(points)) : kNaN};
+  if (r.failure.empty()) r.curve = std::move(r_curve);
   return r;
 }
 

@@ -85,7 +85,11 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
   return {std::move(scene), own};
 }
 
-SweepWriter::SweepWriter(const std::string& path) : path_(path), file_(open_output(path)) {
+SweepWriter::SweepWriter(const std::string& path, const std::string& curves_path)
+    : path_(path),
+      file_(open_output(path)),
+      curves_(curves_path.empty() ? OutputFile(nullptr, &std::fclose) : open_output(curves_path)) {
+  if (curves_) fmt::print(curves_.get(), "run,case,model,x,y\n");
   for (const auto& c : validation_cases())
     for (const auto& m : c.metrics)
       if (std::find(metrics_.begin(), metrics_.end(), m) == metrics_.end()) metrics_.push_back(m);
@@ -119,6 +123,12 @@ void SweepWriter::write(const SweepScene& run, const std::string& case_name, con
   }
   fmt::print(file_.get(), "\n");
   std::fflush(file_.get());
+  ++rows_;
+  if (curves_) {
+    for (const auto& [x, y] : result.curve)
+      fmt::print(curves_.get(), "{},{},{},{:.6g},{:.6g}\n", rows_, c.name, scene.model, x, y);
+    std::fflush(curves_.get());
+  }
 }
 
 }  // namespace forcelab

@@ -47,15 +47,18 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
 // before the case could measure, e.g. a contact that had not finished); seed is 1 for the scene's own
 // setting (SweepScene::own_setting). <metrics> is the union of every case's metric names, empty where a
 // case has none or could not measure.
+// With a curves path, each run's CaseResult::curve goes there too, one row per point:
+//   run,case,model,x,y        (run: the run's row in the main CSV, 1 for the first row after the header)
 class SweepWriter {
  public:
-  explicit SweepWriter(const std::string& path);
+  explicit SweepWriter(const std::string& path, const std::string& curves_path = "");
   void write(const SweepScene& run, const std::string& case_name, const CaseResult& result);
 
  private:
   std::string path_;
-  OutputFile file_;
+  OutputFile file_, curves_;
   std::vector<std::string> metrics_;
+  long rows_ = 0;
 };
 
 }  // namespace forcelab

@@ -3,6 +3,7 @@
 // is measured against (an analytic solution or published data; see the README's "Validation"). A case runs
 // its scene, with any overrides, to the end and returns its metrics and what the run cost; the sweep
 // (validation/sweep.h) runs every case over dt, resolution, stiffness, viscosity, integrator and model.
+#include <array>
 #include <functional>
 #include <string>
 #include <vector>
@@ -18,6 +19,9 @@ struct CaseResult {
   double wall_seconds = 0.0;  // the steps and the measurements taken during them; not the setup
   std::string failure;  // why the run guard stopped the run (the metrics are then NaN); empty if it did not
   std::vector<double> metrics;  // in the order of ValidationCase::metrics
+  // What a case compares with its reference point by point, where it has such a curve (dam_break: the
+  // front Z at each Martin & Moyce T the run reaches), as (x, y) pairs.
+  std::vector<std::array<double, 2>> curve;
 };
 
 struct ValidationCase {
