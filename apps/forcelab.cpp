@@ -5,7 +5,8 @@
 //                [--timing FILE.csv] [--vtk DIR [--every K]]
 //   forcelab sweep [--case NAME]... [--model NAME]... [--full] [--own] [--set KEY=VALUE]...
 //                  [--out FILE.csv] [--curves FILE.csv] [--scenes DIR] [--threads N]
-//   forcelab stability [--model NAME]... [--out DIR] [--scenes DIR] [--threads N]
+//   forcelab stability [--model NAME]... [--integrator NAME]... [--stiffness K]... [--out DIR]
+//                      [--scenes DIR] [--threads N]
 // Exit codes: 0 success, 2 bad input (one line on stderr naming file, key and value), 3 numerical failure.
 #include <sys/resource.h>
 #include <unistd.h>
@@ -13,6 +14,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
@@ -219,7 +221,8 @@ int sweep(const SweepOptions& o, const Registry& registry) {
 }
 
 struct StabilityOptions {
-  std::vector<std::string> models;
+  std::vector<std::string> models, integrators;
+  std::vector<double> stiffnesses;
   std::string out = ".", scenes = "scenes/validation";
   int threads = 0;
 };
@@ -227,7 +230,12 @@ struct StabilityOptions {
 // Maps every model x integrator pair over dt (log spaced around the prediction) and stiffness, finds each
 // critical dt by bisection, and writes both as CSV (validation/stability.h).
 int stability(const StabilityOptions& o, const Registry& registry) {
+  // An empty filter lets everything through.
+  auto wanted = [](const auto& filter, const auto& value) {
+    return filter.empty() || std::find(filter.begin(), filter.end(), value) != filter.end();
+  };
   if (o.threads > 0) omp_set_num_threads(o.threads);
+  std::filesystem::create_directories(o.out);
   auto map_file = open_output(o.out + "/stability_map.csv");
   auto critical_file = open_output(o.out + "/stability_critical.csv");
   fmt::print(map_file.get(), "model,integrator,stiffness,dt,outcome,energy_ratio,late_growth\n");
@@ -237,15 +245,15 @@ int stability(const StabilityOptions& o, const Registry& registry) {
   fmt::print("{:<12} {:<17} {:>9} {:>12} {:>12} {:>9}  theory\n", "model", "integrator", "stiffness",
              "measured s", "predicted s", "ratio");
   for (const char* model : {"spring_mass", "sph"}) {
-    if (!o.models.empty() && std::find(o.models.begin(), o.models.end(), model) == o.models.end()) continue;
+    if (!wanted(o.models, std::string(model))) continue;
     // The reference run depends on the stiffness alone: one per stiffness, not per integrator.
     std::map<double, double> references;
     for (double k : stability_stiffnesses(model))
-      references[k] = reference_energy(model, k, o.scenes, registry);
+      if (wanted(o.stiffnesses, k)) references[k] = reference_energy(model, k, o.scenes, registry);
     for (const auto& integrator : registry.integrators())
-      for (double k : stability_stiffnesses(model)) {
+      for (const auto& [k, reference] : references) {
+        if (!wanted(o.integrators, integrator.name)) continue;
         std::vector<StabilityPoint> map;
-        const double reference = references.at(k);
         const CriticalDt c = find_critical(model, integrator.name, k, reference, o.scenes, registry, map);
         const double scale = c.predicted;
         for (int e = -3; e <= 3; ++e) {
@@ -313,6 +321,11 @@ int main(int argc, char** argv) {
       app.add_subcommand("stability", "measure each model x integrator's critical dt against theory");
   StabilityOptions sto;
   stability_cmd->add_option("--model", sto.models, "only this model (repeatable)");
+  stability_cmd->add_option("--integrator", sto.integrators, "only this integrator (repeatable)");
+  stability_cmd->add_option(
+      "--stiffness", sto.stiffnesses,
+      "only this stiffness of the map (repeatable; spring_mass 25, 50, 100 N/m; sph 1.5, "
+      "6, 24 m^2/s^2)");
   stability_cmd->add_option("--out", sto.out, "folder for stability_map.csv and stability_critical.csv");
   stability_cmd->add_option("--scenes", sto.scenes,
                             "folder of the validation scenes (default scenes/validation)");
