@@ -18,13 +18,12 @@ build: configure
 test: build
 	@ctest --preset $(PRESET)
 
-# The first python3 that can draw figures (matplotlib), else the first python3 (tables only).
+# The first python3 that can draw figures (matplotlib); without one the report says what to install.
 PYTHON ?= $(shell for p in python3 /usr/bin/python3; do $$p -c 'import matplotlib' 2>/dev/null && echo $$p && exit; done; echo python3)
 
+# The comparison report, reports/latest/index.html (FULL=1: 1,048,576 particles and the larger sweep too).
 compare: build
-	@$(PYTHON) reports/compare.py --forcelab $(BUILD)/apps/forcelab --out reports/latest
-	@$(BUILD)/apps/forcelab sweep --out reports/latest/sweep.csv
-	@$(PYTHON) reports/work_precision.py reports/latest/sweep.csv --out reports/latest
+	@$(PYTHON) reports/report.py --build $(BUILD) --out reports/latest --size $(if $(FULL),full,default)
 
 format:
 	@clang-format -i $$(git ls-files '*.h' '*.cpp')

@@ -34,6 +34,21 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/vtk_check.py --forcelab $<TARGET_FILE:forcelab>
                    --scene ${PROJECT_SOURCE_DIR}/scenes/validation/dam_break.toml
                    --work ${CMAKE_CURRENT_BINARY_DIR}/vtk_check)
+  # The report pipeline at its tiny size: every section and figure produced and referenced. It needs a
+  # python3 with matplotlib: the one found, else Debian's; with neither the pipeline says what to install.
+  set(FORCELAB_REPORT_PYTHON ${Python3_EXECUTABLE})
+  foreach(candidate ${Python3_EXECUTABLE} /usr/bin/python3)
+    execute_process(COMMAND ${candidate} -c "import matplotlib" RESULT_VARIABLE no_matplotlib
+                    OUTPUT_QUIET ERROR_QUIET)
+    if(no_matplotlib EQUAL 0)
+      set(FORCELAB_REPORT_PYTHON ${candidate})
+      break()
+    endif()
+  endforeach()
+  add_test(NAME report_pipeline
+           COMMAND ${FORCELAB_REPORT_PYTHON} ${PROJECT_SOURCE_DIR}/tests/report_check.py
+                   --python ${FORCELAB_REPORT_PYTHON} --build ${PROJECT_BINARY_DIR}
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/report_tiny)
 endif()
 
 # The committed .clang-format is applied to every source file.

@@ -1,0 +1,627 @@
+#!/usr/bin/env python3
+"""forcelab's comparison report, the pipeline behind `make compare`.
+
+Stages, each with a progress line on stderr:
+  1 machine     CPU, compiler, flags, threads, commit, date
+  2 bench       the seed scene's step for both models at several particle counts, 1 and 2 threads
+                (build/.../bench/forcelab_bench, Google Benchmark JSON): ms/step, phase split, thread scaling,
+                SPH / spring_mass, cost per simulated second at each model's stable dt
+  3 sweep       the work-precision sweep (forcelab sweep) and the dam-break fronts it measured
+  4 stability   the stability maps and critical dt (forcelab stability, one process per model)
+  5 pictures    side views of the dam break and of the seed scene, both models, at four times
+                (forcelab run --vtk)
+  6 report      index.html and report.md beside the figures and the raw data each was drawn from
+
+--size picks how much is run: tiny (seconds: the pipeline's test), default (minutes) or full (adds
+1,048,576 particles and the larger sweep). Needs a python3 with matplotlib.
+"""
+import argparse
+import csv
+import datetime
+import html
+import json
+import math
+import os
+import platform
+import re
+import subprocess
+import sys
+import time
+import xml.etree.ElementTree as ET
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import bench_summary  # noqa: E402
+import work_precision  # noqa: E402
+
+MODELS = ["sph", "spring_mass"]
+COLOURS = {"sph": "tab:blue", "spring_mass": "tab:orange"}
+INTEGRATORS = ["explicit_euler", "symplectic_euler", "leapfrog", "rk4"]
+
+# What each size runs. Block shapes for the pictures' seed scene are (x, y, z) particles at the seed spacing.
+SIZES = {
+    "tiny": dict(counts=[16384], repetitions=1, sweep=["--own"],
+                 stability=["--integrator", "leapfrog", "--stiffness", "50", "--stiffness", "1.5"],
+                 dam_steps=90, seed_steps=30, seed_block=(16, 8, 16)),
+    "default": dict(counts=[16384, 65536, 262144, 524288], repetitions=3, sweep=[], stability=[],
+                    dam_steps=800, seed_steps=1200, seed_block=(32, 16, 32)),
+    "full": dict(counts=[16384, 65536, 262144, 524288, 1048576], repetitions=5, sweep=["--full"], stability=[],
+                 dam_steps=800, seed_steps=1200, seed_block=(64, 32, 64)),
+}
+
+
+def pyplot():
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        return plt
+    except ImportError:
+        sys.exit(f"report: {sys.executable} cannot import matplotlib, which draws the report's figures. Install "
+                 "Debian's python3-matplotlib (scripts/install-deps does), or name a python3 that has it: "
+                 "make compare PYTHON=/path/to/python3")
+
+
+class Stages:
+    """Prints one line as each stage starts and how long it took as it ends."""
+
+    def __init__(self, names):
+        self.names, self.k, self.t = names, 0, None
+
+    def next(self, what):
+        self.end()
+        self.k += 1
+        self.t = time.monotonic()
+        print(f"[{self.k}/{len(self.names)}] {self.names[self.k - 1]}: {what} ...", file=sys.stderr, flush=True)
+
+    def end(self):
+        if self.t is not None:
+            print(f"      done in {time.monotonic() - self.t:.0f} s", file=sys.stderr, flush=True)
+            self.t = None
+
+
+def run(cmd, **kw):
+    subprocess.run(cmd, check=True, **kw)
+
+
+# ---------------------------------------------------------------- 1 machine
+
+def machine(build, root):
+    info = {"date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
+    cpu = platform.processor() or "unknown"
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    info["cpu"] = f"{cpu}, {os.cpu_count()} logical cores"
+    info["threads"] = os.environ.get("OMP_NUM_THREADS", str(os.cpu_count()))
+    compiler, flags = "unknown", "unknown"
+    try:
+        with open(os.path.join(build, "compile_commands.json")) as f:
+            entry = next(e for e in json.load(f) if e["file"].endswith("models/sph.cpp"))
+        words = entry["command"].split()
+        compiler = subprocess.run([words[0], "--version"], capture_output=True, text=True).stdout.splitlines()[0]
+        skip = {"-o", "-c", "-MF", "-MT", "-I", "-isystem"}
+        kept, drop = [], False
+        for w in words[1:]:
+            if drop:
+                drop = False
+            elif w in skip:
+                drop = True
+            elif not (w.startswith(("-I", "-D", "-M")) or w.endswith((".cpp", ".o"))):
+                kept.append(w)
+        flags = " ".join(kept)
+    except (OSError, StopIteration, IndexError, KeyError):
+        pass
+    info["compiler"], info["flags"] = compiler, flags
+    git = subprocess.run(["git", "-C", root, "describe", "--always", "--dirty"], capture_output=True, text=True)
+    info["commit"] = git.stdout.strip() if git.returncode == 0 else "unknown (not a git checkout)"
+    return info
+
+
+# ---------------------------------------------------------------- 2 bench
+
+def bench(build, out, size):
+    counts = "|".join(str(n) for n in size["counts"])
+    path = os.path.join(out, "bench.json")
+    run([os.path.join(build, "bench", "forcelab_bench"),
+         f"--benchmark_filter=^BM_Step/(sph|spring_mass)/particles:({counts})/threads:[12]/",
+         f"--benchmark_repetitions={size['repetitions']}", "--benchmark_enable_random_interleaving=true",
+         f"--benchmark_out={path}", "--benchmark_out_format=json"], stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL)
+    context, rows = bench_summary.load(path)
+    steps = {(m, n, t): r for (kind, m, n, t), r in rows.items() if kind == "BM_Step"}
+    return context, steps
+
+
+def bench_figures(plt, steps, out):
+    counts = sorted({n for (_, n, _) in steps})
+    threads = max(t for (_, _, t) in steps)
+    figs = {}
+
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for m in MODELS:
+        for t, style in ((threads, "-o"), (1, "--s")):
+            pts = [(n, steps[(m, n, t)].fastest) for n in counts if (m, n, t) in steps]
+            if pts and (t == threads or threads > 1):
+                ax.plot(*zip(*pts), style, color=COLOURS[m], label=f"{m}, {t} thread{'s' if t > 1 else ''}")
+    ref = [(n, steps[("sph", n, threads)].fastest) for n in counts if ("sph", n, threads) in steps]
+    if ref:
+        n0, t0 = ref[0]
+        ax.plot(counts, [t0 * n / n0 for n in counts], ":", color="grey", label="linear in N")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("particles")
+    ax.set_ylabel("ms per step")
+    ax.set_title("Seed scene: cost of a step")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    figs["ms_per_step"] = save(fig, out, "seed_ms_per_step.png")
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    phase_names = []
+    for m in MODELS:
+        for k in steps.get((m, counts[-1], threads), {}).counters:
+            if k.endswith("_ms") and k not in ("stable_dt_ms", "sim_s_cost_ms") and k[:-3] not in phase_names:
+                phase_names.append(k[:-3])
+    order = sorted(phase_names, key=lambda p: ({"grid": 0, "external": 2, "integrate": 3}.get(p, 1), p))
+    labels, x = [], 0
+    cmap = plt.get_cmap("tab10")
+    for m in MODELS:
+        for n in counts:
+            r = steps.get((m, n, threads))
+            if not r:
+                continue
+            bottom = 0.0
+            for i, p in enumerate(order):
+                share = 100.0 * r[p + "_ms"] / r.fastest
+                ax.bar(x, share, bottom=bottom, color=cmap(i), label=p if not labels else None)
+                bottom += share
+            labels.append(f"{m}\n{n // 1024}k")
+            x += 1
+        x += 0.5
+    ax.set_xticks([i + 0.5 * (i >= len(counts)) for i in range(len(labels))], labels, fontsize=7)
+    ax.set_ylabel("% of the step")
+    ax.set_title(f"Where a step goes ({threads} threads)")
+    ax.legend(fontsize=7, loc="lower right")
+    figs["phases"] = save(fig, out, "seed_phases.png")
+
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(11, 3.6))
+    for m in MODELS:
+        sp = [(n, steps[(m, n, 1)].fastest / steps[(m, n, threads)].fastest)
+              for n in counts if (m, n, 1) in steps and (m, n, threads) in steps]
+        if sp and threads > 1:
+            a1.plot(*zip(*sp), "-o", color=COLOURS[m], label=m)
+        cost = [(n, steps[(m, n, threads)].fastest / steps[(m, n, threads)]["stable_dt_ms"])
+                for n in counts if (m, n, threads) in steps]
+        a3.plot(*zip(*cost), "-o", color=COLOURS[m], label=m)
+    ratio = [(n, steps[("sph", n, threads)].fastest / steps[("spring_mass", n, threads)].fastest)
+             for n in counts if ("sph", n, threads) in steps and ("spring_mass", n, threads) in steps]
+    a2.plot(*zip(*ratio), "-o", color="black")
+    a1.axhline(threads, ls=":", color="grey")
+    a1.set_title(f"thread scaling: 1 / {threads} threads")
+    a2.set_title("sph step / spring_mass step")
+    a3.set_title("wall s per simulated s\n(each model at its stable dt)")
+    for a in (a1, a2, a3):
+        a.set_xscale("log")
+        a.set_xlabel("particles")
+        a.grid(True, which="both", alpha=0.3)
+    a3.set_yscale("log")
+    a1.legend(fontsize=8)
+    a3.legend(fontsize=8)
+    figs["scaling"] = save(fig, out, "seed_scaling_ratio_cost.png")
+    return figs
+
+
+def bench_tables(steps):
+    counts = sorted({n for (_, n, _) in steps})
+    threads = max(t for (_, _, t) in steps)
+    rows = []
+    for n in counts:
+        s, sp = steps.get(("sph", n, threads)), steps.get(("spring_mass", n, threads))
+        if not (s and sp):
+            continue
+        one_s, one_sp = steps.get(("sph", n, 1)), steps.get(("spring_mass", n, 1))
+        rows.append([f"{n:,}", f"{s.fastest:.2f}", f"{sp.fastest:.2f}", f"{s.fastest / sp.fastest:.2f}",
+                     f"{one_s.fastest / s.fastest:.2f}" if one_s and threads > 1 else "–",
+                     f"{one_sp.fastest / sp.fastest:.2f}" if one_sp and threads > 1 else "–",
+                     f"{s['stable_dt_ms']:.3f}", f"{sp['stable_dt_ms']:.3f}",
+                     f"{s.fastest / s['stable_dt_ms']:.1f}", f"{sp.fastest / sp['stable_dt_ms']:.1f}"])
+    header = ["particles", f"sph ms/step ({threads} thr.)", "spring_mass ms/step", "sph ÷ spring_mass",
+              "sph 1÷2 threads", "spring_mass 1÷2 threads", "sph stable dt ms", "spring_mass stable dt ms",
+              "sph wall s per sim. s", "spring_mass wall s per sim. s"]
+    n = counts[-1]
+    s, sp = steps[("sph", n, threads)], steps[("spring_mass", n, threads)]
+    cost_s, cost_sp = s.fastest / s["stable_dt_ms"], sp.fastest / sp["stable_dt_ms"]
+    step_ratio = s.fastest / sp.fastest
+    dt_ratio = s["stable_dt_ms"] / sp["stable_dt_ms"]
+    verdict = (f"At {n:,} particles an sph step costs {step_ratio:.2f} spring_mass steps, but sph's stable step "
+               f"is {dt_ratio:.2f}× spring_mass's ({s['stable_dt_ms']:.3f} against {sp['stable_dt_ms']:.3f} ms), "
+               f"so per simulated second sph costs {cost_s / cost_sp:.2f}× as much: SPH is "
+               + ("not slower here, because its soft pressure allows a longer step than the stiff contact "
+                  "springs, which pays for its second pass."
+                  if cost_s <= cost_sp else
+                  "slower here: its longer stable step does not make up for its second pass."))
+    return header, rows, verdict
+
+
+# ---------------------------------------------------------------- 3 sweep
+
+def sweep(forcelab, root, out, size):
+    path, curves = os.path.join(out, "sweep.csv"), os.path.join(out, "sweep_curves.csv")
+    run([forcelab, "sweep", "--scenes", os.path.join(root, "scenes", "validation"), "--out", path,
+         "--curves", curves] + size["sweep"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    groups = work_precision.load(path)
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    with open(curves, newline="") as f:
+        points = list(csv.DictReader(f))
+    return groups, rows, points
+
+
+def front_figure(plt, root, rows, points, out):
+    """The dam-break front of each model's seed setting and of its best run, over Martin & Moyce's points."""
+    ref = os.path.join(root, "scenes", "validation", "martin_moyce_1952_surge_front.csv")
+    with open(ref, newline="") as f:
+        data = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
+    T, Z = [], []
+    for r in data:
+        try:
+            T.append(float(r[0]))
+            Z.append(float(r[1]))
+        except ValueError:
+            pass
+    curves = {}
+    for p in points:
+        curves.setdefault(int(p["run"]), []).append((float(p["x"]), float(p["y"])))
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    ax.plot(T, Z, "ks", mfc="none", label="Martin & Moyce (1952)")
+    chosen = []
+    for m in MODELS:
+        runs = [(i + 1, r) for i, r in enumerate(rows) if r["case"] == "dam_break" and r["model"] == m
+                and r["status"] == "ok" and r["front_error"]]
+        if not runs:
+            continue
+        seed = [x for x in runs if x[1]["seed"] == "1"]
+        best = min(runs, key=lambda x: float(x[1]["front_error"]))
+        for (k, r), style in ((seed[0] if seed else None, "--"), (best, "-")):
+            if (k, r) in chosen or k not in curves:
+                continue
+            chosen.append((k, r))
+            what = "seed setting" if r["seed"] == "1" else "best run"
+            ax.plot(*zip(*curves[k]), style, color=COLOURS[m],
+                    label=f"{m}, {what} ({work_precision.setting(r)}): error {float(r['front_error']):.3f}")
+    ax.set_xlabel("T = t √(2g/a)")
+    ax.set_ylabel("Z = front / a")
+    ax.set_title("Dam break: surge front")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    return save(fig, out, "dam_break_front.png"), chosen
+
+
+# ---------------------------------------------------------------- 4 stability
+
+def stability(forcelab, root, out, size):
+    folders = {m: os.path.join(out, f"stability_{m}") for m in MODELS}
+    procs = [subprocess.Popen([forcelab, "stability", "--model", m, "--threads", "1", "--out", folders[m],
+                               "--scenes", os.path.join(root, "scenes", "validation")] + size["stability"],
+                              stdout=subprocess.DEVNULL) for m in MODELS]
+    for p in procs:
+        if p.wait() != 0:
+            sys.exit("report: forcelab stability failed")
+    maps, critical = [], []
+    for m in MODELS:
+        for name, dest in (("stability_map.csv", maps), ("stability_critical.csv", critical)):
+            with open(os.path.join(folders[m], name), newline="") as f:
+                dest += list(csv.DictReader(f))
+    for name, rows in (("stability_map.csv", maps), ("stability_critical.csv", critical)):
+        with open(os.path.join(out, name), "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+    return maps, critical
+
+
+def stability_figures(plt, maps, critical, out):
+    figs = {}
+    marks = {"stable": ("o", "tab:green"), "growth": ("^", "tab:orange"), "blowup": ("x", "tab:red")}
+    for m in MODELS:
+        pts = [r for r in maps if r["model"] == m]
+        if not pts:
+            continue
+        integrators = [i for i in INTEGRATORS if any(r["integrator"] == i for r in pts)]
+        fig, axes = plt.subplots(1, len(integrators), figsize=(3.2 * len(integrators), 3.4), sharey=True,
+                                 squeeze=False)
+        for ax, integ in zip(axes[0], integrators):
+            for outcome, (marker, colour) in marks.items():
+                sel = [r for r in pts if r["integrator"] == integ and r["outcome"] == outcome]
+                ax.scatter([float(r["dt"]) * 1e3 for r in sel], [float(r["stiffness"]) for r in sel],
+                           marker=marker, color=colour, s=22, label=outcome)
+            crit = [c for c in critical if c["model"] == m and c["integrator"] == integ]
+            ks = [float(c["stiffness"]) for c in crit]
+            ax.plot([float(c["measured_dt"]) * 1e3 for c in crit], ks, "k-", lw=1.2, label="measured critical")
+            ax.plot([float(c["predicted_dt"]) * 1e3 for c in crit], ks, "b--", lw=1, label="predicted")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_title(integ, fontsize=9)
+            ax.set_xlabel("dt (ms)")
+            ax.grid(True, which="both", alpha=0.3)
+        axes[0][0].set_ylabel("stiffness (N/m)" if m == "spring_mass" else "gas stiffness (m²/s²)")
+        axes[0][-1].legend(fontsize=6)
+        fig.suptitle(f"Stability map, {m}", fontsize=10)
+        figs[m] = save(fig, out, f"stability_{m}.png")
+    return figs
+
+
+# ---------------------------------------------------------------- 5 pictures
+
+def read_vtp(path):
+    piece = ET.parse(path).getroot().find("./PolyData/Piece")
+    arrays = {a.get("Name"): a.text.split() for a in piece.iter("DataArray")}
+    pos = [float(v) for v in arrays["position"]]
+    vel = [float(v) for v in arrays["velocity"]]
+    x, z = pos[0::3], pos[2::3]
+    speed = [math.sqrt(vel[i] ** 2 + vel[i + 1] ** 2 + vel[i + 2] ** 2) for i in range(0, len(vel), 3)]
+    return x, z, speed
+
+
+def pictures(forcelab, root, out, size):
+    frames_dir = os.path.join(out, "frames")
+    shots = {}
+    block = "block.0.count=[{},{},{}]".format(*size["seed_block"])
+    scenes = {"dam_break": (os.path.join(root, "scenes", "validation", "dam_break.toml"), size["dam_steps"], []),
+              "seed": (os.path.join(root, "scenes", "seed_water.toml"), size["seed_steps"], ["--set", block])}
+    for name, (scene, steps, extra) in scenes.items():
+        for m in MODELS:
+            folder = os.path.join(frames_dir, f"{name}_{m}")
+            run([forcelab, "run", scene, "--model", m, "--steps", str(steps), "--vtk", folder,
+                 "--every", str(max(1, steps // 3))] + extra, stdout=subprocess.DEVNULL)
+            pvd = ET.parse(os.path.join(folder, "run.pvd")).getroot()
+            shots[(name, m)] = [(float(d.get("timestep")), os.path.join(folder, d.get("file")))
+                                for d in pvd.findall("./Collection/DataSet")][:4]
+    return shots, scenes
+
+
+def picture_figures(plt, shots, out, limit=20000):
+    figs = {}
+    for (name, m), frames in shots.items():
+        data = [(t, read_vtp(p)) for t, p in frames]
+        vmax = max(max(s) for _, (_, _, s) in data) or 1.0
+        xs = [v for _, (x, _, _) in data for v in x]
+        zs = [v for _, (_, z, _) in data for v in z]
+        aspect = (max(zs) - min(zs)) / max(max(xs) - min(xs), 1e-9)
+        fig, axes = plt.subplots(2, 2, figsize=(10, 1.2 + 2 * 4.2 * min(max(aspect, 0.15), 1.0)), sharex=True,
+                                 sharey=True, squeeze=False)
+        for ax, (t, (x, z, s)) in zip(axes.flat, data):
+            step = max(1, len(x) // limit)  # subsample large sets
+            sc = ax.scatter(x[::step], z[::step], c=s[::step], s=2, cmap="viridis", vmin=0.0, vmax=vmax,
+                            linewidths=0)
+            ax.set_title(f"t = {t:.3f} s", fontsize=9)
+            ax.set_aspect("equal")
+        for ax in axes[1]:
+            ax.set_xlabel("x (m)")
+        for ax in axes[:, 0]:
+            ax.set_ylabel("z (m)")
+        fig.colorbar(sc, ax=axes.ravel().tolist(), label="speed (m/s)", shrink=0.8)
+        shown = len(data[0][1][0][::max(1, len(data[0][1][0]) // limit)])
+        fig.suptitle(f"{name.replace('_', ' ')}, {m}: side view, {shown:,} of {len(data[0][1][0]):,} particles",
+                     fontsize=10)
+        figs[(name, m)] = save(fig, out, f"run_{name}_{m}.png", tight=False)
+    return figs
+
+
+# ---------------------------------------------------------------- 6 report
+
+def save(fig, out, name, tight=True):
+    if tight:
+        fig.tight_layout()
+    fig.savefig(os.path.join(out, name), dpi=100)
+    import matplotlib.pyplot as plt
+    plt.close(fig)
+    return name
+
+
+class Document:
+    """One list of blocks written twice: as Markdown and as self-contained HTML (figures beside it)."""
+
+    def __init__(self, title):
+        self.title, self.blocks = title, []
+
+    def section(self, text, anchor):
+        self.blocks.append(("h2", text, anchor))
+
+    def para(self, text):
+        self.blocks.append(("p", text))
+
+    def table(self, header, rows):
+        self.blocks.append(("table", header, rows))
+
+    def figure(self, name, caption):
+        self.blocks.append(("figure", name, caption))
+
+    def markdown(self):
+        lines = [f"# {self.title}", ""]
+        for b in self.blocks:
+            if b[0] == "h2":
+                lines += [f"## {b[1]}", ""]
+            elif b[0] == "p":
+                lines += [b[1], ""]
+            elif b[0] == "table":
+                lines += ["| " + " | ".join(b[1]) + " |", "|" + "---|" * len(b[1])]
+                lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in b[2]] + [""]
+            else:
+                lines += [f"![{b[2]}]({b[1]})", "", f"*{b[2]}*", ""]
+        return "\n".join(lines)
+
+    def html(self):
+        def inline(text):  # `code` and **bold**, the only markup the paragraphs use
+            text = html.escape(text)
+            text = re.sub(r"`([^`]+)`", r"<code>\1</code>", text)
+            return re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", text)
+        out = ["<!DOCTYPE html>", "<html lang=\"en\"><head><meta charset=\"utf-8\">",
+               f"<title>{html.escape(self.title)}</title>",
+               "<style>body{font-family:sans-serif;max-width:1150px;margin:2em auto;padding:0 1em;color:#222}"
+               "table{border-collapse:collapse;margin:1em 0;font-size:0.85em}"
+               "td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}th{background:#eee}"
+               "td:first-child,th:first-child{text-align:left}figure{margin:1.5em 0}"
+               "img{max-width:100%}figcaption{font-size:0.9em;color:#555}code{background:#f3f3f3}</style>",
+               "</head><body>", f"<h1>{html.escape(self.title)}</h1>"]
+        for b in self.blocks:
+            if b[0] == "h2":
+                out.append(f"<h2 id=\"{b[2]}\">{html.escape(b[1])}</h2>")
+            elif b[0] == "p":
+                out.append(f"<p>{inline(b[1])}</p>")
+            elif b[0] == "table":
+                out.append("<table><tr>" + "".join(f"<th>{inline(h)}</th>" for h in b[1]) + "</tr>")
+                out += ["<tr>" + "".join(f"<td>{inline(str(c))}</td>" for c in r) + "</tr>" for r in b[2]]
+                out.append("</table>")
+            else:
+                out.append(f"<figure><img src=\"{html.escape(b[1])}\" alt=\"{html.escape(b[2])}\">"
+                           f"<figcaption>{inline(b[2])}</figcaption></figure>")
+        out.append("</body></html>")
+        return "\n".join(out)
+
+
+def best_front(rows, model):
+    ok = [r for r in rows if r["case"] == "dam_break" and r["model"] == model and r["status"] == "ok"
+          and r["front_error"]]
+    return min(ok, key=lambda r: float(r["front_error"])) if ok else None
+
+
+def write_report(out, size_name, info, bench_data, sweep_data, stab, pics):
+    steps, figs_bench = bench_data
+    groups, rows, wp_figs, front_fig, chosen = sweep_data
+    maps, critical, stab_figs = stab
+    shots, pic_figs = pics
+    doc = Document("forcelab: model comparison report")
+
+    doc.section("1. Machine and build", "machine")
+    doc.table(["", ""], [["CPU", info["cpu"]], ["OpenMP threads", info["threads"]],
+                         ["compiler", info["compiler"]], ["flags", f"`{info['flags']}`"],
+                         ["forcelab version (git)", info["commit"]], ["date", info["date"]],
+                         ["report size", f"{size_name} (`make compare FULL=1` for the full one)"]])
+
+    doc.section("2. The seed's comparison: spring_mass against SPH", "seed")
+    header, table, verdict = bench_tables(steps)
+    reps = max(r.count for r in steps.values())
+    doc.para(f"The seed scene (`scenes/seed_water.toml`, Table 6.2), the block shrunk in the same box for the "
+             f"smaller counts; Google Benchmark times steps 3 to 12 of each run, fastest of {reps} randomly "
+             f"interleaved repetition(s), ratios between fastest times of this one run (raw data: `bench.json`).")
+    doc.figure(figs_bench["ms_per_step"], "ms per step against particle count, log-log, with a linear-scaling "
+               "guide through sph's first point")
+    doc.figure(figs_bench["phases"], "the phase split of a step, stacked: grid build, each model pass, external "
+               "accelerations, integration")
+    doc.figure(figs_bench["scaling"], "thread scaling; the sph step over the spring_mass step; the cost per "
+               "simulated second with each model at its own largest stable dt (`max_stable_dt`)")
+    doc.table(header, table)
+    doc.para(verdict)
+
+    doc.section("3. Accuracy: error against run time", "accuracy")
+    doc.para("Each validation case over dt, resolution, stiffness, viscosity, integrator and model "
+             "(`forcelab sweep`; raw data: `sweep.csv`, `sweep_curves.csv`). Each figure shows every run's "
+             "headline error against its wall time, the Pareto front as a line and the scene's own setting as a "
+             "star.")
+    for name in wp_figs:
+        doc.figure(name, f"work precision: {name[len('work_precision_'):-4].replace('_', ' ')}")
+    if front_fig:
+        doc.figure(front_fig, "dam break: the surge front Z(T) of each model's seed setting (dashed) and best "
+                   "run (solid) over Martin & Moyce's (1952) points; error = mean |Z - Z_ref|/Z_ref over T <= 5")
+    acc = []
+    for (case, model), runs in groups.items():
+        front = work_precision.pareto(runs)
+        seed = [r for r in runs if r["seed"] == "1"]
+        s = seed[0] if seed else None
+        acc.append([case, model, work_precision.HEADLINE[case], len(runs),
+                    f"{s['error']:.3g}" if s and math.isfinite(s["error"]) else (s["status"] if s else "–"),
+                    f"{front[-1]['error']:.3g}" if front else "–",
+                    f"{front[-1]['wall']:.3g}" if front else "–",
+                    work_precision.setting(front[-1]) if front else "–"])
+    doc.table(["case", "model", "metric", "runs", "scene's setting", "best", "best run's wall s",
+               "best run's setting"], acc)
+
+    doc.section("4. Stability", "stability")
+    doc.para("`forcelab stability` (raw data: `stability_map.csv`, `stability_critical.csv`): each model's small "
+             "standard scene run for a fixed simulated time at log-spaced dt and each stiffness, classified "
+             "stable, energy growth or blowup, and the critical dt found by bisection, against theory.")
+    for m in MODELS:
+        if m in stab_figs:
+            doc.figure(stab_figs[m], f"stability map of {m}: dt × stiffness, one panel per integrator")
+    doc.table(["model", "integrator", "stiffness", "measured critical dt (ms)", "predicted (ms)",
+               "measured ÷ predicted", "prediction"],
+              [[c["model"], c["integrator"], c["stiffness"], f"{float(c['measured_dt']) * 1e3:.4g}",
+                f"{float(c['predicted_dt']) * 1e3:.4g}", c["measured_over_predicted"], c["theory"]]
+               for c in critical])
+
+    doc.section("5. Pictures of the runs", "pictures")
+    doc.para("Side views (x–z) rendered from the particles of `forcelab run --vtk` frames (in `frames/`, which "
+             "ParaView opens through each `run.pvd`), coloured by speed; large sets are subsampled.")
+    for (name, m), fig in pic_figs.items():
+        doc.figure(fig, f"{name.replace('_', ' ')}, {m}, at four times")
+
+    doc.section("6. Conclusions", "conclusions")
+    threads = max(t for (_, _, t) in steps)
+    n = max(n for (_, n, _) in steps)
+    conc = []
+    for m in MODELS:
+        r = steps[(m, n, threads)]
+        b = best_front(rows, m)
+        lf = [c for c in critical if c["model"] == m and c["integrator"] == "leapfrog"]
+        conc.append([m, f"{r.fastest:.1f} ms/step at {n:,} particles ({threads} threads); "
+                        f"{r.fastest / r['stable_dt_ms']:.1f} s per simulated s",
+                     f"dam-break front error {float(b['front_error']):.3f} ({work_precision.setting(b)})" if b
+                     else "–",
+                     f"stable dt {r['stable_dt_ms']:.3f} ms on the seed scene (estimate); leapfrog measured "
+                     + ", ".join(f"{float(c['measured_dt']) * 1e3:.3g} ms at {c['stiffness']}" for c in lf)
+                     + " on its stability scene"])
+    doc.table(["model", "speed at the seed scale", "best accuracy reached", "stability limit"], conc)
+
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write(doc.markdown() + "\n")
+    with open(os.path.join(out, "index.html"), "w") as f:
+        f.write(doc.html() + "\n")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--build", default="build/release", help="the build folder (forcelab and forcelab_bench)")
+    ap.add_argument("--out", default="reports/latest", help="folder for the report, its figures and data")
+    ap.add_argument("--size", choices=list(SIZES), default="default")
+    args = ap.parse_args()
+    plt = pyplot()
+    size = SIZES[args.size]
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    forcelab = os.path.join(args.build, "apps", "forcelab")
+    os.makedirs(args.out, exist_ok=True)
+    start = time.monotonic()
+    stages = Stages(["machine", "bench", "sweep", "stability", "pictures", "report"])
+
+    stages.next("CPU, compiler, flags, commit")
+    info = machine(args.build, root)
+    stages.next(f"seed scene at {', '.join(f'{n:,}' for n in size['counts'])} particles, 1 and 2 threads, "
+                f"{size['repetitions']} repetition(s)")
+    context, steps = bench(args.build, args.out, size)
+    figs_bench = bench_figures(plt, steps, args.out)
+    stages.next("work-precision sweep" + (" (" + " ".join(size["sweep"]) + ")" if size["sweep"] else ""))
+    groups, rows, points = sweep(forcelab, root, args.out, size)
+    wp_figs = [os.path.basename(p) for p in work_precision.figures(groups, args.out)]
+    with open(os.path.join(args.out, "work_precision.md"), "w") as f:
+        f.write(work_precision.summarise(groups, [0.05, 0.10]) + "\n")
+    front_fig, chosen = front_figure(plt, root, rows, points, args.out)
+    stages.next("stability maps and critical dt, one process per model")
+    maps, critical = stability(forcelab, root, args.out, size)
+    stab_figs = stability_figures(plt, maps, critical, args.out)
+    stages.next("dam break and seed scene, both models, four frames each")
+    shots, _ = pictures(forcelab, root, args.out, size)
+    pic_figs = picture_figures(plt, shots, args.out)
+    stages.next("index.html and report.md")
+    write_report(args.out, args.size, info, (steps, figs_bench), (groups, rows, wp_figs, front_fig, chosen),
+                 (maps, critical, stab_figs), (shots, pic_figs))
+    stages.end()
+    print(f"report: {os.path.join(args.out, 'index.html')} ({time.monotonic() - start:.0f} s)", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

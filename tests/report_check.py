@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Runs the report pipeline (reports/report.py) at its tiny size and checks what it wrote: every section of
+index.html, every figure produced, referenced from the HTML and from report.md, a PNG on disk, and the raw
+data each was drawn from. Exits non-zero with one line naming what is missing."""
+import argparse
+import os
+import subprocess
+import sys
+from html.parser import HTMLParser
+
+SECTIONS = ["machine", "seed", "accuracy", "stability", "pictures", "conclusions"]
+MODELS = ["sph", "spring_mass"]
+CASES = ["spring_pair", "oscillator", "hydrostatic", "dam_break", "resting_block"]
+FIGURES = (["seed_ms_per_step.png", "seed_phases.png", "seed_scaling_ratio_cost.png", "dam_break_front.png"]
+           + [f"work_precision_{c}.png" for c in CASES] + [f"stability_{m}.png" for m in MODELS]
+           + [f"run_{s}_{m}.png" for s in ("dam_break", "seed") for m in MODELS])
+DATA = ["bench.json", "sweep.csv", "sweep_curves.csv", "stability_map.csv", "stability_critical.csv",
+        "work_precision.md", "report.md"]
+
+
+class Page(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.ids, self.images, self.text, self.rows = [], [], [], 0
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "h2" and "id" in a:
+            self.ids.append(a["id"])
+        if tag == "img":
+            self.images.append(a.get("src", ""))
+        if tag == "tr":
+            self.rows += 1
+
+    def handle_data(self, data):
+        self.text.append(data)
+
+
+def fail(message):
+    print(f"report_check: {message}", file=sys.stderr)
+    sys.exit(1)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--python", required=True, help="a python3 with matplotlib")
+    ap.add_argument("--build", required=True)
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args()
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    done = subprocess.run([args.python, os.path.join(root, "reports", "report.py"), "--size", "tiny",
+                           "--build", args.build, "--out", args.out], capture_output=True, text=True)
+    if done.returncode != 0:
+        fail(f"the pipeline failed:\n{done.stderr}")
+    for k, stage in enumerate(["machine", "bench", "sweep", "stability", "pictures", "report"], 1):
+        if f"[{k}/6] {stage}:" not in done.stderr:
+            fail(f"no progress line for stage {k}, {stage}")
+
+    with open(os.path.join(args.out, "index.html")) as f:
+        page = Page()
+        page.feed(f.read())
+    if page.ids != SECTIONS:
+        fail(f"sections {page.ids}, expected {SECTIONS}")
+    for name in FIGURES:
+        if name not in page.images:
+            fail(f"index.html does not show {name}")
+    for src in page.images:
+        path = os.path.join(args.out, src)
+        if not os.path.isfile(path):
+            fail(f"index.html shows {src}, which is not there")
+        with open(path, "rb") as f:
+            if f.read(8) != b"\x89PNG\r\n\x1a\n":
+                fail(f"{src} is not a PNG")
+    unreferenced = sorted(set(n for n in os.listdir(args.out) if n.endswith(".png")) - set(page.images))
+    if unreferenced:
+        fail(f"figures not referenced from index.html: {unreferenced}")
+    with open(os.path.join(args.out, "report.md")) as f:
+        md = f.read()
+    for name in FIGURES:
+        if f"]({name})" not in md:
+            fail(f"report.md does not show {name}")
+    for name in DATA:
+        if not os.path.isfile(os.path.join(args.out, name)) or os.path.getsize(os.path.join(args.out, name)) == 0:
+            fail(f"{name} is missing or empty")
+    text = " ".join(page.text)
+    for needle in ["compiler", "flags", "forcelab version (git)", "OpenMP threads", "per simulated second",
+                   "Martin & Moyce"] + MODELS:
+        if needle not in text:
+            fail(f"index.html never mentions '{needle}'")
+    print(f"report_check: {len(SECTIONS)} sections, {len(page.images)} figures, {page.rows} table rows")
+
+
+if __name__ == "__main__":
+    main()
