@@ -238,13 +238,19 @@ def bench_tables(steps):
     cost_s, cost_sp = s.fastest / s["stable_dt_ms"], sp.fastest / sp["stable_dt_ms"]
     step_ratio = s.fastest / sp.fastest
     dt_ratio = s["stable_dt_ms"] / sp["stable_dt_ms"]
-    verdict = (f"At {n:,} particles an sph step costs {step_ratio:.2f} spring_mass steps, but sph's stable step "
-               f"is {dt_ratio:.2f}× spring_mass's ({s['stable_dt_ms']:.3f} against {sp['stable_dt_ms']:.3f} ms), "
-               f"so per simulated second sph costs {cost_s / cost_sp:.2f}× as much: SPH is "
-               + ("not slower here, because its soft pressure allows a longer step than the stiff contact "
-                  "springs, which pays for its second pass."
-                  if cost_s <= cost_sp else
-                  "slower here: its longer stable step does not make up for its second pass."))
+    # Repetitions on a shared machine spread by tens of percent: a 10% difference is no verdict.
+    cost = cost_s / cost_sp
+    verdict = (f"At {n:,} particles an sph step costs {step_ratio:.2f} spring_mass steps at the same dt, but "
+               f"sph's stable step is {dt_ratio:.2f}× spring_mass's ({s['stable_dt_ms']:.3f} against "
+               f"{sp['stable_dt_ms']:.3f} ms), so per simulated second sph costs {cost:.2f}× as much. "
+               + ("SPH is not slower when each model runs at its own stable step: its soft pressure allows a "
+                  "longer step than the stiff contact springs, and that pays for its second pass."
+                  if cost < 0.9 else
+                  "Per simulated second the two cost about the same (within 10%, the noise of these timings): "
+                  "SPH's longer stable step, allowed by its soft pressure against the stiff contact springs, "
+                  "pays for its second pass."
+                  if cost <= 1.1 else
+                  "SPH is slower here: its longer stable step does not make up for its second pass."))
     return header, rows, verdict
 
 
@@ -298,7 +304,7 @@ def front_figure(plt, root, rows, points, out):
     ax.set_ylabel("Z = front / a")
     ax.set_title("Dam break: surge front")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="lower right")
     return save(fig, out, "dam_break_front.png"), chosen
 
 
