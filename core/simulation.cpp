@@ -137,9 +137,9 @@ void Simulation::guard_energy(double dt) {
   const double in_play = e0.kinetic + std::abs(e0.model) + std::abs(e0.external);
   if (now - e0.total() > energy_limit_ * in_play)
     throw NumericalError(fmt::format(
-        "step {}, t = {:.6g} s: the total energy has grown from {:.6g} J to {:.6g} J, more than {:g} times "
-        "the "
-        "{:.3g} J in play at the start, which this model's forces never add: {} is unstable at dt = {:g} s "
+        "step {}, t = {:.6g} s: the total energy has grown from {:.6g} J to {:.6g} J, more than {:g} "
+        "times the {:.3g} J in play at the start, which this model's forces never add: {} is unstable at "
+        "dt = {:g} s "
         "(the model's stable step at this state is {:.3g} s)",
         steps_, time_, e0.total(), now, energy_limit_, in_play, integrator_->name(), dt,
         model_->stable_dt(last_bounds_)));

@@ -580,7 +580,9 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pics):
                      f"dam-break front error {float(b['front_error']):.3f} ({work_precision.setting(b)})" if b
                      else "–",
                      f"stable dt {r['stable_dt_ms']:.3f} ms on the seed scene (estimate); leapfrog measured "
-                     + ", ".join(f"{float(c['measured_dt']) * 1e3:.3g} ms at {c['stiffness']}" for c in lf)
+                     + ", ".join(f"{float(c['measured_dt']) * 1e3:.3g} ms at "
+                                 + (f"k_gas {c['stiffness']} m²/s²" if m == "sph" else f"k {c['stiffness']} N/m")
+                                 for c in lf)
                      + " on its stability scene"])
     doc.table(["model", "speed at the seed scale", "best accuracy reached", "stability limit"], conc)
 
