@@ -249,9 +249,11 @@ TEST_CASE("soak: 100,000 leapfrog steps of an undamped spring chain keep its ene
   Chain c = vibrating_chain("leapfrog");
   const double dt = 0.1 * c.sim.stable_dt();
   const double e0 = c.energy() - c.rest;
-  // The model's energy (grid pair pass) is the brute-force sum's; the difference is rounding in
-  // float positions, 1e-9 relative to the binding energy (15 bonds of 5e-6 J).
-  CHECK(c.sim.energy()->total() == Approx(c.energy()).margin(1e-12));
+  // The model's energy (grid pair pass, bond lengths from float differences) against the brute-force sum
+  // (double differences): measured 7.1e-12 J apart. Bound: each of the 15 bonds' force, at most
+  // k (d0 - spacing) = 0.015 N, through the float rounding of its length, ~1e-10 m, is 2.3e-11 J in all;
+  // 1e-10 J leaves 4x that (the binding energy is 7.5e-5 J).
+  CHECK(c.sim.energy()->total() == Approx(c.energy()).epsilon(0).margin(1e-10));
   for (int s = 0; s < 100000; ++s) c.sim.step(dt);
   CHECK(c.energy() - c.rest == Approx(e0).epsilon(0.01));
 }
