@@ -39,6 +39,7 @@ INTEGRATORS = ["explicit_euler", "symplectic_euler", "leapfrog", "rk4"]
 
 # What each size runs. Block shapes for the pictures' seed scene are (x, y, z) particles at the seed spacing.
 SIZES = {
+    # tiny: each model's stability process keeps the one stiffness of the two that is its own.
     "tiny": dict(counts=[16384], repetitions=1, sweep=["--own"],
                  stability=["--integrator", "leapfrog", "--stiffness", "50", "--stiffness", "1.5"],
                  dam_steps=90, seed_steps=30, seed_block=(16, 8, 16)),
@@ -132,9 +133,8 @@ def bench(build, out, size):
          f"--benchmark_repetitions={size['repetitions']}", "--benchmark_enable_random_interleaving=true",
          f"--benchmark_out={path}", "--benchmark_out_format=json"], stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL)
-    context, rows = bench_summary.load(path)
-    steps = {(m, n, t): r for (kind, m, n, t), r in rows.items() if kind == "BM_Step"}
-    return context, steps
+    _, rows = bench_summary.load(path)
+    return {(m, n, t): r for (kind, m, n, t), r in rows.items() if kind == "BM_Step"}
 
 
 def bench_figures(plt, steps, out):
@@ -144,9 +144,9 @@ def bench_figures(plt, steps, out):
 
     fig, ax = plt.subplots(figsize=(6, 4.2))
     for m in MODELS:
-        for t, style in ((threads, "-o"), (1, "--s")):
+        for t, style in ((threads, "-o"), (1, "--s"))[:2 if threads > 1 else 1]:
             pts = [(n, steps[(m, n, t)].fastest) for n in counts if (m, n, t) in steps]
-            if pts and (t == threads or threads > 1):
+            if pts:
                 ax.plot(*zip(*pts), style, color=COLOURS[m], label=f"{m}, {t} thread{'s' if t > 1 else ''}")
     ref = [(n, steps[("sph", n, threads)].fastest) for n in counts if ("sph", n, threads) in steps]
     if ref:
@@ -168,7 +168,7 @@ def bench_figures(plt, steps, out):
             if k.endswith("_ms") and k not in ("stable_dt_ms", "sim_s_cost_ms") and k[:-3] not in phase_names:
                 phase_names.append(k[:-3])
     order = sorted(phase_names, key=lambda p: ({"grid": 0, "external": 2, "integrate": 3}.get(p, 1), p))
-    labels, x = [], 0
+    labels, ticks, x = [], [], 0.0
     cmap = plt.get_cmap("tab10")
     for m in MODELS:
         for n in counts:
@@ -181,9 +181,10 @@ def bench_figures(plt, steps, out):
                 ax.bar(x, share, bottom=bottom, color=cmap(i), label=p if not labels else None)
                 bottom += share
             labels.append(f"{m}\n{n // 1024}k")
+            ticks.append(x)
             x += 1
         x += 0.5
-    ax.set_xticks([i + 0.5 * (i >= len(counts)) for i in range(len(labels))], labels, fontsize=7)
+    ax.set_xticks(ticks, labels, fontsize=7)
     ax.set_ylabel("% of the step")
     ax.set_title(f"Where a step goes ({threads} threads)")
     ax.legend(fontsize=7, loc="lower right")
@@ -285,18 +286,18 @@ def front_figure(plt, root, rows, points, out):
         curves.setdefault(int(p["run"]), []).append((float(p["x"]), float(p["y"])))
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     ax.plot(T, Z, "ks", mfc="none", label="Martin & Moyce (1952)")
-    chosen = []
+    chosen = []  # the runs drawn, by their row in sweep.csv
     for m in MODELS:
         runs = [(i + 1, r) for i, r in enumerate(rows) if r["case"] == "dam_break" and r["model"] == m
                 and r["status"] == "ok" and r["front_error"]]
         if not runs:
             continue
         seed = [x for x in runs if x[1]["seed"] == "1"]
-        best = min(runs, key=lambda x: float(x[1]["front_error"]))
-        for (k, r), style in ((seed[0] if seed else None, "--"), (best, "-")):
-            if (k, r) in chosen or k not in curves:
+        best = next(x for x in runs if x[1] is best_front(rows, m))
+        for (k, r), style in ((seed[0] if seed else best, "--"), (best, "-")):
+            if k in chosen or k not in curves:
                 continue
-            chosen.append((k, r))
+            chosen.append(k)
             what = "seed setting" if r["seed"] == "1" else "best run"
             ax.plot(*zip(*curves[k]), style, color=COLOURS[m],
                     label=f"{m}, {what} ({work_precision.setting(r)}): error {float(r['front_error']):.3f}")
@@ -305,7 +306,7 @@ def front_figure(plt, root, rows, points, out):
     ax.set_title("Dam break: surge front")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")
-    return save(fig, out, "dam_break_front.png"), chosen
+    return save(fig, out, "dam_break_front.png")
 
 
 # ---------------------------------------------------------------- 4 stability
@@ -388,7 +389,7 @@ def pictures(forcelab, root, out, size):
             pvd = ET.parse(os.path.join(folder, "run.pvd")).getroot()
             shots[(name, m)] = [(float(d.get("timestep")), os.path.join(folder, d.get("file")))
                                 for d in pvd.findall("./Collection/DataSet")][:4]
-    return shots, scenes
+    return shots
 
 
 def picture_figures(plt, shots, out, limit=20000):
@@ -497,11 +498,10 @@ def best_front(rows, model):
     return min(ok, key=lambda r: float(r["front_error"])) if ok else None
 
 
-def write_report(out, size_name, info, bench_data, sweep_data, stab, pics):
+def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
     steps, figs_bench = bench_data
-    groups, rows, wp_figs, front_fig, chosen = sweep_data
-    maps, critical, stab_figs = stab
-    shots, pic_figs = pics
+    groups, rows, wp_figs, front_fig = sweep_data
+    critical, stab_figs = stab
     doc = Document("forcelab: model comparison report")
 
     doc.section("1. Machine and build", "machine")
@@ -610,23 +610,23 @@ def main():
     info = machine(args.build, root)
     stages.next(f"seed scene at {', '.join(f'{n:,}' for n in size['counts'])} particles, 1 and 2 threads, "
                 f"{size['repetitions']} repetition(s)")
-    context, steps = bench(args.build, args.out, size)
+    steps = bench(args.build, args.out, size)
     figs_bench = bench_figures(plt, steps, args.out)
     stages.next("work-precision sweep" + (" (" + " ".join(size["sweep"]) + ")" if size["sweep"] else ""))
     groups, rows, points = sweep(forcelab, root, args.out, size)
     wp_figs = [os.path.basename(p) for p in work_precision.figures(groups, args.out)]
     with open(os.path.join(args.out, "work_precision.md"), "w") as f:
         f.write(work_precision.summarise(groups, [0.05, 0.10]) + "\n")
-    front_fig, chosen = front_figure(plt, root, rows, points, args.out)
+    front_fig = front_figure(plt, root, rows, points, args.out)
     stages.next("stability maps and critical dt, one process per model")
     maps, critical = stability(forcelab, root, args.out, size)
     stab_figs = stability_figures(plt, maps, critical, args.out)
     stages.next("dam break and seed scene, both models, four frames each")
-    shots, _ = pictures(forcelab, root, args.out, size)
+    shots = pictures(forcelab, root, args.out, size)
     pic_figs = picture_figures(plt, shots, args.out)
     stages.next("index.html and report.md")
-    write_report(args.out, args.size, info, (steps, figs_bench), (groups, rows, wp_figs, front_fig, chosen),
-                 (maps, critical, stab_figs), (shots, pic_figs))
+    write_report(args.out, args.size, info, (steps, figs_bench), (groups, rows, wp_figs, front_fig),
+                 (critical, stab_figs), pic_figs)
     stages.end()
     print(f"report: {os.path.join(args.out, 'index.html')} ({time.monotonic() - start:.0f} s)", file=sys.stderr)
 
