@@ -61,9 +61,9 @@ TEST_CASE("oscillator: every integrator's error after two periods is its analyti
 
 TEST_CASE("hydrostatic column: pressure follows the equation of state's exponential profile",
           "[validation]") {
-  // Measured at 1 s: pressure 0.10, density 0.027 (the column is still relaxing: over the next second the
-  // density error wanders between 0.027 and 0.043). A sign or scale error in gravity or the equation of
-  // state gives errors of order 1.
+  // Measured at 1 s: pressure 0.10, density 0.027. The column still oscillates then (period about 0.5 s);
+  // settled, at 3 s, the errors are 0.15 and 0.049 (README). A sign or scale error in gravity or the
+  // equation of state gives errors of order 1.
   const CaseResult r = run_case("hydrostatic");
   CHECK(r.metrics[0] < 0.2);
   CHECK(r.metrics[1] < 0.06);
