@@ -125,11 +125,11 @@ void UniformGrid::build(ParticleSet& p) {
     std::uint32_t* mine = counts_.data() + std::size_t(t) * ncell;
     std::fill(mine, mine + ncell, 0u);
     const auto [pb, pe] = chunk(n, t, nt);
-    for (std::size_t i = pb; i < pe; ++i) {
-      const std::uint32_t c = cell_of(p.x[i], p.y[i], p.z[i]);
-      cell_[i] = c;
-      ++mine[c];
-    }
+    const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
+    std::uint32_t* cells = cell_.data();
+#pragma omp simd
+    for (std::size_t i = pb; i < pe; ++i) cells[i] = cell_of(x[i], y[i], z[i]);
+    for (std::size_t i = pb; i < pe; ++i) ++mine[cells[i]];
 #pragma omp barrier
     const auto [cb, ce] = chunk(ncell, t, nt);
     std::uint32_t total = 0;

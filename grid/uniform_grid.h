@@ -18,6 +18,7 @@
 // domain. A particle outside the cells is binned into the nearest border cell. Clamping is non-expanding, so
 // two particles closer than a cell edge still land in the same or adjacent cells: the search stays exact and
 // never indexes outside the grid.
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <span>
@@ -51,11 +52,12 @@ class UniformGrid {
   float skin() const { return skin_; }
   int split_x() const { return split_x_; }
 
-  // Cell coordinate along one axis, clamped to the grid (NaN goes to cell 0).
+  // Cell coordinate along one axis, clamped to the grid (NaN goes to cell 0). Branch-free, so that a loop
+  // over particles vectorises; n_ < 2^24, so n_ - 1 is exact in float.
   int coord(float v, int axis) const {
     const float f = (v - min_[axis]) * inv_[axis];
-    if (!(f >= 0.0f)) return 0;
-    return f < static_cast<float>(n_[axis]) ? static_cast<int>(f) : n_[axis] - 1;
+    const float g = f >= 0.0f ? f : 0.0f;
+    return static_cast<int>(std::min(g, static_cast<float>(n_[axis] - 1)));
   }
   std::uint32_t cell_index(int cx, int cy, int cz) const {
     return static_cast<std::uint32_t>((cz * n_[1] + cy) * n_[0] + cx);
