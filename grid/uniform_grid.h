@@ -53,11 +53,11 @@ class UniformGrid {
   int split_x() const { return split_x_; }
 
   // Cell coordinate along one axis, clamped to the grid (NaN goes to cell 0). Branch-free, so that a loop
-  // over particles vectorises; n_ < 2^24, so n_ - 1 is exact in float.
+  // over particles vectorises: clamped in float first (so the conversion cannot overflow), then in int.
   int coord(float v, int axis) const {
     const float f = (v - min_[axis]) * inv_[axis];
-    const float g = f >= 0.0f ? f : 0.0f;
-    return static_cast<int>(std::min(g, static_cast<float>(n_[axis] - 1)));
+    const float g = std::min(f >= 0.0f ? f : 0.0f, static_cast<float>(n_[axis]));
+    return std::min(static_cast<int>(g), n_[axis] - 1);
   }
   std::uint32_t cell_index(int cx, int cy, int cz) const {
     return static_cast<std::uint32_t>((cz * n_[1] + cy) * n_[0] + cx);
