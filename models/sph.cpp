@@ -4,6 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#ifdef __AVX__
+#include <immintrin.h>
+#endif
+
 #include "core/columns.h"
 #include "models/sph_kernels.h"
 
@@ -81,11 +85,23 @@ inline std::uint32_t first_lane(std::uint32_t j0, std::uint32_t b) {
   return j0 <= b ? b + 1 - j0 : 0u;
 }
 
-// The sum of lanes [0, L) of acc.
+// The sum of lanes [0, L) of acc, as a fixed tree of halves: with AVX, a few adds and shuffles on registers
+// instead of a chain of 15 scalar adds through memory; the portable loop adds in the same order, so both
+// give the same bits.
 inline float lane_sum(const float* acc) {
-  float sum = 0.0f;
-  for (std::uint32_t l = 0; l < L; ++l) sum += acc[l];
-  return sum;
+#ifdef __AVX__
+  static_assert(L == 16);
+  const __m256 a = _mm256_add_ps(_mm256_loadu_ps(acc), _mm256_loadu_ps(acc + 8));       // l + (l + 8)
+  const __m128 b = _mm_add_ps(_mm256_castps256_ps128(a), _mm256_extractf128_ps(a, 1));  // l + (l + 4)
+  const __m128 c = _mm_add_ps(b, _mm_movehl_ps(b, b));                                  // l + (l + 2)
+  return _mm_cvtss_f32(_mm_add_ss(c, _mm_shuffle_ps(c, c, 1)));                         // 0 + 1
+#else
+  float v[L];
+  for (std::uint32_t l = 0; l < L; ++l) v[l] = acc[l];
+  for (std::uint32_t w = L / 2; w > 0; w /= 2)
+    for (std::uint32_t l = 0; l < w; ++l) v[l] += v[l + w];
+  return v[0];
+#endif
 }
 
 // Pass 1: the poly6 factors (h^2 - r^2)^3 of a's and b's pairs, 0 beyond h, added to S; returns the home
