@@ -64,6 +64,8 @@ void report(benchmark::State& state, const Simulation& sim, const Profile& befor
     state.counters[ph.name + "_ms"] = 1e3 * s / steps;
     total += s;
   }
+  state.counters["grid_builds"] =
+      double(sim.grid().builds());  // of 13: the first, 2 warm-up and 10 timed steps
   if (stable_dt > 0.0) {
     state.counters["stable_dt_ms"] = 1e3 * stable_dt;
     state.counters["sim_s_cost_ms"] = 1e3 * total / steps / stable_dt;
@@ -92,14 +94,15 @@ void BM_Skip(benchmark::State& state, const std::string& model, const std::strin
   const Profile before = sim.profile();
   for (auto _ : state) sim.step(kDt);
   report(state, sim, before, model == "sph" ? 2.0 : 1.0, Work{}, 0.0);
-  state.counters["grid_builds"] = double(sim.grid().builds());
 }
 
 // Each phase on its own, on the seed scene's particles after two steps: "grid" (a full build: cell index,
-// counting sort, reorder), "model" (the model's passes, split in the counters), "external" (gravity and
-// walls), "integrate" (the integrator's own arithmetic, with an evaluation that does nothing), "guard"
-// (the run guard's pass over the state, scan_state), "energy" (the sums of the guard's energy check, which
-// runs every Simulation::kEnergyEvery steps; spring_mass only, sph has no potential energy).
+// counting sort, reorder), "cell_check" (what a step without a skin pays instead when no particle has left
+// its cell: the whole scan, the test's worst case), "model" (the model's passes, split in the counters),
+// "external" (gravity and walls), "integrate" (the integrator's own arithmetic, with an evaluation that does
+// nothing), "guard" (the run guard's pass over the state, scan_state), "energy" (the sums of the guard's
+// energy check, which runs every Simulation::kEnergyEvery steps; spring_mass only, sph has no potential
+// energy).
 void BM_Phase(benchmark::State& state, const std::string& model, const std::string& phase) {
   omp_set_num_threads(int(state.range(1)));
   const Scene scene = seed_scene(model, state.range(0));
@@ -118,6 +121,8 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
   for (auto _ : state) {
     if (phase == "grid")
       grid.build(p);
+    else if (phase == "cell_check")
+      benchmark::DoNotOptimize(grid.left_cells(p));
     else if (phase == "model")
       m->compute(p, grid, profile);
     else if (phase == "guard")
@@ -174,7 +179,7 @@ int main(int argc, char** argv) {
   }
   configure(benchmark::RegisterBenchmark("BM_BaselineStep/sph", BM_BaselineStep));
   for (const char* model : {"sph", "spring_mass"})
-    for (const char* phase : {"grid", "model", "external", "integrate", "guard", "energy"}) {
+    for (const char* phase : {"grid", "cell_check", "model", "external", "integrate", "guard", "energy"}) {
       if (std::string_view(phase) == "energy" && std::string_view(model) == "sph") continue;
       const std::string name = std::string("BM_Phase/") + model + "/" + phase;
       auto* ph = benchmark::RegisterBenchmark(name.c_str(), BM_Phase, std::string(model), std::string(phase));

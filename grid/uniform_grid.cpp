@@ -1,6 +1,7 @@
 #include "grid/uniform_grid.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include <fmt/core.h>
@@ -64,9 +65,33 @@ void UniformGrid::fit(const Vec3f& lo, const Vec3f& hi) {
   cell_start_.resize(cells + 1);
 }
 
+// Whether some particle is no longer in the cell it was binned into. Each thread scans its chunk in blocks
+// and all stop at the first block that finds one, so a scene in motion pays for a few blocks, not a pass.
+bool UniformGrid::left_cells(const ParticleSet& p) const {
+  constexpr std::size_t kBlock = 4096;
+  const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
+  const std::uint32_t* binned = particle_cell_.data();
+  const std::size_t n = p.size();
+  std::atomic<bool> left{false};
+#pragma omp parallel
+  {
+    const auto [pb, pe] = chunk(n, omp_get_thread_num(), omp_get_num_threads());
+    for (std::size_t b = pb; b < pe && !left.load(std::memory_order_relaxed); b += kBlock) {
+      const std::size_t e = std::min(pe, b + kBlock);
+      int moved = 0;
+#pragma omp simd reduction(| : moved)
+      for (std::size_t i = b; i < e; ++i) moved |= cell_of(x[i], y[i], z[i]) != binned[i];
+      if (moved) left.store(true, std::memory_order_relaxed);
+    }
+  }
+  return left.load();
+}
+
 bool UniformGrid::update(ParticleSet& p) {
-  bool stale = skin_ == 0.0f || builds_ == 0 || built_x_.size() != p.x.size();
-  if (!stale) {
+  bool stale = builds_ == 0 || particle_cell_.size() != p.size();
+  if (!stale && skin_ == 0.0f) {
+    stale = left_cells(p);
+  } else if (!stale) {
     const float limit2 = 0.25f * skin_ * skin_;  // (skin/2)^2
     const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
     const float *bx = built_x_.data(), *by = built_y_.data(), *bz = built_z_.data();

@@ -12,7 +12,9 @@
 // update() rebuilds only when needed: with a skin s > 0, the cells stay valid until some particle has moved
 // more than s/2 since the last build (two particles then close by less than the radius were less than
 // radius + s apart at the build, so in adjacent cells). Each particle searches around the cell it was
-// binned into, not the one it has drifted to.
+// binned into, not the one it has drifted to. Without a skin they stay valid while every particle is still
+// in the cell it was binned into (cells are no smaller than the radius, so two particles closer than it
+// are then in adjacent cells): a scene at rest keeps its cells.
 //
 // The cells cover the particles' bounding box at the last build (clipped to the domain box), not the whole
 // domain. A particle outside the cells is binned into the nearest border cell. Clamping is non-expanding, so
@@ -41,10 +43,12 @@ class UniformGrid {
   // reordered (ParticleSet::reorder_state): the acceleration and derived columns are stale until the next
   // evaluation, which is what every build is for.
   void build(ParticleSet& p);
-  // Builds if the particles have moved too far for the current cells (always when the skin is 0); returns
-  // whether it did.
+  // Builds if the particles have moved too far for the current cells; returns whether it did.
   bool update(ParticleSet& p);
   long builds() const { return builds_; }
+  // Whether some particle has left the cell it was binned into (clamped, as coord() clamps): update()'s
+  // test without a skin.
+  bool left_cells(const ParticleSet& p) const;
 
   std::array<int, 3> dims() const { return n_; }
   std::size_t cell_count() const { return cell_start_.size() - 1; }

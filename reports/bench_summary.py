@@ -40,6 +40,11 @@ def load(path):
     return data["context"], rows
 
 
+def builds(r):
+    """The run's grid builds (the first, 2 warm-up steps and 10 timed), or a dash for a run without them."""
+    return f"{int(r['grid_builds'])}" if "grid_builds" in r.counters else "–"
+
+
 def main():
     context, rows = load(sys.argv[1])
     count = max(r.count for r in rows.values())
@@ -48,8 +53,8 @@ def main():
           f"(median in brackets); ratios between fastest times. Each run times steps 3 to 12 of the seed scene.\n")
     counts = sorted({n for (_, _, n, _) in rows})
     print("| particles | threads | sph | spring_mass | baseline sph | baseline ÷ sph | sph ÷ spring_mass |"
-          " sph grid share |")
-    print("|---|---|---|---|---|---|---|---|")
+          " sph grid share | grid builds of 13: sph, spring_mass |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for n in counts:
         for t in (1, 2):
             s, sp = rows.get(("BM_Step", "sph", n, t)), rows.get(("BM_Step", "spring_mass", n, t))
@@ -59,7 +64,7 @@ def main():
             b = base.text() if base else "–"
             r = f"{base.fastest / s.fastest:.2f}" if base else "–"
             print(f"| {n:,} | {t} | {s.text()} | {sp.text()} | {b} | {r} | {s.fastest / sp.fastest:.2f} |"
-                  f" {100 * s['grid_ms'] / s.fastest:.1f}% |")
+                  f" {100 * s['grid_ms'] / s.fastest:.1f}% | {builds(s)}, {builds(sp)} |")
     print("\n| model | particles | 1 thread ÷ 2 threads | ns per particle-step (2 threads) |"
           " stable dt (ms) | wall s per simulated s |")
     print("|---|---|---|---|---|---|")
@@ -89,7 +94,7 @@ def main():
             full = rows.get(("BM_Step", model, n, t))
             saving = f"{100 * (1 - r.fastest / full.fastest):.0f}%" if full else "–"
             print(f"| `{option}` | {model} | {r.text()} | {full.text() if full else '–'} | {saving} |"
-                  f" {int(r['grid_builds'])} of 13 |")
+                  f" {builds(r)} of 13 |")
 
 
 if __name__ == "__main__":

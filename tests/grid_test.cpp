@@ -113,20 +113,34 @@ TEST_CASE("grid neighbours equal brute force with split cells along x", "[grid]"
   }
 }
 
-TEST_CASE("with a Verlet skin the reused grid still finds exactly the brute-force neighbours", "[grid]") {
-  const float radius = 0.07f, skin = 0.3f * radius;
-  ParticleSet p = test::random_cloud(1500, 0.0f, 1.0f, 0.0f, 8);
+// Kicks the 1500 particles of a random cloud in the unit box by a normal step of sigma per axis, 40 times,
+// checking the grid's neighbours (update() first) against brute force before each kick; returns the number
+// of builds.
+long kicked_builds(float radius, float skin, float sigma, unsigned seed) {
+  ParticleSet p = test::random_cloud(1500, 0.0f, 1.0f, 0.0f, seed);
   UniformGrid g({0, 0, 0}, {1, 1, 1}, radius, skin);
-  std::mt19937 rng(9);
-  // The largest of 1500 3-D kicks of 1 mm per axis is ~4 mm: the skin/2 = 10.5 mm lasts ~6 steps.
-  std::normal_distribution<float> kick(0.0f, 0.001f);
-  const int steps = 40;
-  for (int s = 0; s < steps; ++s) {
+  std::mt19937 rng(seed + 1);
+  std::normal_distribution<float> kick(0.0f, sigma);
+  for (int s = 0; s < 40; ++s) {
     g.update(p);
     REQUIRE(from_grid(g, p, radius) == brute_force(p, radius));
     for (std::size_t i = 0; i < p.size(); ++i) p.x[i] += kick(rng), p.y[i] += kick(rng), p.z[i] += kick(rng);
   }
-  // Reuse happened, and so did rebuilds: both branches of update() were checked against the oracle.
-  CHECK(g.builds() > 1);
-  CHECK(g.builds() < steps / 2);
+  return g.builds();
+}
+
+TEST_CASE("with a Verlet skin the reused grid still finds exactly the brute-force neighbours", "[grid]") {
+  // The largest of 1500 3-D kicks of 1 mm per axis is ~4 mm: the skin/2 = 10.5 mm lasts ~6 steps. Reuse
+  // happened, and so did rebuilds: both branches of update() were checked against the oracle.
+  const long builds = kicked_builds(0.07f, 0.3f * 0.07f, 0.001f, 8);
+  CHECK(builds > 1);
+  CHECK(builds < 20);
+}
+
+TEST_CASE("without a skin the grid is kept while no particle leaves its cell, and stays exact", "[grid]") {
+  // Kicks of 10 um per axis: each step some 1500 x 3 x 0.8 x 10 um / 70 mm ~ 0.5 particles cross a cell
+  // face, so some steps keep the cells and others rebuild them.
+  const long builds = kicked_builds(0.07f, 0.0f, 1e-5f, 10);
+  CHECK(builds > 1);
+  CHECK(builds < 40);
 }
