@@ -162,15 +162,15 @@ void force_home(const float* __restrict X, const float* __restrict Y, const floa
           const float dx = X[j] - i.x, dy = Y[j] - i.y, dz = Z[j] - i.z;  // x_j - x_i
           const float r2 = dx * dx + dy * dy + dz * dz;
           const float rr = std::sqrt(std::max(r2, min_r2));
-          const float near = r2 >= min_r2 ? 1.0f : 0.0f;  // masks the pressure term of a coincident pair
+          // the lane's mask, and 0 for the pressure term of a coincident pair
+          const float near = r2 >= min_r2 ? mask : 0.0f;
           const float s = near * (i.pt + P[j]) * kernels::spiky_gradient_factor(h, rr) / rr;
           float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
           if constexpr (kViscous) {
             const float w =
-                i.mi * kernels::viscosity_laplacian_factor(h, rr) * R[j];  // mu (h - r)/(rho_i rho_j)
+                mask * i.mi * kernels::viscosity_laplacian_factor(h, rr) * R[j];  // mu (h - r)/(rho_i rho_j)
             fx += w * (VX[j] - i.vx), fy += w * (VY[j] - i.vy), fz += w * (VZ[j] - i.vz);
           }
-          fx *= mask, fy *= mask, fz *= mask;
           out[l] += fx, out[L + l] += fy, out[2 * L + l] += fz;
           gx -= fx, gy -= fy, gz -= fz;
         };
