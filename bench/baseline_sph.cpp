@@ -7,7 +7,8 @@
 namespace forcelab::bench {
 
 BaselineSph::BaselineSph(const ParamValues& v, const Vec3f& box_min, const Vec3f& box_max)
-    : mass_(float(param(v, "particle_mass"))),
+    : limits_(v),
+      mass_(float(param(v, "particle_mass"))),
       rest_density_(float(param(v, "rest_density"))),
       rest_pressure_(float(param(v, "rest_pressure"))),
       gas_stiffness_(float(param(v, "gas_stiffness"))),

@@ -12,6 +12,7 @@
 
 #include "core/force_model.h"
 #include "core/parameters.h"
+#include "models/sph.h"
 
 namespace forcelab::bench {
 
@@ -24,12 +25,15 @@ class BaselineSph final : public ForceModel {
   float interaction_radius() const override { return 0.0f; }
   void attach(ParticleSet& p) override;
   void compute(ParticleSet& p, const UniformGrid& unused, Profile& profile) override;
-  double stable_dt(const StateBounds&) const override { return 0.0; }
+  // The same equations, so the same limits as models/sph (the run guard checks every step against them).
+  double stable_dt(const StateBounds& b) const override { return limits_.stable_dt(b); }
+  bool stable_dt_needs_acceleration() const override { return limits_.stable_dt_needs_acceleration(); }
 
  private:
   int cell(float v, int axis) const;
   void sort(ParticleSet& p);
 
+  Sph limits_;
   float mass_, rest_density_, rest_pressure_, gas_stiffness_, h_, viscosity_;
   Vec3f min_;
   int n_[3];

@@ -64,8 +64,8 @@ void report(benchmark::State& state, const Simulation& sim, const Profile& befor
     state.counters[ph.name + "_ms"] = 1e3 * s / steps;
     total += s;
   }
-  state.counters["grid_builds"] =
-      double(sim.grid().builds());  // of 13: the first, 2 warm-up and 10 timed steps
+  // Of 13: the first build, 2 warm-up and 10 timed steps (the baseline sorts on its own and builds none).
+  if (sim.model().interaction_radius() > 0.0f) state.counters["grid_builds"] = double(sim.grid().builds());
   if (stable_dt > 0.0) {
     state.counters["stable_dt_ms"] = 1e3 * stable_dt;
     state.counters["sim_s_cost_ms"] = 1e3 * total / steps / stable_dt;
