@@ -70,9 +70,9 @@ TEST_CASE("hydrostatic column: pressure follows the equation of state's exponent
 }
 
 TEST_CASE("dam break: both models' surge fronts against Martin & Moyce", "[validation]") {
-  // Measured mean relative front errors over the 7 reference points with T <= 5: sph 0.180, spring_mass
-  // 0.267 (RMS over the 10 points up to T = 7.4: 0.176, 0.337). Bounds 1.4x the measured: a column that
-  // stands still (spring_mass without the jitter) scores 0.60, one that explodes more than 1.
+  // Measured mean relative front errors over the 7 reference points with T <= 5: sph 0.181, spring_mass
+  // 0.267 (RMS over the 10 points up to T = 7.4: 0.177, 0.337). Bounds about 1.4x the measured: a column
+  // that stands still (spring_mass without the jitter) scores 0.60, one that explodes more than 1.
   const CaseResult sph = run_case("dam_break");
   CHECK(sph.metrics[0] < 0.25);
   CHECK(sph.metrics[1] < 0.25);
@@ -82,7 +82,7 @@ TEST_CASE("dam break: both models' surge fronts against Martin & Moyce", "[valid
 }
 
 TEST_CASE("resting block: interior density and volume hold", "[validation]") {
-  // Measured after 0.5 s: interior density error 0.0026, volume drift 0.080 (the surface particles, short
+  // Measured after 0.5 s: interior density error 0.0019, volume drift 0.080 (the surface particles, short
   // of neighbours, read low densities, and the block contracts under their negative pressure).
   const CaseResult r = run_case("resting_block");
   CHECK(r.metrics[0] < 0.01);
