@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
+#include <utility>
 
 #ifdef __AVX__
 #include <immintrin.h>
@@ -59,12 +61,12 @@ constexpr std::uint32_t L = UniformGrid::kLanes;
 
 // Each pass meets every pair once, from the earlier of its two cells (UniformGrid::for_each_forward_range),
 // and adds the pair's term to both particles: half the pairs of a gather over all neighbours. The home
-// particles are a and b = a + 1 of one cell (K = 2; they share each block's loads), or a lone last one
-// (K = 1, b = a). A block is 16 candidates j0 .. j0 + 15 of a range, lanes [0, lanes) in it; b's own row
-// starts at b itself, so b's lanes start past it. The home sums stay in acc, lane by lane; the
-// candidates' shares go straight to their columns with a masked store, as lanes past the range may belong
-// to particles another thread writes. Free functions with restrict pointers and by-value arguments, so
-// that nothing the loops read aliases what they write and GCC vectorises them.
+// particles are a group a .. a + K - 1 of one cell (K <= kHomes; they share each block's loads). A block
+// is 16 candidates j0 .. j0 + 15 of a range, lanes [0, lanes) in it; a's own row starts at a + 1, which
+// holds the other homes too, so home a + k's lanes start past a + k. The home sums stay in acc, lane by
+// lane; the candidates' shares go straight to their columns with a masked store, as lanes past the range
+// may belong to particles another thread writes. Free functions with restrict pointers and by-value
+// arguments, so that nothing the loops read aliases what they write and GCC vectorises them.
 
 // The forward ranges of one home cell from a + 1.
 struct Ranges {
@@ -104,35 +106,50 @@ inline float lane_sum(const float* acc) {
 #endif
 }
 
-// Pass 1: the poly6 factors (h^2 - r^2)^3 of a's and b's pairs, 0 beyond h, added to S; returns the home
-// sums in sum[0], sum[1].
+// The mask of lane l of a block at j0 for home a + k: the lane's range mask `in`, and 0 for a candidate at
+// or before the home itself (a's own row starts at a + 1, so for k = 0 every lane of the range counts).
+template <int k>
+inline float home_mask(float in, std::uint32_t l, const std::uint32_t* lo) {
+  if constexpr (k == 0)
+    return in;
+  else
+    return l >= lo[k] ? in : 0.0f;
+}
+
+// Pass 1: the poly6 factors (h^2 - r^2)^3 of the pairs of homes a .. a + K - 1, 0 beyond h, added to S;
+// returns the home sums in sum[0 .. K).
 template <int K>
 void density_home(const float* __restrict X, const float* __restrict Y, const float* __restrict Z,
-                  float* __restrict S, const Ranges r, std::uint32_t a, std::uint32_t b, float h2,
-                  float* __restrict sum) {
-  const float xa = X[a], ya = Y[a], za = Z[a], xb = X[b], yb = Y[b], zb = Z[b];
-  float acc[2 * L] = {};
+                  float* __restrict S, const Ranges r, std::uint32_t a, float h2, float* __restrict sum) {
+  float hx[K], hy[K], hz[K];
+  for (int k = 0; k < K; ++k) hx[k] = X[a + k], hy[k] = Y[a + k], hz[k] = Z[a + k];
+  float acc[K * L] = {};
   for (int q = 0; q < r.count; ++q)
     for (std::uint32_t j0 = r.begin[q]; j0 < r.end[q]; j0 += L) {
-      const std::uint32_t lanes = r.end[q] - j0, lo_b = first_lane(j0, b);
+      const std::uint32_t lanes = r.end[q] - j0;
+      std::uint32_t lo[K];
+      for (int k = 0; k < K; ++k) lo[k] = first_lane(j0, a + std::uint32_t(k));
 #pragma omp simd
       for (std::uint32_t l = 0; l < L; ++l) {
         const std::size_t j = std::size_t(j0) + l;
         const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values
-        const float dx = X[j] - xa, dy = Y[j] - ya, dz = Z[j] - za;
-        float w = in * kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
-        acc[l] += w;
-        if constexpr (K == 2) {
-          const float ex = X[j] - xb, ey = Y[j] - yb, ez = Z[j] - zb;
-          const float wb = (l >= lo_b ? in : 0.0f) * kernels::poly6_factor(h2, ex * ex + ey * ey + ez * ez);
-          acc[L + l] += wb;
-          w += wb;
+        float w = 0.0f;
+        [&]<int... k>(std::integer_sequence<int, k...>) {
+          (
+              (void)[&] {
+                const float dx = X[j] - hx[k], dy = Y[j] - hy[k], dz = Z[j] - hz[k];
+                const float wk =
+                    home_mask<k>(in, l, lo) * kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
+                acc[k * L + l] += wk;
+                w += wk;
+              }(),
+              ...);
         }
+        (std::make_integer_sequence<int, K>{});
         if (l < lanes) S[j] += w;
       }
     }
-  sum[0] = lane_sum(acc);
-  if constexpr (K == 2) sum[1] = lane_sum(acc + L);
+  for (int k = 0; k < K; ++k) sum[k] = lane_sum(acc + k * L);
 }
 
 // What pass 2 needs of a home particle: position, c p/rho^2, velocity, c mu/rho (0 without viscosity),
@@ -141,55 +158,78 @@ struct Home {
   float x, y, z, pt, vx, vy, vz, mi;
 };
 
-// Pass 2: the pressure and viscosity terms of a's and b's pairs, equal and opposite on the two particles
-// of a pair: the candidates' shares are added to AX, AY, AZ, the home sums returned in sum[3 k + axis].
+// Pass 2: the pressure and viscosity terms of the pairs of homes a .. a + K - 1 (in h), equal and opposite
+// on the two particles of a pair: the candidates' shares are added to AX, AY, AZ, the home sums returned in
+// sum[3 k + axis].
 template <int K, bool kViscous>
 void force_home(const float* __restrict X, const float* __restrict Y, const float* __restrict Z,
                 const float* __restrict P, const float* __restrict R, const float* __restrict VX,
                 const float* __restrict VY, const float* __restrict VZ, float* __restrict AX,
-                float* __restrict AY, float* __restrict AZ, const Ranges r, const Home ha, const Home hb,
-                std::uint32_t b, float h, float min_r2, float* __restrict sum) {
-  float acc[6 * L] = {};
+                float* __restrict AY, float* __restrict AZ, const Ranges r, const Home* __restrict hs,
+                std::uint32_t a, float h, float min_r2, float* __restrict sum) {
+  Home hm[K];
+  for (int k = 0; k < K; ++k) hm[k] = hs[k];
+  float acc[3 * K * L] = {};
   for (int q = 0; q < r.count; ++q)
     for (std::uint32_t j0 = r.begin[q]; j0 < r.end[q]; j0 += L) {
-      const std::uint32_t lanes = r.end[q] - j0, lo_b = first_lane(j0, b);
+      const std::uint32_t lanes = r.end[q] - j0;
+      std::uint32_t lo[K];
+      for (int k = 0; k < K; ++k) lo[k] = first_lane(j0, a + std::uint32_t(k));
 #pragma omp simd
       for (std::uint32_t l = 0; l < L; ++l) {
         const std::size_t j = std::size_t(j0) + l;
         const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values: in * f = 0
         float gx = 0.0f, gy = 0.0f, gz = 0.0f;     // the candidate's share: minus the home particles'
-        auto term = [&](const Home& i, float mask, float* __restrict out) {
-          const float dx = X[j] - i.x, dy = Y[j] - i.y, dz = Z[j] - i.z;  // x_j - x_i
-          const float r2 = dx * dx + dy * dy + dz * dz;
-          const float rr = std::sqrt(std::max(r2, min_r2));
-          // the lane's mask, and 0 for the pressure term of a coincident pair
-          const float near = r2 >= min_r2 ? mask : 0.0f;
-          const float s = near * (i.pt + P[j]) * kernels::spiky_gradient_factor(h, rr) / rr;
-          float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
-          if constexpr (kViscous) {
-            const float w =
-                mask * i.mi * kernels::viscosity_laplacian_factor(h, rr) * R[j];  // mu (h - r)/(rho_i rho_j)
-            fx += w * (VX[j] - i.vx), fy += w * (VY[j] - i.vy), fz += w * (VZ[j] - i.vz);
-          }
-          out[l] += fx, out[L + l] += fy, out[2 * L + l] += fz;
-          gx -= fx, gy -= fy, gz -= fz;
-        };
-        term(ha, in, acc);
-        if constexpr (K == 2) term(hb, l >= lo_b ? in : 0.0f, acc + 3 * L);
+        [&]<int... k>(std::integer_sequence<int, k...>) {
+          (
+              (void)[&] {
+                const Home& i = hm[k];
+                const float mask = home_mask<k>(in, l, lo);
+                float* __restrict out = acc + 3 * k * L;
+                const float dx = X[j] - i.x, dy = Y[j] - i.y, dz = Z[j] - i.z;  // x_j - x_i
+                const float r2 = dx * dx + dy * dy + dz * dz;
+                const float rr = std::sqrt(std::max(r2, min_r2));
+                // the lane's mask, and 0 for the pressure term of a coincident pair
+                const float near = r2 >= min_r2 ? mask : 0.0f;
+                const float s = near * (i.pt + P[j]) * kernels::spiky_gradient_factor(h, rr) / rr;
+                float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
+                if constexpr (kViscous) {
+                  const float w = mask * i.mi * kernels::viscosity_laplacian_factor(h, rr) *
+                                  R[j];  // mu (h - r)/(rho_i rho_j)
+                  fx += w * (VX[j] - i.vx), fy += w * (VY[j] - i.vy), fz += w * (VZ[j] - i.vz);
+                }
+                out[l] += fx, out[L + l] += fy, out[2 * L + l] += fz;
+                gx -= fx, gy -= fy, gz -= fz;
+              }(),
+              ...);
+        }
+        (std::make_integer_sequence<int, K>{});
         if (l < lanes) AX[j] += gx, AY[j] += gy, AZ[j] += gz;
       }
     }
   for (int k = 0; k < 3 * K; ++k) sum[k] = lane_sum(acc + k * L);
 }
 
-// Calls visit(K, a, b, ranges) for every cell's particles two at a time, with their forward ranges.
-template <class Visit>
-void for_each_home_pair(const UniformGrid& grid, Visit&& visit) {
+// The most particles of a cell that share a block's loads: both passes take a cell's particles up to this
+// many at a time (measured: 4 runs the passes 1.14 to 1.25x faster than 2; 8 no faster than 4 in pass 1).
+constexpr int kHomes = 4;
+
+// visit(std::integral_constant<int, k>{}, a, r) for the runtime k in [1, N].
+template <int N, class Visit>
+inline void visit_group(std::uint32_t k, Visit& visit, std::uint32_t a, const Ranges& r) {
+  if constexpr (N > 1)
+    if (k < std::uint32_t(N)) return visit_group<N - 1>(k, visit, a, r);
+  visit(std::integral_constant<int, N>{}, a, r);
+}
+
+// Calls visit(std::integral_constant<int, K>{}, a, ranges) for every cell's particles up to N at a time
+// (homes a .. a + K - 1, K <= N; a cell's last group may be smaller), with their forward ranges: the
+// homes of a group share each block's loads of the candidates.
+template <int N, class Visit>
+void for_each_home_group(const UniformGrid& grid, Visit&& visit) {
   grid.for_each_cell_in_layers([&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
-    for (std::uint32_t a = begin; a < end; a += 2) {
-      const bool two = a + 1 < end;
-      visit(two ? 2 : 1, a, two ? a + 1 : a, forward_ranges(grid, c, a + 1));
-    }
+    for (std::uint32_t a = begin; a < end; a += N)
+      visit_group<N>(std::min<std::uint32_t>(end - a, N), visit, a, forward_ranges(grid, c, a + 1));
   });
 }
 
@@ -208,15 +248,11 @@ void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
   float* pr = p.column(pressure_).data();
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   zero_columns(n, rho);
-  for_each_home_pair(grid, [&](int k, std::uint32_t a, std::uint32_t b, const Ranges& r) {
-    float sum[2];
-    if (k == 2) {
-      density_home<2>(px, py, pz, rho, r, a, b, h2, sum);
-      rho[a] += sum[0], rho[b] += sum[1];
-    } else {
-      density_home<1>(px, py, pz, rho, r, a, b, h2, sum);
-      rho[a] += sum[0];
-    }
+  for_each_home_group<kHomes>(grid, [&](auto k, std::uint32_t a, const Ranges& r) {
+    constexpr int K = decltype(k)::value;
+    float sum[K];
+    density_home<K>(px, py, pz, rho, r, a, h2, sum);
+    for (int i = 0; i < K; ++i) rho[a + std::uint32_t(i)] += sum[i];
   });
   const float pressure_scale = float(mass_ * kernels::spiky_gradient_coefficient(h_));
   const auto count = std::int64_t(n);
@@ -247,16 +283,14 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) const {
   auto home = [&](std::uint32_t i) {
     return Home{px[i], py[i], pz[i], pt[i], vx[i], vy[i], vz[i], kViscous ? mu * inv_rho[i] : 0.0f};
   };
-  for_each_home_pair(grid, [&](int k, std::uint32_t a, std::uint32_t b, const Ranges& r) {
-    float sum[6];
-    if (k == 2)
-      force_home<2, kViscous>(px, py, pz, pt, inv_rho, vx, vy, vz, ax, ay, az, r, home(a), home(b), b, h,
-                              min_r2, sum);
-    else
-      force_home<1, kViscous>(px, py, pz, pt, inv_rho, vx, vy, vz, ax, ay, az, r, home(a), home(a), b, h,
-                              min_r2, sum);
-    for (int i = 0; i < k; ++i) {
-      const std::uint32_t q = i == 0 ? a : b;
+  for_each_home_group<kHomes>(grid, [&](auto k, std::uint32_t a, const Ranges& r) {
+    constexpr int K = decltype(k)::value;
+    Home hs[K];
+    for (int i = 0; i < K; ++i) hs[i] = home(a + std::uint32_t(i));
+    float sum[3 * K];
+    force_home<K, kViscous>(px, py, pz, pt, inv_rho, vx, vy, vz, ax, ay, az, r, hs, a, h, min_r2, sum);
+    for (int i = 0; i < K; ++i) {
+      const std::uint32_t q = a + std::uint32_t(i);
       ax[q] += sum[3 * i], ay[q] += sum[3 * i + 1], az[q] += sum[3 * i + 2];
     }
   });
