@@ -82,7 +82,7 @@ TEST_CASE("dam break: both models' surge fronts against Martin & Moyce", "[valid
 }
 
 TEST_CASE("resting block: interior density and volume hold", "[validation]") {
-  // Measured after 0.5 s: interior density error 0.0019, volume drift 0.080 (the surface particles, short
+  // Measured after 0.5 s: interior density error 0.0023, volume drift 0.080 (the surface particles, short
   // of neighbours, read low densities, and the block contracts under their negative pressure).
   const CaseResult r = run_case("resting_block");
   CHECK(r.metrics[0] < 0.01);
