@@ -14,7 +14,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
@@ -235,7 +234,7 @@ int stability(const StabilityOptions& o, const Registry& registry) {
     return filter.empty() || std::find(filter.begin(), filter.end(), value) != filter.end();
   };
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  std::filesystem::create_directories(o.out);
+  create_output_folder(o.out);
   auto map_file = open_output(o.out + "/stability_map.csv");
   auto critical_file = open_output(o.out + "/stability_critical.csv");
   fmt::print(map_file.get(), "model,integrator,stiffness,dt,outcome,energy_ratio,late_growth\n");
@@ -250,9 +249,9 @@ int stability(const StabilityOptions& o, const Registry& registry) {
     std::map<double, double> references;
     for (double k : stability_stiffnesses(model))
       if (wanted(o.stiffnesses, k)) references[k] = reference_energy(model, k, o.scenes, registry);
-    for (const auto& integrator : registry.integrators())
+    for (const auto& integrator : registry.integrators()) {
+      if (!wanted(o.integrators, integrator.name)) continue;
       for (const auto& [k, reference] : references) {
-        if (!wanted(o.integrators, integrator.name)) continue;
         std::vector<StabilityPoint> map;
         const CriticalDt c = find_critical(model, integrator.name, k, reference, o.scenes, registry, map);
         const double scale = c.predicted;
@@ -271,6 +270,7 @@ int stability(const StabilityOptions& o, const Registry& registry) {
                    c.stiffness, c.measured, c.predicted, ratio, c.theory);
         std::fflush(stdout);
       }
+    }
   }
   return 0;
 }

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <vector>
 
@@ -34,6 +35,12 @@ OutputFile open_output(const std::string& path) {
   OutputFile f(std::fopen(path.c_str(), "w"), std::fclose);
   if (!f) throw InputError(fmt::format("{}: cannot open for writing", path));
   return f;
+}
+
+void create_output_folder(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(fmt::format("{}: cannot create the folder ({})", dir, ec.message()));
 }
 
 ParticleSet read_particles_csv(const std::string& path) {

@@ -15,6 +15,9 @@ using OutputFile = std::unique_ptr<std::FILE, int (*)(std::FILE*)>;
 // Opens path for writing; throws InputError naming it when it cannot.
 OutputFile open_output(const std::string& path);
 
+// Creates the folder dir (and its parents) if it does not exist; throws InputError naming it when it cannot.
+void create_output_folder(const std::string& dir);
+
 // Particles from a CSV with header "x,y,z" or "x,y,z,vx,vy,vz" (m, m/s). Throws InputError naming the file
 // and line on a missing file, a wrong header, a short row or a value that is not a finite number.
 ParticleSet read_particles_csv(const std::string& path);

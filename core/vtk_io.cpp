@@ -1,7 +1,6 @@
 #include "core/vtk_io.h"
 
 #include <cstdio>
-#include <filesystem>
 
 #include <fmt/core.h>
 
@@ -19,9 +18,7 @@ std::string frame_name(std::size_t n) {
 }  // namespace
 
 VtkWriter::VtkWriter(std::string dir) : dir_(std::move(dir)) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir_, ec);
-  if (ec) throw InputError(fmt::format("{}: cannot create the VTK folder ({})", dir_, ec.message()));
+  create_output_folder(dir_);
 }
 
 void VtkWriter::write(const ParticleSet& p, double time) {

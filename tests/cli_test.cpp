@@ -80,6 +80,10 @@ TEST_CASE("cli: bad input gives one line naming file, key and value, and exit co
   expect_bad_input("run " + good + " --steps -3", {"simulation.steps", "-3"});
   expect_bad_input("run " + good + " --threads 0", {"threads"});
   expect_bad_input("frobnicate", {"frobnicate"});
+  // An output folder that cannot be created (its parent is a file), for each command that makes one.
+  const std::string blocked = good + "/out";
+  expect_bad_input("run " + good + " --steps 1 --vtk " + blocked, {blocked, "cannot create the folder"});
+  expect_bad_input("stability --model spring_mass --out " + blocked, {blocked, "cannot create the folder"});
 }
 
 TEST_CASE("cli: list shows every model and integrator with parameters, defaults and units", "[cli]") {
