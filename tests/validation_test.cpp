@@ -61,12 +61,13 @@ TEST_CASE("oscillator: every integrator's error after two periods is its analyti
 
 TEST_CASE("hydrostatic column: pressure follows the equation of state's exponential profile",
           "[validation]") {
-  // Measured at 1 s: pressure 0.10, density 0.027. The column still oscillates then (period about 0.5 s);
-  // settled, at 3 s, the errors are 0.15 and 0.049 (README). A sign or scale error in gravity or the
-  // equation of state gives errors of order 1.
+  // Measured at 1.5 s: pressure 0.039, density 0.010 (the same at half the dt; 0.041 at 2 s and 0.044 at
+  // 4 s: the column has settled). The pressure bound is the 5% the profile is to be matched to
+  // below the top two layers; a sign or scale error in gravity or the equation of state gives errors of
+  // order 1, and the seed's coarser spacing 0.057 (README). The density bound is twice the measured.
   const CaseResult r = run_case("hydrostatic");
-  CHECK(r.metrics[0] < 0.2);
-  CHECK(r.metrics[1] < 0.06);
+  CHECK(r.metrics[0] < 0.05);
+  CHECK(r.metrics[1] < 0.02);
 }
 
 TEST_CASE("dam break: both models' surge fronts against Martin & Moyce", "[validation]") {

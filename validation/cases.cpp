@@ -152,11 +152,14 @@ Fields final_fields(Simulation& sim) {
 }
 
 // Hydrostatic column. At rest dp/dz = -rho g with p = p_rest + k_gas (rho - rho_rest): rho(z) =
-// rho_rest exp(g (z_s - z) / k_gas), and the mass N M over the floor area A fixes the free surface,
-// z_s = (k_gas / g) ln(1 + g N M / (A rho_rest k_gas)) above the floor. Compared at the end over the
-// interior: particles more than h from the free surface, the floor and the side walls (those layers lack
-// neighbours, so their density is low by construction: there are no wall particles). Metrics: pressure
-// RMS error over the exact pressure at the floor, and mean relative density error.
+// rho_rest exp(g (z_s - z) / k_gas) below the free surface z_s. The surface is taken from the column
+// itself, half a layer above its top layer: z_s = z_top + s/2, with s = (M / rho_rest)^(1/3) and z_top the
+// mean height of the interior particles within s/2 of the highest. (The mass over the floor would place it
+// too high: with no wall particles, the particles next to the walls read low densities and pack closer, so
+// the interior column holds less than its share; README.) Compared at the end over the interior below the
+// top two layers: more than h from the floor and the side walls, whose neighbourhoods are cut off, and
+// deeper than 2 s. Metrics: pressure RMS error over the exact pressure at the floor, and mean relative
+// density error.
 CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
   require_model(scene, "sph", "hydrostatic");
   const double kgas = model_param(scene, "gas_stiffness"), rho0 = model_param(scene, "rest_density");
@@ -170,26 +173,33 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
   if (!r.failure.empty()) return with_nan_metrics(r, 2);
   const Fields f = final_fields(sim);
   const ParticleSet& p = sim.particles();
-  const double area =
-      (scene.domain_max[0] - scene.domain_min[0]) * (scene.domain_max[1] - scene.domain_min[1]);
-  const double floor = scene.domain_min[2];
-  const double zs = kgas / g * std::log1p(g * double(p.size()) * M / (area * rho0 * kgas));
+  const double floor = scene.domain_min[2], s = std::cbrt(M / rho0);
+  auto interior = [&](std::size_t i) {  // more than h from the floor and the side walls
+    return double(p.z[i]) - floor > h && double(p.x[i]) - scene.domain_min[0] > h &&
+           scene.domain_max[0] - double(p.x[i]) > h && double(p.y[i]) - scene.domain_min[1] > h &&
+           scene.domain_max[1] - double(p.y[i]) > h;
+  };
+  double z_max = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (interior(i)) z_max = std::max(z_max, double(p.z[i]));
+  double top = 0.0;
+  long n_top = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (interior(i) && double(p.z[i]) > z_max - 0.5 * s) top += double(p.z[i]), ++n_top;
+  const double zs = (n_top > 0 ? top / double(n_top) : z_max) + 0.5 * s - floor;
   const double p_floor = kgas * rho0 * std::expm1(g * zs / kgas);
   double sq = 0.0, rel = 0.0;
   long n = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double depth = zs - (double(p.z[i]) - floor);
-    const bool inside = depth > h && double(p.z[i]) - floor > h && double(p.x[i]) - scene.domain_min[0] > h &&
-                        scene.domain_max[0] - double(p.x[i]) > h &&
-                        double(p.y[i]) - scene.domain_min[1] > h && scene.domain_max[1] - double(p.y[i]) > h;
-    if (!inside) continue;
+    if (!interior(i) || depth <= 2.0 * s) continue;
     const double rho_exact = rho0 * std::exp(g * depth / kgas);
     const double p_exact = kgas * (rho_exact - rho0);
     sq += (double(f.pressure[i]) - p_rest - p_exact) * (double(f.pressure[i]) - p_rest - p_exact);
     rel += std::abs(f.density[i] / rho_exact - 1.0);
     ++n;
   }
-  const bool ok = r.failure.empty() && n > 0;
+  const bool ok = n > 0 && zs > 0.0;
   r.metrics = {ok ? std::sqrt(sq / double(n)) / p_floor : kNaN, ok ? rel / double(n) : kNaN};
   return r;
 }
