@@ -24,7 +24,10 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
+
+#include <omp.h>
 
 #include "core/particle_set.h"
 
@@ -120,17 +123,23 @@ class UniformGrid {
   // to c's own. A layer of cells along z goes to one thread whole, in cell order; the even layers run
   // first and, after a barrier, the odd ones. A visit writes only to its own layer and the next, so no two
   // visits that run at once write the same particle, and every particle's sums are added in the same
-  // order for any number of threads.
+  // order for any number of threads. Each thread takes one contiguous run of the layers of a parity,
+  // holding about its share of their particles (layers_of): the same run in both parities and every step,
+  // and the same part of memory that the column loops give it (for_each_chunk), so its particles stay in
+  // its own cache.
   template <class Visit>
   void for_each_cell_in_layers(Visit&& visit) const {
     const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
-    const int layers = n_[2];
 #pragma omp parallel
-    for (int parity = 0; parity < 2; ++parity) {
-#pragma omp for schedule(dynamic)
-      for (int z = parity; z < layers; z += 2)
-        for (std::uint32_t c = std::uint32_t(z) * per_layer, stop = c + per_layer; c < stop; ++c)
-          if (cell_start_[c] < cell_start_[c + 1]) visit(c, cell_start_[c], cell_start_[c + 1]);
+    {
+      const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
+      for (int parity = 0; parity < 2; ++parity) {
+        const auto [z0, z1] = layers_of(parity, thread, threads);
+        for (int z = z0; z < z1; z += 2)
+          for (std::uint32_t c = std::uint32_t(z) * per_layer, stop = c + per_layer; c < stop; ++c)
+            if (cell_start_[c] < cell_start_[c + 1]) visit(c, cell_start_[c], cell_start_[c + 1]);
+#pragma omp barrier
+      }
     }
   }
 
@@ -170,6 +179,31 @@ class UniformGrid {
         const std::uint32_t first_cell = cell_index(0, gy, gz);
         row(gy - cy, gz - cz, cell_start_[first_cell + x0], cell_start_[first_cell + x1 + 1]);
       }
+  }
+
+  // The layers z0, z0 + 2, ... < z1 of one parity that thread `thread` of `threads` visits: the layers of
+  // that parity cut into contiguous runs at the particle counts thread * total / threads.
+  std::pair<int, int> layers_of(int parity, int thread, int threads) const {
+    const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
+    auto count = [&](int z) {
+      return cell_start_[std::uint32_t(z + 1) * per_layer] - cell_start_[std::uint32_t(z) * per_layer];
+    };
+    std::uint64_t total = 0;
+    for (int z = parity; z < n_[2]; z += 2) total += count(z);
+    const std::uint64_t lo = total * std::uint64_t(thread) / std::uint64_t(threads);
+    const std::uint64_t hi = total * std::uint64_t(thread + 1) / std::uint64_t(threads);
+    // Layer z goes to the thread whose [lo, hi) holds the count of particles before it: contiguous runs,
+    // every layer with particles in exactly one.
+    int z0 = 0, z1 = 0;
+    std::uint64_t before = 0;
+    for (int z = parity; z < n_[2]; z += 2) {
+      if (before >= lo && before < hi) {
+        if (z1 == 0) z0 = z;
+        z1 = z + 2;
+      }
+      before += count(z);
+    }
+    return {z0, z1};
   }
 
   // Lays the cells over [lo, hi] (a part of the domain), cells no smaller than cell_size_.
