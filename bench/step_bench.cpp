@@ -66,6 +66,8 @@ void report(benchmark::State& state, const Simulation& sim, const Profile& befor
   }
   // Of 13: the first build, 2 warm-up and 10 timed steps (the baseline sorts on its own and builds none).
   if (sim.model().interaction_radius() > 0.0f) state.counters["grid_builds"] = double(sim.grid().builds());
+  for (const auto& ph : sim.profile().phases())  // spring_mass's passes over the grid's ranges, not its list
+    if (ph.name == "spring_mass.ranges") state.counters["range_passes"] = double(ph.calls);
   if (stable_dt > 0.0) {
     state.counters["stable_dt_ms"] = 1e3 * stable_dt;
     state.counters["sim_s_cost_ms"] = 1e3 * total / steps / stable_dt;

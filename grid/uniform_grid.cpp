@@ -197,6 +197,8 @@ void UniformGrid::build(ParticleSet& p) {
   p.reorder_state(order_);  // evaluations recompute the rest after the sort
   if (skin_ > 0.0f) built_x_ = p.x, built_y_ = p.y, built_z_ = p.z;
   ++builds_;
+  static std::atomic<std::uint64_t> generations{0};
+  generation_ = ++generations;
 }
 
 }  // namespace forcelab

@@ -49,6 +49,9 @@ class UniformGrid {
   // Builds if the particles have moved too far for the current cells; returns whether it did.
   bool update(ParticleSet& p);
   long builds() const { return builds_; }
+  // Different for every build of every grid (0 before the first): what a model that keeps something of
+  // the cells between evaluations compares to know they are the same cells, holding the same particles.
+  std::uint64_t generation() const { return generation_; }
   // Whether some particle has left the cell it was binned into (clamped, as coord() clamps): update()'s
   // test without a skin.
   bool left_cells(const ParticleSet& p) const;
@@ -218,6 +221,7 @@ class UniformGrid {
   float skin_;
   int split_x_;
   long builds_ = 0;
+  std::uint64_t generation_ = 0;
   std::vector<std::uint32_t> cell_start_;     // cell_count() + 1 offsets; the seed's F, with L = next F - 1
   std::vector<std::uint32_t> particle_cell_;  // cell of each particle, in memory order, at the last build
   std::vector<float> built_x_, built_y_, built_z_;  // positions at the last build (only with a skin)

@@ -1,6 +1,7 @@
 #include "models/spring_mass.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 
@@ -32,29 +33,83 @@ SpringMass::SpringMass(const ParamValues& v)
       attraction_(float(param(v, "attraction"))) {}
 
 void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) {
-  ScopedTimer t(profile, "spring_mass.contact");
-  // Disabled terms are separate instantiations, chosen once per evaluation.
+  const auto start = std::chrono::steady_clock::now();
+  // Where the candidates come from (see contact_pass): the list while it holds; else the grid's ranges,
+  // listed on the way unless the last list was never read and the grid is fresh (in a flow that rebuilds
+  // the grid at most steps a list seldom lasts to the next one, and listing costs ~10% of a pass). The
+  // profile times the passes over the list (spring_mass.contact) apart from those over the ranges
+  // (spring_mass.ranges).
+  const bool kept = grid.generation() == evaluated_generation_;
+  evaluated_generation_ = grid.generation();
+  Candidates from = Candidates::kRanges;
+  if (list_holds(p, grid))
+    from = Candidates::kList, ++list_reads_;
+  else if (kept || list_reads_ != 0)
+    from = Candidates::kRangesListed, list_reads_ = 0;
+  // Disabled terms and the candidates' source are separate instantiations, chosen once per evaluation.
+  auto pass = [&]<bool kShear, bool kAttraction>() {
+    if (from == Candidates::kList)
+      contact_pass<kShear, kAttraction, Candidates::kList>(p, grid);
+    else if (from == Candidates::kRangesListed)
+      contact_pass<kShear, kAttraction, Candidates::kRangesListed>(p, grid);
+    else
+      contact_pass<kShear, kAttraction, Candidates::kRanges>(p, grid);
+  };
   const bool shear = shear_ > 0.0f, attraction = attraction_ > 0.0f;
   if (shear && attraction)
-    contact_pass<true, true>(p, grid);
+    pass.template operator()<true, true>();
   else if (shear)
-    contact_pass<true, false>(p, grid);
+    pass.template operator()<true, false>();
   else if (attraction)
-    contact_pass<false, true>(p, grid);
+    pass.template operator()<false, true>();
   else
-    contact_pass<false, false>(p, grid);
+    pass.template operator()<false, false>();
+  if (from == Candidates::kRangesListed) {
+    listed_generation_ = grid.generation();
+    listed_x_.assign(p.x.begin(), p.x.begin() + std::ptrdiff_t(p.size()));
+    listed_y_.assign(p.y.begin(), p.y.begin() + std::ptrdiff_t(p.size()));
+    listed_z_.assign(p.z.begin(), p.z.begin() + std::ptrdiff_t(p.size()));
+  }
+  profile.add(from == Candidates::kList ? "spring_mass.contact" : "spring_mass.ranges",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+}
+
+// The list made at the last listing pass still holds every pair that can be in contact now if the grid
+// has not been rebuilt since (the same generation: every particle is still in the cell it was binned into,
+// so a pair in cells that are not adjacent is a cell edge >= d0 apart) and no particle has moved margin/2
+// since: a pair of adjacent cells left out was at least d0 + margin apart then, so it is still more than
+// d0 apart.
+bool SpringMass::list_holds(const ParticleSet& p, const UniformGrid& grid) const {
+  if (grid.generation() != listed_generation_ || listed_x_.size() != p.size()) return false;
+  const float half = 0.5f * kListMargin * 2.0f * radius_, limit2 = half * half;
+  const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
+  const float *x0 = listed_x_.data(), *y0 = listed_y_.data(), *z0 = listed_z_.data();
+  const auto n = std::int64_t(p.size());
+  float moved2 = 0.0f;
+#pragma omp parallel for simd schedule(static) reduction(max : moved2)
+  for (std::int64_t i = 0; i < n; ++i) {
+    const float dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
+    moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
+  }
+  return moved2 < limit2;
 }
 
 // Meets every pair once, from the earlier of its two cells (UniformGrid::for_each_forward_range), and adds
 // its force to both particles, in layers so that no two threads write the same particle (see
 // UniformGrid::for_each_cell_in_layers). Per candidate: loads x, y, z of j and one compare; per contact one
-// sqrt, one division, ~30 flops, the velocity of j and its acceleration updated. At cell = d0 a cell holds
-// about one particle, so the ranges are ~3 candidates long: too short for a vector loop to pay; the scalar
-// loop with a branch is faster here (bench/). The constants are taken per unit mass, so the sums are the
-// accelerations.
-template <bool kShear, bool kAttraction>
-void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) const {
+// sqrt, one division, ~30 flops, the velocity of j and its acceleration updated. The constants are taken
+// per unit mass, so the sums are the accelerations.
+//
+// At cell = d0 a cell holds about one particle and its forward ranges about 13 candidates, few of them in
+// contact (1.8 on the seed scene at rest): walking the ranges costs more than the contacts. So a pass over
+// the ranges may also list (kRangesListed), per layer of cells, each particle's candidates within
+// d0 + margin in the order met; while the list holds (list_holds), the pass reads the candidates from it
+// instead (kList). The candidates it leaves out cannot be in contact, so every pass adds the same terms
+// in the same order.
+template <bool kShear, bool kAttraction, SpringMass::Candidates kFrom>
+void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) {
   const float d0 = 2.0f * radius_, d02 = d0 * d0;
+  const float listed2 = (1.0f + kListMargin) * d0 * (1.0f + kListMargin) * d0;
   const float min_r2 = (1e-6f * d0) * (1e-6f * d0);
   const float inv_m = 1.0f / mass_;
   const float k = stiffness_ * inv_m, c = damping_ * inv_m, s = shear_ * inv_m, alpha = attraction_ * inv_m;
@@ -62,30 +117,53 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) const {
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
   zero_columns(p.size(), ax, ay, az);
+  const std::uint32_t per_layer = std::uint32_t(grid.dims()[0]) * std::uint32_t(grid.dims()[1]);
+  // One list per layer of cells, each read or written front to back by the one thread that visits the
+  // layer: per particle, its count of candidates and then their indices.
+  constexpr bool kListing = kFrom == Candidates::kRangesListed, kUsesList = kFrom != Candidates::kRanges;
+  if constexpr (kListing) {
+    layers_.resize(std::size_t(grid.dims()[2]));
+    for (auto& list : layers_) list.clear();
+  }
+  if constexpr (kFrom == Candidates::kList) cursor_.assign(layers_.size(), 0);
   grid.for_each_cell_in_layers([&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
+    std::vector<std::uint32_t>* list = kUsesList ? &layers_[cell / per_layer] : nullptr;
+    std::size_t* q = kFrom == Candidates::kList ? &cursor_[cell / per_layer] : nullptr;
     for (std::uint32_t i = begin; i < end; ++i) {
       const float xi = px[i], yi = py[i], zi = pz[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
       float fx = 0, fy = 0, fz = 0;  // on i; j receives minus each pair's share
-      grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
-        for (std::uint32_t j = jb; j < je; ++j) {
-          const float dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
-          const float r2 = dx * dx + dy * dy + dz * dz;
-          if (r2 >= d02 || r2 < min_r2) continue;  // apart, or coincident
-          const float d = std::sqrt(r2);
-          const float inv_d = 1.0f / d;
-          const float nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;
-          const float rvx = vx[j] - vxi, rvy = vy[j] - vyi, rvz = vz[j] - vzi;
-          const float spring = -k * (d0 - d);
-          float gx = spring * nx + c * rvx, gy = spring * ny + c * rvy, gz = spring * nz + c * rvz;
-          if constexpr (kShear) {
-            const float vn = rvx * nx + rvy * ny + rvz * nz;
-            gx += s * (rvx - vn * nx), gy += s * (rvy - vn * ny), gz += s * (rvz - vn * nz);
-          }
-          if constexpr (kAttraction) gx += alpha * dx, gy += alpha * dy, gz += alpha * dz;
-          fx += gx, fy += gy, fz += gz;
-          ax[j] -= gx, ay[j] -= gy, az[j] -= gz;
+      auto candidate = [&](std::uint32_t j) {
+        const float dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
+        const float r2 = dx * dx + dy * dy + dz * dz;
+        if constexpr (kListing)
+          if (r2 < listed2) list->push_back(j);
+        if (r2 >= d02 || r2 < min_r2) return;  // apart, or coincident
+        const float d = std::sqrt(r2);
+        const float inv_d = 1.0f / d;
+        const float nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;
+        const float rvx = vx[j] - vxi, rvy = vy[j] - vyi, rvz = vz[j] - vzi;
+        const float spring = -k * (d0 - d);
+        float gx = spring * nx + c * rvx, gy = spring * ny + c * rvy, gz = spring * nz + c * rvz;
+        if constexpr (kShear) {
+          const float vn = rvx * nx + rvy * ny + rvz * nz;
+          gx += s * (rvx - vn * nx), gy += s * (rvy - vn * ny), gz += s * (rvz - vn * nz);
         }
-      });
+        if constexpr (kAttraction) gx += alpha * dx, gy += alpha * dy, gz += alpha * dz;
+        fx += gx, fy += gy, fz += gz;
+        ax[j] -= gx, ay[j] -= gy, az[j] -= gz;
+      };
+      if constexpr (kFrom == Candidates::kList) {
+        const std::uint32_t* at = list->data() + *q;
+        for (std::uint32_t m = 1; m <= at[0]; ++m) candidate(at[m]);
+        *q += 1 + at[0];
+      } else {
+        std::size_t at = 0;
+        if constexpr (kListing) at = list->size(), list->push_back(0);
+        grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+          for (std::uint32_t j = jb; j < je; ++j) candidate(j);
+        });
+        if constexpr (kListing) (*list)[at] = std::uint32_t(list->size() - at - 1);
+      }
       ax[i] += fx, ay[i] += fy, az[i] += fz;
     }
   });

@@ -5,6 +5,7 @@
 //   a_i = (1/M) sum_j [ -k (d0 - d) n + c v_rel + s v_t + alpha (x_j - x_i) ]
 // Every term is antisymmetric in (i, j), so the internal forces sum to zero. A pair closer than 1e-6 d0 is
 // skipped (its normal is undefined).
+#include <cstdint>
 #include <string_view>
 #include <vector>
 
@@ -31,10 +32,25 @@ class SpringMass final : public ForceModel {
   std::optional<double> potential_energy(const ParticleSet& p, const UniformGrid& grid) const override;
 
  private:
-  template <bool kShear, bool kAttraction>
-  void contact_pass(ParticleSet& p, const UniformGrid& grid) const;
+  // How much farther than d0 the contact list reaches (a fraction of d0): the list holds until a particle
+  // has moved half of it. Larger lists last longer and cost more per step.
+  static constexpr float kListMargin = 0.1f;
+
+  // Where a pass takes each particle's contact candidates from: the grid's ranges, the ranges while
+  // listing those within d0 + margin, or that list.
+  enum class Candidates { kRanges, kRangesListed, kList };
+  template <bool kShear, bool kAttraction, Candidates kFrom>
+  void contact_pass(ParticleSet& p, const UniformGrid& grid);
+  bool list_holds(const ParticleSet& p, const UniformGrid& grid) const;
 
   float mass_, radius_, stiffness_, damping_, shear_, attraction_;
+  // The contact list (contact_pass): per layer of grid cells, and where it was made.
+  std::vector<std::vector<std::uint32_t>> layers_;
+  std::vector<std::size_t> cursor_;
+  std::vector<float> listed_x_, listed_y_, listed_z_;
+  std::uint64_t listed_generation_ = 0;     // the grid's when listed, 0: no list
+  std::uint64_t evaluated_generation_ = 0;  // the grid's at the last evaluation
+  long list_reads_ = -1;                    // passes that read the last list; -1: none made yet
 };
 
 }  // namespace forcelab

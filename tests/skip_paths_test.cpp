@@ -72,3 +72,44 @@ TEST_CASE("disabled walls change nothing where they would not act", "[skip]") {
   const External without = box_of("sph");
   CHECK(same(run("sph", {}, with_walls), run("sph", {}, without)));
 }
+
+TEST_CASE("spring_mass's contact list gives bitwise the accelerations of a pass over the grid's ranges",
+          "[skip]") {
+  // 1500 particles in a cube of 11 contact diameters: about 5 contacts each, moved by random kicks. At
+  // every evaluation a fresh model, which has no list, walks the grid's ranges: both must agree to the bit.
+  // Without a skin, kicks of 1e-4 d0 per axis: 1500 x 3 x 0.8 x 1e-4 ~ 0.4 particles cross a cell face per
+  // step, so the grid, and with it the list, is kept for some steps and made anew at others. With a skin
+  // of 0.3 d0 and kicks of 0.005 d0: the largest move reaches the list's margin/2 (0.05 d0) within a few
+  // steps, long before the grid's skin/2, so the list is made anew while the grid is kept.
+  const Registry reg = builtin_registry();
+  const ModelEntry& entry = *reg.find_model("spring_mass");
+  const ParamValues values = defaults_of(entry.parameters);
+  for (const auto& [skin, sigma] : {std::pair{0.0f, 1e-4f}, std::pair{0.3f, 0.005f}}) {
+    INFO("skin " << skin << " d0, kicks " << sigma << " d0");
+    auto kept = entry.make(values);
+    const float d0 = kept->interaction_radius(), w = 11.0f * d0;
+    ParticleSet p = test::random_cloud(1500, 0.0f, w, 0.1f, 21);
+    UniformGrid grid({0, 0, 0}, {w, w, w}, d0, skin * d0);
+    std::mt19937 rng(22);
+    std::normal_distribution<float> kick(0.0f, sigma * d0);
+    Profile profile;
+    for (int s = 0; s < 40; ++s) {
+      grid.update(p);
+      kept->compute(p, grid, profile);
+      ParticleSet q = p;
+      Profile fresh;
+      entry.make(values)->compute(q, grid, fresh);
+      for (auto col : {&ParticleSet::ax, &ParticleSet::ay, &ParticleSet::az})
+        REQUIRE(std::memcmp((p.*col).data(), (q.*col).data(), p.size() * sizeof(float)) == 0);
+      for (std::size_t i = 0; i < p.size(); ++i)
+        p.x[i] += kick(rng), p.y[i] += kick(rng), p.z[i] += kick(rng);
+    }
+    long ranges = 0, read = 0;  // passes over the grid's ranges (some of them listing), over the list
+    for (const auto& ph : profile.phases()) (ph.name == "spring_mass.contact" ? read : ranges) += ph.calls;
+    CHECK(read > 1);
+    if (skin == 0.0f)
+      CHECK(grid.builds() > 1);  // the list was dropped with the grid, and made again
+    else
+      CHECK((grid.builds() >= 1 && ranges > grid.builds() + 1));  // and also when particles moved
+  }
+}
