@@ -41,8 +41,10 @@ def load(path):
 
 
 def builds(r):
-    """The run's grid builds (the first, 2 warm-up steps and 10 timed), or a dash for a run without them."""
-    return f"{int(r['grid_builds'])}" if "grid_builds" in r.counters else "–"
+    """The run's grid builds (the first, 2 warm-up steps and 10 timed), or a dash for a run without them;
+    for spring_mass, its passes over the grid's ranges rather than its contact list in brackets."""
+    text = f"{int(r['grid_builds'])}" if "grid_builds" in r.counters else "–"
+    return text + (f" ({int(r['range_passes'])})" if "range_passes" in r.counters else "")
 
 
 def main():
@@ -53,7 +55,7 @@ def main():
           f"(median in brackets); ratios between fastest times. Each run times steps 3 to 12 of the seed scene.\n")
     counts = sorted({n for (_, _, n, _) in rows})
     print("| particles | threads | sph | spring_mass | baseline sph | baseline ÷ sph | sph ÷ spring_mass |"
-          " sph grid share | grid builds of 13: sph, spring_mass |")
+          " sph grid share | grid builds of 13: sph, spring_mass (its passes over the ranges) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for n in counts:
         for t in (1, 2):
