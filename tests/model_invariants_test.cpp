@@ -93,14 +93,15 @@ TEST_CASE("every model's results follow the particles when they are permuted in 
   }
 }
 
-TEST_CASE("every model and integrator gives bitwise identical results for 1 and 2 threads",
+TEST_CASE("every model and integrator gives bitwise identical results for 1, 2 and 3 threads",
           "[models][invariants]") {
+  // Three threads split the pair loops' layers unevenly (UniformGrid::for_each_cell_in_layers).
   const Registry reg = builtin_registry();
   for (const auto& entry : reg.models())
     for (const auto& integrator : reg.integrators()) {
       INFO("model " << entry.name << ", integrator " << integrator.name);
       std::vector<ParticleSet> results;
-      for (int threads : {1, 2}) {
+      for (int threads : {1, 2, 3}) {
         omp_set_num_threads(threads);
         Simulation sim = simulation(entry, cloud_for(entry, 13), integrator.name.c_str());
         for (int s = 0; s < 5; ++s) sim.step(1e-5);
@@ -109,11 +110,14 @@ TEST_CASE("every model and integrator gives bitwise identical results for 1 and 
       }
       omp_set_num_threads(2);
       const auto& p1 = results[0];
-      const auto& p2 = results[1];
-      CHECK(p1.id == p2.id);
-      for (auto col : {&ParticleSet::x, &ParticleSet::y, &ParticleSet::z, &ParticleSet::vx, &ParticleSet::vy,
-                       &ParticleSet::vz, &ParticleSet::ax, &ParticleSet::ay, &ParticleSet::az})
-        CHECK(std::memcmp((p1.*col).data(), (p2.*col).data(), p1.size() * sizeof(float)) == 0);
+      for (std::size_t r = 1; r < results.size(); ++r) {
+        const auto& pr = results[r];
+        CHECK(p1.id == pr.id);
+        for (auto col :
+             {&ParticleSet::x, &ParticleSet::y, &ParticleSet::z, &ParticleSet::vx, &ParticleSet::vy,
+              &ParticleSet::vz, &ParticleSet::ax, &ParticleSet::ay, &ParticleSet::az})
+          CHECK(std::memcmp((p1.*col).data(), (pr.*col).data(), p1.size() * sizeof(float)) == 0);
+      }
     }
 }
 
