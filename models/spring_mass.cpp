@@ -36,9 +36,9 @@ void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profi
   const auto start = std::chrono::steady_clock::now();
   // Where the candidates come from (see contact_pass): the list while it holds; else the grid's ranges,
   // listed on the way unless the last list was never read and the grid is fresh (in a flow that rebuilds
-  // the grid at most steps a list seldom lasts to the next one, and listing costs ~10% of a pass). The
-  // profile times the passes over the list (spring_mass.contact) apart from those over the ranges
-  // (spring_mass.ranges).
+  // the grid at most steps a list seldom lasts to the next one, and listing is not free: it writes every
+  // candidate within d0 + margin). The profile times the passes over the list (spring_mass.contact) apart
+  // from those over the ranges (spring_mass.ranges).
   const bool kept = grid.generation() == evaluated_generation_;
   evaluated_generation_ = grid.generation();
   Candidates from = Candidates::kRanges;

@@ -186,7 +186,7 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
   long n_top = 0;
   for (std::size_t i = 0; i < p.size(); ++i)
     if (interior(i) && double(p.z[i]) > z_max - 0.5 * s) top += double(p.z[i]), ++n_top;
-  const double zs = (n_top > 0 ? top / double(n_top) : z_max) + 0.5 * s - floor;
+  const double zs = top / double(n_top) + 0.5 * s - floor;  // NaN without interior particles: n = 0 below
   const double p_floor = kgas * rho0 * std::expm1(g * zs / kgas);
   double sq = 0.0, rel = 0.0;
   long n = 0;
