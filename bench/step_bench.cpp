@@ -6,13 +6,19 @@
 // radius, summed over passes), candidates/s (candidate pairs examined: see count_work), and the
 // mean ms per step of each phase (grid, each model pass, external, integrate) from the run's own profile.
 // sim_s_cost_ms: ms of wall time per simulated second at the model's own largest stable dt.
+#include <algorithm>
+#include <chrono>
 #include <fstream>
 #include <string>
 #include <string_view>
 #include <utility>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 #include <omp.h>
+#ifdef __linux__
+#include <sched.h>
+#endif
 
 #include "baseline_sph.h"
 #include "core/diagnostics.h"
@@ -84,6 +90,94 @@ void BM_Step(benchmark::State& state, const std::string& model) {
   const double stable_dt = sim.model().max_stable_dt(sim.particles());
   const bool sph = model == "sph";
   report(state, sim, before, sph ? 2.0 : 1.0, count_work(sim, sph), stable_dt);
+}
+
+// Runs f with thread t of each OpenMP team on cores[t] (a core of the process), then restores the
+// threads' affinity. Without sched_setaffinity (not Linux) it runs f where the threads are.
+template <class F>
+double on_cores(const std::vector<int>& cores, F&& f) {
+#ifdef __linux__
+  cpu_set_t all;
+  sched_getaffinity(0, sizeof all, &all);
+  auto pin = [&](bool to_core) {
+#pragma omp parallel num_threads(2)
+    {
+      cpu_set_t one;
+      CPU_ZERO(&one);
+      CPU_SET(cores[std::size_t(omp_get_thread_num()) % cores.size()], &one);
+      sched_setaffinity(0, sizeof(cpu_set_t), to_core ? &one : &all);
+    }
+  };
+  pin(true);
+  const double seconds = f();
+  pin(false);
+  return seconds;
+#else
+  (void)cores;
+  return f();
+#endif
+}
+
+// The first two cores this process may run on (the same core twice on a machine with one).
+std::vector<int> two_cores() {
+  std::vector<int> cores;
+#ifdef __linux__
+  cpu_set_t all;
+  sched_getaffinity(0, sizeof all, &all);
+  for (int c = 0; c < CPU_SETSIZE && cores.size() < 2; ++c)
+    if (CPU_ISSET(c, &all)) cores.push_back(c);
+#endif
+  while (cores.size() < 2) cores.push_back(cores.empty() ? 0 : cores[0]);
+  return cores;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.empty() ? 0.0 : v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+// Thread scaling, measured where the two cores are alike. On a shared machine either core can run slower
+// than the other for seconds at a time (its host core busy with other work: loops that stream through the
+// caches then take up to 1.8x as long on it), and a 2-thread step, whose threads take equal shares, waits
+// for the slower core. Each iteration times the same 10 steps (3 to 12, from a fresh simulation) three
+// times, one right after the other in a rotating order: on 1 thread pinned to each of the two cores, and
+// on 2 threads, one pinned to each. An iteration counts where its two 1-thread times agree within 5%.
+// Counters: speedup = the median over those iterations of their mean 1-thread time / their 2-thread time;
+// alike = the fraction of iterations that count; ms_1_thread, ms_2_threads: medians over them (speedup 0
+// where none does).
+void BM_Threads(benchmark::State& state, const std::string& model) {
+  const Scene scene = seed_scene(model, state.range(0));
+  const std::vector<int> cores = two_cores();
+  auto timed_steps = [&](int run) {  // run 0, 1: 1 thread on core 0, 1; run 2: 2 threads
+    omp_set_num_threads(run == 2 ? 2 : 1);
+    // A 1-thread run's idle worker goes to the other core, where its spinning costs the run nothing.
+    const std::vector<int> where = run == 1 ? std::vector<int>{cores[1], cores[0]} : cores;
+    return on_cores(where, [&] {
+      Simulation sim = make_simulation(scene, builtin_registry(), make_particles(scene));
+      for (int s = 0; s < 2; ++s) sim.step(kDt);
+      const auto start = std::chrono::steady_clock::now();
+      for (int s = 0; s < 10; ++s) sim.step(kDt);
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 10.0;
+    });
+  };
+  std::vector<double> one, two, speedup;
+  std::size_t iterations = 0;
+  for (auto _ : state) {
+    double t[3];
+    for (std::size_t k = 0; k < 3; ++k) {
+      const int run = int((iterations + k) % 3);
+      t[run] = timed_steps(run);
+    }
+    ++iterations;
+    state.SetIterationTime(t[0] + t[1] + t[2]);
+    if (std::max(t[0], t[1]) > 1.05 * std::min(t[0], t[1])) continue;
+    one.push_back(0.5 * (t[0] + t[1])), two.push_back(t[2]), speedup.push_back(one.back() / t[2]);
+  }
+  state.counters["speedup"] = median(speedup);
+  state.counters["alike"] = double(speedup.size()) / double(iterations);
+  state.counters["ms_1_thread"] = 1e3 * median(one);
+  state.counters["ms_2_threads"] = 1e3 * median(two);
 }
 
 // The seed scene at 524,288 particles with one option changed: what a step saves when the scene does not
@@ -180,6 +274,16 @@ int main(int argc, char** argv) {
     configure(b);
   }
   configure(benchmark::RegisterBenchmark("BM_BaselineStep/sph", BM_BaselineStep));
+  // More iterations per repetition where one takes milliseconds, fewer where it takes seconds.
+  for (const char* model : {"sph", "spring_mass"})
+    for (long n : particle_counts())
+      benchmark::RegisterBenchmark((std::string("BM_Threads/") + model).c_str(), BM_Threads,
+                                   std::string(model))
+          ->ArgNames({"particles"})
+          ->Arg(n)
+          ->Unit(benchmark::kMillisecond)
+          ->UseManualTime()
+          ->Iterations(std::clamp<long>(30 * 65536 / n, 3, 60));
   for (const char* model : {"sph", "spring_mass"})
     for (const char* phase : {"grid", "cell_check", "model", "external", "integrate", "guard", "energy"}) {
       if (std::string_view(phase) == "energy" && std::string_view(model) == "sph") continue;

@@ -3,7 +3,8 @@
 
 For each benchmark: the fastest of its repetitions and their median. On a shared machine interference only
 adds time, so the fastest is the steadier figure and every ratio here is between fastest times; the median
-is shown beside it. All figures come from one run. Standard library only.
+is shown beside it. Thread scaling is BM_Threads' own paired measurement (its speedup counter, the median
+over repetitions). All figures come from one run. Standard library only.
 Usage: bench_summary.py reports/results/<machine>/bench.json
 """
 import json
@@ -17,6 +18,7 @@ class Result:
         times = sorted(r["real_time"] / (1e6 if r["time_unit"] == "ns" else 1.0) for r in reps)
         self.fastest, self.median, self.count = times[0], statistics.median(times), len(times)
         self.counters = min(reps, key=lambda r: r["real_time"])  # the fastest repetition's counters
+        self.reps = reps
 
     def __getitem__(self, key):
         return self.counters.get(key, 0.0)
@@ -34,10 +36,29 @@ def load(path):
             reps.setdefault(b["run_name"], []).append(b)
     rows = {}
     for name, r in reps.items():
-        m = re.match(r"(BM_\w+)/(.+)/particles:(\d+)/threads:(\d+)", name)
+        m = re.match(r"(BM_\w+)/(.+)/particles:(\d+)(?:/threads:(\d+))?", name)
         if m:
-            rows[(m.group(1), m.group(2), int(m.group(3)), int(m.group(4)))] = Result(r)
+            rows[(m.group(1), m.group(2), int(m.group(3)), int(m.group(4) or 0))] = Result(r)
     return data["context"], rows
+
+
+def speedup(rows, model, n):
+    """BM_Threads' 1-thread / 2-thread time for a model and count, the median over the repetitions that
+    found the two cores alike, and the fraction of its iterations that did; None without the benchmark."""
+    r = rows.get(("BM_Threads", model, n, 0))
+    if not r:
+        return None
+    found = [rep["speedup"] for rep in r.reps if rep.get("speedup", 0.0) > 0.0]
+    alike = statistics.mean(rep.get("alike", 0.0) for rep in r.reps)
+    return (statistics.median(found) if found else None), alike
+
+
+def speedup_text(rows, model, n):
+    s = speedup(rows, model, n)
+    if s is None:
+        return "–"
+    value, alike = s
+    return f"{value:.2f} ({100 * alike:.0f}%)" if value else "– (0%)"
 
 
 def builds(r):
@@ -53,7 +74,7 @@ def main():
     print(f"Machine: {context.get('cpu_model', '?')}, {context.get('num_cpus')} cores, "
           f"{context.get('date', '')[:10]}. ms per step: fastest of {count} randomly interleaved repetitions "
           f"(median in brackets); ratios between fastest times. Each run times steps 3 to 12 of the seed scene.\n")
-    counts = sorted({n for (_, _, n, _) in rows})
+    counts = sorted({n for (kind, _, n, _) in rows if kind == "BM_Step"})
     print("| particles | threads | sph | spring_mass | baseline sph | baseline ÷ sph | sph ÷ spring_mass |"
           " sph grid share | grid builds of 13: sph, spring_mass (its passes over the ranges) |")
     print("|---|---|---|---|---|---|---|---|---|")
@@ -67,16 +88,16 @@ def main():
             r = f"{base.fastest / s.fastest:.2f}" if base else "–"
             print(f"| {n:,} | {t} | {s.text()} | {sp.text()} | {b} | {r} | {s.fastest / sp.fastest:.2f} |"
                   f" {100 * s['grid_ms'] / s.fastest:.1f}% | {builds(s)}, {builds(sp)} |")
-    print("\n| model | particles | 1 thread ÷ 2 threads | ns per particle-step (2 threads) |"
-          " stable dt (ms) | wall s per simulated s |")
+    print("\n| model | particles | 1 thread ÷ 2 threads, paired (iterations with the cores alike) |"
+          " ns per particle-step (2 threads) | stable dt (ms) | wall s per simulated s |")
     print("|---|---|---|---|---|---|")
     for model in ("sph", "spring_mass"):
         for n in counts:
-            one, two = rows.get(("BM_Step", model, n, 1)), rows.get(("BM_Step", model, n, 2))
-            if not (one and two):
+            two = rows.get(("BM_Step", model, n, 2))
+            if not two:
                 continue
             stable = two["stable_dt_ms"]
-            print(f"| {model} | {n:,} | {one.fastest / two.fastest:.2f} | {1e6 * two.fastest / n:.1f} |"
+            print(f"| {model} | {n:,} | {speedup_text(rows, model, n)} | {1e6 * two.fastest / n:.1f} |"
                   f" {stable:.3f} | {two.fastest / stable:.1f} |")
     phases = sorted({(k[1], k[2]) for k in rows if k[0] == "BM_Phase"})
     if phases:

@@ -134,10 +134,19 @@ def bench(build, out, size):
          f"--benchmark_out={path}", "--benchmark_out_format=json"], stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL)
     _, rows = bench_summary.load(path)
-    return {(m, n, t): r for (kind, m, n, t), r in rows.items() if kind == "BM_Step"}
+    steps = {(m, n, t): r for (kind, m, n, t), r in rows.items() if kind == "BM_Step"}
+    # Thread scaling in pairs (BM_Threads): its iterations make the statistics, one repetition is enough.
+    path = os.path.join(out, "threads.json")
+    run([os.path.join(build, "bench", "forcelab_bench"),
+         f"--benchmark_filter=^BM_Threads/(sph|spring_mass)/particles:({counts})/", "--benchmark_repetitions=1",
+         f"--benchmark_out={path}", "--benchmark_out_format=json"], stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL)
+    _, rows = bench_summary.load(path)
+    scaling = {(m, n): bench_summary.speedup(rows, m, n) for m in MODELS for n in size["counts"]}
+    return steps, scaling
 
 
-def bench_figures(plt, steps, out):
+def bench_figures(plt, steps, scaling, out):
     counts = sorted({n for (_, n, _) in steps})
     threads = max(t for (_, _, t) in steps)
     figs = {}
@@ -192,9 +201,8 @@ def bench_figures(plt, steps, out):
 
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(11, 3.6))
     for m in MODELS:
-        sp = [(n, steps[(m, n, 1)].fastest / steps[(m, n, threads)].fastest)
-              for n in counts if (m, n, 1) in steps and (m, n, threads) in steps]
-        if sp and threads > 1:
+        sp = [(n, scaling[(m, n)][0]) for n in counts if scaling.get((m, n)) and scaling[(m, n)][0]]
+        if sp:
             a1.plot(*zip(*sp), "-o", color=COLOURS[m], label=m)
         cost = [(n, steps[(m, n, threads)].fastest / steps[(m, n, threads)]["stable_dt_ms"])
                 for n in counts if (m, n, threads) in steps]
@@ -202,8 +210,8 @@ def bench_figures(plt, steps, out):
     ratio = [(n, steps[("sph", n, threads)].fastest / steps[("spring_mass", n, threads)].fastest)
              for n in counts if ("sph", n, threads) in steps and ("spring_mass", n, threads) in steps]
     a2.plot(*zip(*ratio), "-o", color="black")
-    a1.axhline(threads, ls=":", color="grey")
-    a1.set_title(f"thread scaling: 1 / {threads} threads")
+    a1.axhline(2, ls=":", color="grey")
+    a1.set_title("thread scaling: 1 / 2 threads\n(paired, cores alike)")
     a2.set_title("sph step / spring_mass step")
     a3.set_title("wall s per simulated s\n(each model at its stable dt)")
     for a in (a1, a2, a3):
@@ -217,7 +225,7 @@ def bench_figures(plt, steps, out):
     return figs
 
 
-def bench_tables(steps):
+def bench_tables(steps, scaling):
     counts = sorted({n for (_, n, _) in steps})
     threads = max(t for (_, _, t) in steps)
     rows = []
@@ -225,14 +233,16 @@ def bench_tables(steps):
         s, sp = steps.get(("sph", n, threads)), steps.get(("spring_mass", n, threads))
         if not (s and sp):
             continue
-        one_s, one_sp = steps.get(("sph", n, 1)), steps.get(("spring_mass", n, 1))
+        def speedup(m):
+            found = scaling.get((m, n))
+            return f"{found[0]:.2f} ({100 * found[1]:.0f}%)" if found and found[0] else "–"
+
         rows.append([f"{n:,}", f"{s.fastest:.2f}", f"{sp.fastest:.2f}", f"{s.fastest / sp.fastest:.2f}",
-                     f"{one_s.fastest / s.fastest:.2f}" if one_s and threads > 1 else "–",
-                     f"{one_sp.fastest / sp.fastest:.2f}" if one_sp and threads > 1 else "–",
+                     speedup("sph"), speedup("spring_mass"),
                      f"{s['stable_dt_ms']:.3f}", f"{sp['stable_dt_ms']:.3f}",
                      f"{s.fastest / s['stable_dt_ms']:.1f}", f"{sp.fastest / sp['stable_dt_ms']:.1f}"])
     header = ["particles", f"sph ms/step ({threads} thr.)", "spring_mass ms/step", "sph ÷ spring_mass",
-              "sph 1÷2 threads", "spring_mass 1÷2 threads", "sph stable dt ms", "spring_mass stable dt ms",
+              "sph 1÷2 threads (cores alike)", "spring_mass 1÷2 threads (cores alike)", "sph stable dt ms", "spring_mass stable dt ms",
               "sph wall s per sim. s", "spring_mass wall s per sim. s"]
     n = counts[-1]
     s, sp = steps[("sph", n, threads)], steps[("spring_mass", n, threads)]
@@ -499,7 +509,7 @@ def best_front(rows, model):
 
 
 def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
-    steps, figs_bench = bench_data
+    steps, scaling, figs_bench = bench_data
     groups, rows, wp_figs, front_fig = sweep_data
     critical, stab_figs = stab
     doc = Document("forcelab: model comparison report")
@@ -511,11 +521,15 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
                          ["report size", f"{size_name} (`make compare FULL=1` for the full one)"]])
 
     doc.section("2. The seed's comparison: spring_mass against SPH", "seed")
-    header, table, verdict = bench_tables(steps)
+    header, table, verdict = bench_tables(steps, scaling)
     reps = max(r.count for r in steps.values())
     doc.para(f"The seed scene (`scenes/seed_water.toml`, Table 6.2), the block shrunk in the same box for the "
              f"smaller counts; Google Benchmark times steps 3 to 12 of each run, fastest of {reps} randomly "
-             f"interleaved repetition(s), ratios between fastest times of this one run (raw data: `bench.json`).")
+             f"interleaved repetition(s), ratios between fastest times of this one run (raw data: `bench.json`). "
+             f"Thread scaling is measured apart (`threads.json`, BM_Threads): the same steps on 1 thread pinned "
+             f"to each core and on 2, one right after the other, kept where the two 1-thread times agree within "
+             f"5% (the share kept in brackets), since on a shared machine one core can run slower for a while "
+             f"and a 2-thread step waits for it.")
     doc.figure(figs_bench["ms_per_step"], "ms per step against particle count, log-log, with a linear-scaling "
                "guide through sph's first point")
     doc.figure(figs_bench["phases"], "the phase split of a step, stacked: grid build, each model pass, external "
@@ -610,8 +624,8 @@ def main():
     info = machine(args.build, root)
     stages.next(f"seed scene at {', '.join(f'{n:,}' for n in size['counts'])} particles, 1 and 2 threads, "
                 f"{size['repetitions']} repetition(s)")
-    steps = bench(args.build, args.out, size)
-    figs_bench = bench_figures(plt, steps, args.out)
+    steps, scaling = bench(args.build, args.out, size)
+    figs_bench = bench_figures(plt, steps, scaling, args.out)
     stages.next("work-precision sweep" + (" (" + " ".join(size["sweep"]) + ")" if size["sweep"] else ""))
     groups, rows, points = sweep(forcelab, root, args.out, size)
     wp_figs = [os.path.basename(p) for p in work_precision.figures(groups, args.out)]
@@ -625,7 +639,7 @@ def main():
     shots = pictures(forcelab, root, args.out, size)
     pic_figs = picture_figures(plt, shots, args.out)
     stages.next("index.html and report.md")
-    write_report(args.out, args.size, info, (steps, figs_bench), (groups, rows, wp_figs, front_fig),
+    write_report(args.out, args.size, info, (steps, scaling, figs_bench), (groups, rows, wp_figs, front_fig),
                  (critical, stab_figs), pic_figs)
     stages.end()
     print(f"report: {os.path.join(args.out, 'index.html')} ({time.monotonic() - start:.0f} s)", file=sys.stderr)
