@@ -1,26 +1,38 @@
 #include "core/external.h"
 
+#include <algorithm>
+
 #include "core/columns.h"
 
 namespace forcelab {
 
+// One pass over the particles, a chunk per thread. Gravity adds only its non-zero components. A wall does
+// work only where a particle has crossed it: each block of particles is tested against the box along an
+// axis first (a vectorised compare of one column), and only a block with a particle outside is walked one
+// particle at a time.
 void add_external(ParticleSet& p, const External& e) {
+  constexpr std::size_t kBlock = 256;
   const auto x = p.position(), v = p.velocity(), a = p.acceleration();
-  if (e.has_gravity())
-    for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
-      for (int k = 0; k < 3; ++k) segment(a[k], b, m) += e.gravity[k];
-    });
-  if (!e.walls) return;
   const float kw = e.wall_stiffness, cw = e.wall_damping;
   for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
     for (int k = 0; k < 3; ++k) {
+      if (e.gravity[k] != 0.0f) segment(a[k], b, m) += e.gravity[k];
+      if (!e.walls) continue;
       const float lo = e.box_min[k], hi = e.box_max[k];
-      for (std::size_t i = b; i < b + m; ++i) {
-        const float xi = x[k][i];
-        if (xi < lo)  // inward normal +e_k
-          a[k][i] += kw * (lo - xi) - cw * v[k][i];
-        else if (xi > hi)  // inward normal -e_k: v_n = -v
-          a[k][i] -= kw * (xi - hi) + cw * v[k][i];
+      const float *xk = x[k], *vk = v[k];
+      float* ak = a[k];
+      for (std::size_t i0 = b; i0 < b + m; i0 += kBlock) {
+        const std::size_t i1 = std::min(b + m, i0 + kBlock);
+        int outside = 0;
+#pragma omp simd reduction(| : outside)
+        for (std::size_t i = i0; i < i1; ++i) outside |= int(xk[i] < lo) | int(xk[i] > hi);
+        if (!outside) continue;
+        for (std::size_t i = i0; i < i1; ++i) {
+          if (xk[i] < lo)  // inward normal +e_k
+            ak[i] += kw * (lo - xk[i]) - cw * vk[i];
+          else if (xk[i] > hi)  // inward normal -e_k: v_n = -v
+            ak[i] -= kw * (xk[i] - hi) + cw * vk[i];
+        }
       }
     }
   });
