@@ -15,31 +15,41 @@ inline float finiteness(float x, float y, float z, float v2) {
   return (x - x) + (y - y) + (z - z) + (v2 - v2);
 }
 
-}  // namespace
+struct Maxima {
+  float v2 = 0.0f, a2 = 0.0f, bad = 0.0f;
+};
 
-// The common case, a healthy state, is one vectorised reduction over the columns; only a state that fails
-// the finiteness test, or a caller that wants the particles, pays for a second pass that finds them.
-StateScan scan_state(const ParticleSet& p, bool with_acceleration) {
+// One parallel loop over the columns: the largest |v|^2 (and |a|^2 with kAcceleration), and the count of
+// particles that fail the finiteness test.
+template <bool kAcceleration>
+Maxima scan_columns(const ParticleSet& p) {
   const auto n = static_cast<std::int64_t>(p.size());
   const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   const float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
   float v2max = 0.0f, a2max = 0.0f, bad = 0.0f;
-#pragma omp parallel for simd schedule(static) reduction(max : v2max) reduction(+ : bad)
+#pragma omp parallel for simd schedule(static) reduction(max : v2max, a2max) reduction(+ : bad)
   for (std::int64_t i = 0; i < n; ++i) {
     const float v2 = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
     bad += finiteness(x[i], y[i], z[i], v2) == 0.0f ? 0.0f : 1.0f;
     v2max = std::max(v2max, v2);
+    if constexpr (kAcceleration) a2max = std::max(a2max, ax[i] * ax[i] + ay[i] * ay[i] + az[i] * az[i]);
   }
-  if (with_acceleration) {
-#pragma omp parallel for simd schedule(static) reduction(max : a2max)
-    for (std::int64_t i = 0; i < n; ++i)
-      a2max = std::max(a2max, ax[i] * ax[i] + ay[i] * ay[i] + az[i] * az[i]);
-  }
+  return {v2max, a2max, bad};
+}
+
+}  // namespace
+
+// The common case, a healthy state, is one vectorised reduction over the columns; only a state that fails
+// the finiteness test, or a caller that wants the particles, pays for a second pass that finds them.
+StateScan scan_state(const ParticleSet& p, bool with_acceleration) {
+  const Maxima m = with_acceleration ? scan_columns<true>(p) : scan_columns<false>(p);
+  const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
+  const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   StateScan s;
-  s.bounds.max_speed = std::sqrt(double(v2max));
-  s.bounds.max_acceleration = std::sqrt(double(a2max));
-  if (bad > 0.0f)
+  s.bounds.max_speed = std::sqrt(double(m.v2));
+  s.bounds.max_acceleration = std::sqrt(double(m.a2));
+  if (m.bad > 0.0f)
     for (std::size_t i = 0; i < p.size(); ++i)
       if (!(finiteness(x[i], y[i], z[i], vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) == 0.0f)) {
         s.first_bad = i;
