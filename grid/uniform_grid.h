@@ -185,26 +185,32 @@ class UniformGrid {
   }
 
   // The layers z0, z0 + 2, ... < z1 of one parity that thread `thread` of `threads` visits: the layers of
-  // that parity cut into contiguous runs at the particle counts thread * total / threads.
+  // that parity cut into contiguous runs of about equal work. A visit to a cell of layer z meets, per
+  // particle, the rest of its own row and one more row of layer z and three rows of layer z + 1, so the
+  // work of layer z is taken as n(z) (n(z) + 2 n(z + 1)), n the layers' particle counts: the top layer
+  // costs a third of one inside.
   std::pair<int, int> layers_of(int parity, int thread, int threads) const {
     const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
-    auto count = [&](int z) {
+    auto count = [&](int z) -> std::uint64_t {
+      if (z >= n_[2]) return 0;
       return cell_start_[std::uint32_t(z + 1) * per_layer] - cell_start_[std::uint32_t(z) * per_layer];
     };
+    auto work = [&](int z) { return count(z) * (count(z) + 2 * count(z + 1)); };
     std::uint64_t total = 0;
-    for (int z = parity; z < n_[2]; z += 2) total += count(z);
+    for (int z = parity; z < n_[2]; z += 2) total += work(z);
     const std::uint64_t lo = total * std::uint64_t(thread) / std::uint64_t(threads);
     const std::uint64_t hi = total * std::uint64_t(thread + 1) / std::uint64_t(threads);
-    // Layer z goes to the thread whose [lo, hi) holds the count of particles before it: contiguous runs,
-    // every layer with particles in exactly one.
+    // Layer z goes to the thread whose [lo, hi) holds the middle of its work: contiguous runs, every layer
+    // in exactly one.
     int z0 = 0, z1 = 0;
     std::uint64_t before = 0;
     for (int z = parity; z < n_[2]; z += 2) {
-      if (before >= lo && before < hi) {
+      const std::uint64_t w = work(z), middle = before + w / 2;
+      if (middle >= lo && middle < hi) {
         if (z1 == 0) z0 = z;
         z1 = z + 2;
       }
-      before += count(z);
+      before += w;
     }
     return {z0, z1};
   }
