@@ -127,9 +127,9 @@ class UniformGrid {
   // first and, after a barrier, the odd ones. A visit writes only to its own layer and the next, so no two
   // visits that run at once write the same particle, and every particle's sums are added in the same
   // order for any number of threads. Each thread takes one contiguous run of the layers of a parity,
-  // holding about its share of their particles (layers_of): the same run in both parities and every step,
-  // and the same part of memory that the column loops give it (for_each_chunk), so its particles stay in
-  // its own cache.
+  // holding about its share of their work (layers_of): about the same run in both parities and every
+  // step, and about the part of memory that the column loops give it (for_each_chunk), so its particles
+  // stay in its own cache.
   template <class Visit>
   void for_each_cell_in_layers(Visit&& visit) const {
     const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
