@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -92,6 +93,23 @@ void BM_Step(benchmark::State& state, const std::string& model) {
   report(state, sim, before, sph ? 2.0 : 1.0, count_work(sim, sph), stable_dt);
 }
 
+// The seed scene run by the straightforward Algorithm 12 (bench/baseline_sph.h).
+Simulation baseline_simulation(const Scene& scene) {
+  const External e = external_of(scene);
+  return Simulation(make_particles(scene),
+                    std::make_unique<BaselineSph>(scene.model_parameters, e.box_min, e.box_max),
+                    builtin_registry().find_integrator("leapfrog")->make({}), e);
+}
+
+// Seconds per step of steps 3 to 12 of a fresh simulation, on the benchmark's own clock (the paired
+// benchmarks time several runs per iteration).
+double time_steps(Simulation& sim) {
+  for (int s = 0; s < 2; ++s) sim.step(kDt);
+  const auto start = std::chrono::steady_clock::now();
+  for (int s = 0; s < 10; ++s) sim.step(kDt);
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 10.0;
+}
+
 // Runs f with thread t of each OpenMP team on cores[t] (a core of the process), then restores the
 // threads' affinity. Without sched_setaffinity (not Linux) it runs f where the threads are.
 template <class F>
@@ -137,6 +155,54 @@ double median(std::vector<double> v) {
   return v.empty() ? 0.0 : v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
+// What makes a fresh simulation of a scene (which must outlive it).
+std::function<Simulation()> maker(const Scene& scene) {
+  return [&scene] { return make_simulation(scene, builtin_registry(), make_particles(scene)); };
+}
+
+// One run of a paired benchmark: a fresh simulation timed on a number of threads, thread t on cores[t].
+struct Run {
+  int threads;
+  std::vector<int> cores;
+  std::function<Simulation()> make;
+};
+
+// Times each run once per iteration, one right after the other in an order that rotates from one iteration
+// to the next, so that the runs of an iteration see the same machine: ratios taken within iterations do
+// not depend on what else the machine ran meanwhile. Returns seconds per step, [run][iteration]; `after`
+// (if given) sees each run's simulation once it has been timed.
+std::vector<std::vector<double>> time_in_pairs(
+    benchmark::State& state, const std::vector<Run>& runs,
+    const std::function<void(std::size_t, const Simulation&)>& after = {}) {
+  std::vector<std::vector<double>> t(runs.size());
+  std::size_t iteration = 0;
+  for (auto _ : state) {
+    double total = 0.0;
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      const std::size_t r = (iteration + k) % runs.size();
+      omp_set_num_threads(runs[r].threads);
+      const double seconds = on_cores(runs[r].cores, [&] {
+        Simulation sim = runs[r].make();
+        const double per_step = time_steps(sim);
+        if (after) after(r, sim);
+        return per_step;
+      });
+      t[r].push_back(seconds);
+      total += seconds;
+    }
+    state.SetIterationTime(total);
+    ++iteration;
+  }
+  return t;
+}
+
+// The median over the iterations of a[i] / b[i].
+double median_ratio(const std::vector<double>& a, const std::vector<double>& b) {
+  std::vector<double> r;
+  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) r.push_back(a[i] / b[i]);
+  return median(r);
+}
+
 // Thread scaling, measured where the two cores are alike. On a shared machine either core can run slower
 // than the other for seconds at a time (its host core busy with other work: loops that stream through the
 // caches then take up to 1.8x as long on it), and a 2-thread step, whose threads take equal shares, waits
@@ -148,48 +214,43 @@ double median(std::vector<double> v) {
 // where none does).
 void BM_Threads(benchmark::State& state, const std::string& model) {
   const Scene scene = seed_scene(model, state.range(0));
-  const std::vector<int> cores = two_cores();
-  auto timed_steps = [&](int run) {  // run 0, 1: 1 thread on core 0, 1; run 2: 2 threads
-    omp_set_num_threads(run == 2 ? 2 : 1);
-    // A 1-thread run's idle worker goes to the other core, where its spinning costs the run nothing.
-    const std::vector<int> where = run == 1 ? std::vector<int>{cores[1], cores[0]} : cores;
-    return on_cores(where, [&] {
-      Simulation sim = make_simulation(scene, builtin_registry(), make_particles(scene));
-      for (int s = 0; s < 2; ++s) sim.step(kDt);
-      const auto start = std::chrono::steady_clock::now();
-      for (int s = 0; s < 10; ++s) sim.step(kDt);
-      return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 10.0;
-    });
-  };
+  const std::vector<int> c = two_cores();
+  const auto make = maker(scene);
+  // A 1-thread run's idle worker goes to the other core, where its spinning costs the run nothing.
+  const auto t = time_in_pairs(state, {{1, {c[0], c[1]}, make}, {1, {c[1], c[0]}, make}, {2, c, make}});
   std::vector<double> one, two, speedup;
-  std::size_t iterations = 0;
-  for (auto _ : state) {
-    double t[3];
-    for (std::size_t k = 0; k < 3; ++k) {
-      const int run = int((iterations + k) % 3);
-      t[run] = timed_steps(run);
-    }
-    ++iterations;
-    state.SetIterationTime(t[0] + t[1] + t[2]);
-    if (std::max(t[0], t[1]) > 1.05 * std::min(t[0], t[1])) continue;
-    one.push_back(0.5 * (t[0] + t[1])), two.push_back(t[2]), speedup.push_back(one.back() / t[2]);
+  for (std::size_t i = 0; i < t[2].size(); ++i) {
+    if (std::max(t[0][i], t[1][i]) > 1.05 * std::min(t[0][i], t[1][i])) continue;
+    one.push_back(0.5 * (t[0][i] + t[1][i])), two.push_back(t[2][i]), speedup.push_back(one.back() / t[2][i]);
   }
   state.counters["speedup"] = median(speedup);
-  state.counters["alike"] = double(speedup.size()) / double(iterations);
+  state.counters["alike"] = double(speedup.size()) / double(t[2].size());
   state.counters["ms_1_thread"] = 1e3 * median(one);
   state.counters["ms_2_threads"] = 1e3 * median(two);
 }
 
-// The seed scene at 524,288 particles with one option changed: what a step saves when the scene does not
-// need a piece of work (compare with BM_Step at the same count and threads).
+// The seed scene at 524,288 particles with one option changed, in pairs with the scene in full (see
+// time_in_pairs): what a step saves when the scene does not need a piece of work. Counters: saving = 1 -
+// the median over the iterations of changed / full time; ms_full, ms_changed: the medians; grid_builds
+// (and range_passes for spring_mass) of the changed scene's run.
 void BM_Skip(benchmark::State& state, const std::string& model, const std::string& override_text) {
-  omp_set_num_threads(int(state.range(1)));
-  const Scene scene = seed_scene(model, state.range(0), {override_text});
-  Simulation sim = make_simulation(scene, builtin_registry(), make_particles(scene));
-  for (int s = 0; s < 2; ++s) sim.step(kDt);
-  const Profile before = sim.profile();
-  for (auto _ : state) sim.step(kDt);
-  report(state, sim, before, model == "sph" ? 2.0 : 1.0, Work{}, 0.0);
+  const Scene full = seed_scene(model, state.range(0)),
+              changed = seed_scene(model, state.range(0), {override_text});
+  const int threads = int(state.range(1));
+  const std::vector<int> cores = two_cores();
+  double builds = 0.0, range_passes = -1.0;
+  const auto t = time_in_pairs(state, {{threads, cores, maker(full)}, {threads, cores, maker(changed)}},
+                               [&](std::size_t run, const Simulation& sim) {
+                                 if (run != 1) return;
+                                 builds = double(sim.grid().builds());
+                                 for (const auto& ph : sim.profile().phases())
+                                   if (ph.name == "spring_mass.ranges") range_passes = double(ph.calls);
+                               });
+  state.counters["saving"] = 1.0 - median_ratio(t[1], t[0]);
+  state.counters["ms_full"] = 1e3 * median(t[0]);
+  state.counters["ms_changed"] = 1e3 * median(t[1]);
+  state.counters["grid_builds"] = builds;
+  if (range_passes >= 0.0) state.counters["range_passes"] = range_passes;
 }
 
 // Each phase on its own, on the seed scene's particles after two steps: "grid" (a full build: cell index,
@@ -240,15 +301,30 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
 
 void BM_BaselineStep(benchmark::State& state) {
   omp_set_num_threads(int(state.range(1)));
-  const Scene scene = seed_scene("sph", state.range(0));
-  const External e = external_of(scene);
-  auto model = std::make_unique<BaselineSph>(scene.model_parameters, e.box_min, e.box_max);
-  Simulation sim(make_particles(scene), std::move(model),
-                 builtin_registry().find_integrator("leapfrog")->make({}), e);
+  Simulation sim = baseline_simulation(seed_scene("sph", state.range(0)));
   for (int s = 0; s < 2; ++s) sim.step(kDt);
   const Profile before = sim.profile();
   for (auto _ : state) sim.step(kDt);
   report(state, sim, before, 2.0, Work{}, 0.0);
+}
+
+// The seed's comparison, measured in pairs (see time_in_pairs): each iteration times the same 10 steps
+// (3 to 12, from a fresh simulation) with the baseline, sph and spring_mass, one right after the other, on
+// the same cores (thread t pinned to core t; on 1 thread, the same core). Counters, medians over the
+// iterations: speedup = baseline time / sph time; sph_per_spring_mass = sph time / spring_mass time;
+// ms_baseline, ms_sph, ms_spring_mass.
+void BM_Versus(benchmark::State& state) {
+  const Scene sph = seed_scene("sph", state.range(0)), spring = seed_scene("spring_mass", state.range(0));
+  const int threads = int(state.range(1));
+  const std::vector<int> cores = two_cores();  // on 1 thread, the idle worker's core is the second
+  const auto t = time_in_pairs(state, {{threads, cores, [&] { return baseline_simulation(sph); }},
+                                       {threads, cores, maker(sph)},
+                                       {threads, cores, maker(spring)}});
+  state.counters["speedup"] = median_ratio(t[0], t[1]);
+  state.counters["sph_per_spring_mass"] = median_ratio(t[1], t[2]);
+  state.counters["ms_baseline"] = 1e3 * median(t[0]);
+  state.counters["ms_sph"] = 1e3 * median(t[1]);
+  state.counters["ms_spring_mass"] = 1e3 * median(t[2]);
 }
 
 std::string cpu_name() {
@@ -284,6 +360,14 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kMillisecond)
           ->UseManualTime()
           ->Iterations(std::clamp<long>(30 * 65536 / n, 3, 60));
+  for (long n : particle_counts())
+    benchmark::RegisterBenchmark("BM_Versus/seed", BM_Versus)
+        ->ArgNames({"particles", "threads"})
+        ->Args({n, 1})
+        ->Args({n, 2})
+        ->Unit(benchmark::kMillisecond)
+        ->UseManualTime()
+        ->Iterations(std::clamp<long>(10 * 65536 / n, 3, 20));
   for (const char* model : {"sph", "spring_mass"})
     for (const char* phase : {"grid", "cell_check", "model", "external", "integrate", "guard", "energy"}) {
       if (std::string_view(phase) == "energy" && std::string_view(model) == "sph") continue;
@@ -301,8 +385,8 @@ int main(int argc, char** argv) {
     benchmark::RegisterBenchmark(name.c_str(), BM_Skip, std::string(model), std::string(override_text))
         ->ArgNames({"particles", "threads"})
         ->Unit(benchmark::kMillisecond)
-        ->UseRealTime()
-        ->Iterations(10)
+        ->UseManualTime()
+        ->Iterations(5)
         ->Args({524288, 2});
   }
 

@@ -3,9 +3,11 @@
 
 For each benchmark: the fastest of its repetitions and their median. On a shared machine interference only
 adds time, so the fastest is the steadier figure and every ratio here is between fastest times; the median
-is shown beside it. Thread scaling is BM_Threads' own paired measurement (its speedup counter, the median
-over repetitions). All figures come from one run. Standard library only.
-Usage: bench_summary.py reports/results/<machine>/bench.json
+is shown beside it. The paired benchmarks (BM_Threads: thread scaling; BM_Versus: the baseline, sph and spring_mass;
+BM_Skip: a scene without one piece of work against the scene in full) time their runs one right after the
+other and give their ratios as counters; shown is each counter's median over the repetitions. All figures
+come from one run. Standard library only.
+Usage: bench_summary.py reports/results/<machine>/bench.json [more JSON files of the same machine]
 """
 import json
 import re
@@ -23,13 +25,23 @@ class Result:
     def __getitem__(self, key):
         return self.counters.get(key, 0.0)
 
+    def median_of(self, key):
+        """A counter's median over the repetitions (for the paired benchmarks, whose counters are the
+        measurement)."""
+        return statistics.median(r.get(key, 0.0) for r in self.reps)
+
     def text(self):
         return f"{self.fastest:.1f} ({self.median:.1f})"
 
 
-def load(path):
-    with open(path) as f:
-        data = json.load(f)
+def load(*paths):
+    """The benchmarks of one or more JSON files of one machine (the context is the first file's)."""
+    data = {"context": None, "benchmarks": []}
+    for path in paths:
+        with open(path) as f:
+            part = json.load(f)
+        data["context"] = data["context"] or part["context"]
+        data["benchmarks"] += part["benchmarks"]
     reps = {}
     for b in data["benchmarks"]:
         if b.get("run_type") == "iteration":
@@ -69,24 +81,27 @@ def builds(r):
 
 
 def main():
-    context, rows = load(sys.argv[1])
+    context, rows = load(*sys.argv[1:])
     count = max(r.count for r in rows.values())
     print(f"Machine: {context.get('cpu_model', '?')}, {context.get('num_cpus')} cores, "
           f"{context.get('date', '')[:10]}. ms per step: fastest of {count} randomly interleaved repetitions "
-          f"(median in brackets); ratios between fastest times. Each run times steps 3 to 12 of the seed scene.\n")
+          f"(median in brackets); ratios between fastest times, except those marked paired: medians of ratios "
+          f"within pairs of runs made one right after the other. Each run times steps 3 to 12 of the seed "
+          f"scene.\n")
     counts = sorted({n for (kind, _, n, _) in rows if kind == "BM_Step"})
-    print("| particles | threads | sph | spring_mass | baseline sph | baseline ÷ sph | sph ÷ spring_mass |"
+    print("| particles | threads | sph | spring_mass | baseline sph | baseline ÷ sph, paired | sph ÷ spring_mass, paired |"
           " sph grid share | grid builds of 13: sph, spring_mass (its passes over the ranges) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for n in counts:
         for t in (1, 2):
             s, sp = rows.get(("BM_Step", "sph", n, t)), rows.get(("BM_Step", "spring_mass", n, t))
-            base = rows.get(("BM_BaselineStep", "sph", n, t))
+            base, versus = rows.get(("BM_BaselineStep", "sph", n, t)), rows.get(("BM_Versus", "seed", n, t))
             if not (s and sp):
                 continue
             b = base.text() if base else "–"
-            r = f"{base.fastest / s.fastest:.2f}" if base else "–"
-            print(f"| {n:,} | {t} | {s.text()} | {sp.text()} | {b} | {r} | {s.fastest / sp.fastest:.2f} |"
+            r = f"{versus.median_of('speedup'):.2f}" if versus else "–"
+            per = f"{versus.median_of('sph_per_spring_mass'):.2f}" if versus else "–"
+            print(f"| {n:,} | {t} | {s.text()} | {sp.text()} | {b} | {r} | {per} |"
                   f" {100 * s['grid_ms'] / s.fastest:.1f}% | {builds(s)}, {builds(sp)} |")
     print("\n| model | particles | 1 thread ÷ 2 threads, paired (iterations with the cores alike) |"
           " ns per particle-step (2 threads) | stable dt (ms) | wall s per simulated s |")
@@ -110,15 +125,12 @@ def main():
                 print(f"| {phase} | {model} | {n:,} | {one.text()} | {two.text()} | {one.fastest / two.fastest:.2f} |")
     skips = sorted((k, r) for k, r in rows.items() if k[0] == "BM_Skip")
     if skips:
-        print("\n| skipped work | model | ms/step | same scene in full | saving | grid builds |")
+        print("\n| skipped work | model | ms/step | same scene in full | saving, paired | grid builds |")
         print("|---|---|---|---|---|---|")
         for (kind, what, n, t), r in skips:
             model, option = what.split("/", 1)
-            full = rows.get(("BM_Step", model, n, t))
-            saving = f"{100 * (1 - r.fastest / full.fastest):.0f}%" if full else "–"
-            print(f"| `{option}` | {model} | {r.text()} | {full.text() if full else '–'} | {saving} |"
-                  f" {builds(r)} of 13 |")
-
+            print(f"| `{option}` | {model} | {r.median_of('ms_changed'):.1f} | {r.median_of('ms_full'):.1f} |"
+                  f" {100 * r.median_of('saving'):.0f}% | {builds(r)} of 13 |")
 
 if __name__ == "__main__":
     main()
