@@ -1,6 +1,9 @@
 // forcelab's benchmarks: full steps of each model on the seed scene, with the time of each phase, at every
-// particle count and for 1 and 2 threads, side by side with the straightforward Algorithm 12 baseline; each
-// phase on its own (BM_Phase); the seed scene with one piece of work skipped (BM_Skip).
+// particle count and for 1 and 2 threads, side by side with the straightforward Algorithm 12 baseline
+// (BM_Step, BM_BaselineStep); each phase on its own (BM_Phase). The ratios that the targets are about are
+// measured in pairs of runs made one right after the other on pinned cores (time_in_pairs): thread
+// scaling (BM_Threads), the baseline, sph and spring_mass (BM_Versus), and the seed scene with one piece
+// of work skipped against the scene in full (BM_Skip).
 //
 // Counters (per second of wall time): particles/s (particle-steps), pairs/s (neighbour pairs {i, j}, r <
 // radius, summed over passes), candidates/s (candidate pairs examined: see count_work), and the
