@@ -3,10 +3,10 @@
 
 For each benchmark: the fastest of its repetitions and their median. On a shared machine interference only
 adds time, so the fastest is the steadier figure and every ratio here is between fastest times; the median
-is shown beside it. The paired benchmarks (BM_Threads: thread scaling; BM_Versus: the baseline, sph and spring_mass;
-BM_Skip: a scene without one piece of work against the scene in full) time their runs one right after the
-other and give their ratios as counters; shown is each counter's median over the repetitions. All figures
-come from one run. Standard library only.
+is shown beside it. The paired benchmarks (BM_Threads: thread scaling; BM_Versus: the baseline, sph and
+spring_mass; BM_Skip: a scene without one piece of work against the scene in full) time their runs one
+right after the other and give their ratios as counters; shown is each counter's median over the
+repetitions. All figures come from one run. Standard library only.
 Usage: bench_summary.py reports/results/<machine>/bench.json [more JSON files of the same machine]
 """
 import json
@@ -65,11 +65,11 @@ def speedup(rows, model, n):
     return (statistics.median(found) if found else None), alike
 
 
-def speedup_text(rows, model, n):
-    s = speedup(rows, model, n)
-    if s is None:
+def speedup_text(found):
+    """speedup()'s result as text: the speedup, the share of iterations it stands on in brackets."""
+    if found is None:
         return "–"
-    value, alike = s
+    value, alike = found
     return f"{value:.2f} ({100 * alike:.0f}%)" if value else "– (0%)"
 
 
@@ -89,8 +89,9 @@ def main():
           f"within pairs of runs made one right after the other. Each run times steps 3 to 12 of the seed "
           f"scene.\n")
     counts = sorted({n for (kind, _, n, _) in rows if kind == "BM_Step"})
-    print("| particles | threads | sph | spring_mass | baseline sph | baseline ÷ sph, paired | sph ÷ spring_mass, paired |"
-          " sph grid share | grid builds of 13: sph, spring_mass (its passes over the ranges) |")
+    print("| particles | threads | sph | spring_mass | baseline sph | baseline ÷ sph, paired |"
+          " sph ÷ spring_mass, paired | sph grid share |"
+          " grid builds of 13: sph, spring_mass (its passes over the ranges) |")
     print("|---|---|---|---|---|---|---|---|---|")
     for n in counts:
         for t in (1, 2):
@@ -112,7 +113,7 @@ def main():
             if not two:
                 continue
             stable = two["stable_dt_ms"]
-            print(f"| {model} | {n:,} | {speedup_text(rows, model, n)} | {1e6 * two.fastest / n:.1f} |"
+            print(f"| {model} | {n:,} | {speedup_text(speedup(rows, model, n))} | {1e6 * two.fastest / n:.1f} |"
                   f" {stable:.3f} | {two.fastest / stable:.1f} |")
     phases = sorted({(k[1], k[2]) for k in rows if k[0] == "BM_Phase"})
     if phases:
@@ -131,6 +132,7 @@ def main():
             model, option = what.split("/", 1)
             print(f"| `{option}` | {model} | {r.median_of('ms_changed'):.1f} | {r.median_of('ms_full'):.1f} |"
                   f" {100 * r.median_of('saving'):.0f}% | {builds(r)} of 13 |")
+
 
 if __name__ == "__main__":
     main()

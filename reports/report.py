@@ -138,7 +138,8 @@ def bench(build, out, size):
     # Thread scaling in pairs (BM_Threads): its iterations make the statistics, one repetition is enough.
     path = os.path.join(out, "threads.json")
     run([os.path.join(build, "bench", "forcelab_bench"),
-         f"--benchmark_filter=^BM_Threads/(sph|spring_mass)/particles:({counts})/", "--benchmark_repetitions=1",
+         f"--benchmark_filter=^BM_Threads/(sph|spring_mass)/particles:({counts})/",
+         "--benchmark_repetitions=1",
          f"--benchmark_out={path}", "--benchmark_out_format=json"], stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL)
     _, rows = bench_summary.load(path)
@@ -233,16 +234,14 @@ def bench_tables(steps, scaling):
         s, sp = steps.get(("sph", n, threads)), steps.get(("spring_mass", n, threads))
         if not (s and sp):
             continue
-        def speedup(m):
-            found = scaling.get((m, n))
-            return f"{found[0]:.2f} ({100 * found[1]:.0f}%)" if found and found[0] else "–"
-
         rows.append([f"{n:,}", f"{s.fastest:.2f}", f"{sp.fastest:.2f}", f"{s.fastest / sp.fastest:.2f}",
-                     speedup("sph"), speedup("spring_mass"),
+                     bench_summary.speedup_text(scaling.get(("sph", n))),
+                     bench_summary.speedup_text(scaling.get(("spring_mass", n))),
                      f"{s['stable_dt_ms']:.3f}", f"{sp['stable_dt_ms']:.3f}",
                      f"{s.fastest / s['stable_dt_ms']:.1f}", f"{sp.fastest / sp['stable_dt_ms']:.1f}"])
     header = ["particles", f"sph ms/step ({threads} thr.)", "spring_mass ms/step", "sph ÷ spring_mass",
-              "sph 1÷2 threads (cores alike)", "spring_mass 1÷2 threads (cores alike)", "sph stable dt ms", "spring_mass stable dt ms",
+              "sph 1÷2 threads (cores alike)", "spring_mass 1÷2 threads (cores alike)", "sph stable dt ms",
+              "spring_mass stable dt ms",
               "sph wall s per sim. s", "spring_mass wall s per sim. s"]
     n = counts[-1]
     s, sp = steps[("sph", n, threads)], steps[("spring_mass", n, threads)]
