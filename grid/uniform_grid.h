@@ -24,6 +24,7 @@
 #include <array>
 #include <cstdint>
 #include <span>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -121,8 +122,9 @@ class UniformGrid {
       for (int gy = cy > 0 ? cy - 1 : 0; gy <= (cy + 1 < ny ? cy + 1 : cy); ++gy) row(gy, cz + 1);
   }
 
-  // Calls visit(c, begin, end) for every non-empty cell c, holding particles [begin, end), from inside an
-  // OpenMP parallel region, for a pair loop that writes to the particles of c's forward ranges as well as
+  // Calls visit(c, begin, end) for every non-empty cell c, holding particles [begin, end) (or visit(c,
+  // begin, end, z) with c's layer z, for a visit that takes four arguments), from inside an OpenMP parallel
+  // region, for a pair loop that writes to the particles of c's forward ranges as well as
   // to c's own. A layer of cells along z goes to one thread whole, in cell order; the even layers run
   // first and, after a barrier, the odd ones. A visit writes only to its own layer and the next, so no two
   // visits that run at once write the same particle, and every particle's sums are added in the same
@@ -132,6 +134,22 @@ class UniformGrid {
   // stay in its own cache.
   template <class Visit>
   void for_each_cell_in_layers(Visit&& visit) const {
+    for_each_layer([&](int z, std::uint32_t, std::uint32_t) {
+      const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
+      for (std::uint32_t c = std::uint32_t(z) * per_layer, stop = c + per_layer; c < stop; ++c)
+        if (cell_start_[c] < cell_start_[c + 1]) {
+          if constexpr (std::is_invocable_v<Visit&, std::uint32_t, std::uint32_t, std::uint32_t, int>)
+            visit(c, cell_start_[c], cell_start_[c + 1], z);
+          else
+            visit(c, cell_start_[c], cell_start_[c + 1]);
+        }
+    });
+  }
+
+  // The same order and threads, a layer at a time: visit(z, begin, end) for every layer z of cells, whose
+  // particles are [begin, end), for a pass that needs the layers but not their cells.
+  template <class Visit>
+  void for_each_layer(Visit&& visit) const {
     const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
 #pragma omp parallel
     {
@@ -139,8 +157,7 @@ class UniformGrid {
       for (int parity = 0; parity < 2; ++parity) {
         const auto [z0, z1] = layers_of(parity, thread, threads);
         for (int z = z0; z < z1; z += 2)
-          for (std::uint32_t c = std::uint32_t(z) * per_layer, stop = c + per_layer; c < stop; ++c)
-            if (cell_start_[c] < cell_start_[c + 1]) visit(c, cell_start_[c], cell_start_[c + 1]);
+          visit(z, cell_start_[std::uint32_t(z) * per_layer], cell_start_[std::uint32_t(z + 1) * per_layer]);
 #pragma omp barrier
       }
     }

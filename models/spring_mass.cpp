@@ -104,8 +104,9 @@ bool SpringMass::list_holds(const ParticleSet& p, const UniformGrid& grid) const
 // contact (1.8 on the seed scene at rest): walking the ranges costs more than the contacts. So a pass over
 // the ranges may also list (kRangesListed), per layer of cells, each particle's candidates within
 // d0 + margin in the order met; while the list holds (list_holds), the pass reads the candidates from it
-// instead (kList). The candidates it leaves out cannot be in contact, so every pass adds the same terms
-// in the same order.
+// instead (kList), walking the particles a layer at a time (UniformGrid::for_each_layer: the same order,
+// without a visit per cell, which at a particle per cell cost a fifth of the pass). The candidates it
+// leaves out cannot be in contact, so every pass adds the same terms in the same order.
 template <bool kShear, bool kAttraction, SpringMass::Candidates kFrom>
 void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) {
   const float d0 = 2.0f * radius_, d02 = d0 * d0;
@@ -117,56 +118,65 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) {
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
   zero_columns(p.size(), ax, ay, az);
-  const std::uint32_t per_layer = std::uint32_t(grid.dims()[0]) * std::uint32_t(grid.dims()[1]);
   // One list per layer of cells, each read or written front to back by the one thread that visits the
   // layer: per particle, its count of candidates and then their indices.
-  constexpr bool kListing = kFrom == Candidates::kRangesListed, kUsesList = kFrom != Candidates::kRanges;
+  constexpr bool kListing = kFrom == Candidates::kRangesListed;
   if constexpr (kListing) {
     layers_.resize(std::size_t(grid.dims()[2]));
     for (auto& list : layers_) list.clear();
   }
-  if constexpr (kFrom == Candidates::kList) cursor_.assign(layers_.size(), 0);
-  grid.for_each_cell_in_layers([&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
-    std::vector<std::uint32_t>* list = kUsesList ? &layers_[cell / per_layer] : nullptr;
-    std::size_t* q = kFrom == Candidates::kList ? &cursor_[cell / per_layer] : nullptr;
-    for (std::uint32_t i = begin; i < end; ++i) {
-      const float xi = px[i], yi = py[i], zi = pz[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
-      float fx = 0, fy = 0, fz = 0;  // on i; j receives minus each pair's share
-      auto candidate = [&](std::uint32_t j) {
-        const float dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
-        const float r2 = dx * dx + dy * dy + dz * dz;
-        if constexpr (kListing)
-          if (r2 < listed2) list->push_back(j);
-        if (r2 >= d02 || r2 < min_r2) return;  // apart, or coincident
-        const float d = std::sqrt(r2);
-        const float inv_d = 1.0f / d;
-        const float nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;
-        const float rvx = vx[j] - vxi, rvy = vy[j] - vyi, rvz = vz[j] - vzi;
-        const float spring = -k * (d0 - d);
-        float gx = spring * nx + c * rvx, gy = spring * ny + c * rvy, gz = spring * nz + c * rvz;
-        if constexpr (kShear) {
-          const float vn = rvx * nx + rvy * ny + rvz * nz;
-          gx += s * (rvx - vn * nx), gy += s * (rvy - vn * ny), gz += s * (rvz - vn * nz);
-        }
-        if constexpr (kAttraction) gx += alpha * dx, gy += alpha * dy, gz += alpha * dz;
-        fx += gx, fy += gy, fz += gz;
-        ax[j] -= gx, ay[j] -= gy, az[j] -= gz;
-      };
-      if constexpr (kFrom == Candidates::kList) {
-        const std::uint32_t* at = list->data() + *q;
-        for (std::uint32_t m = 1; m <= at[0]; ++m) candidate(at[m]);
-        *q += 1 + at[0];
-      } else {
+  // The contacts of particle i with the candidates that `candidates` calls the given function on.
+  auto home = [&](std::uint32_t i, auto&& candidates) {
+    const float xi = px[i], yi = py[i], zi = pz[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
+    float fx = 0, fy = 0, fz = 0;  // on i; j receives minus each pair's share
+    candidates([&](std::uint32_t j, std::vector<std::uint32_t>* list) {
+      const float dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
+      const float r2 = dx * dx + dy * dy + dz * dz;
+      if constexpr (kListing)
+        if (r2 < listed2) list->push_back(j);
+      if (r2 >= d02 || r2 < min_r2) return;  // apart, or coincident
+      const float d = std::sqrt(r2);
+      const float inv_d = 1.0f / d;
+      const float nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;
+      const float rvx = vx[j] - vxi, rvy = vy[j] - vyi, rvz = vz[j] - vzi;
+      const float spring = -k * (d0 - d);
+      float gx = spring * nx + c * rvx, gy = spring * ny + c * rvy, gz = spring * nz + c * rvz;
+      if constexpr (kShear) {
+        const float vn = rvx * nx + rvy * ny + rvz * nz;
+        gx += s * (rvx - vn * nx), gy += s * (rvy - vn * ny), gz += s * (rvz - vn * nz);
+      }
+      if constexpr (kAttraction) gx += alpha * dx, gy += alpha * dy, gz += alpha * dz;
+      fx += gx, fy += gy, fz += gz;
+      ax[j] -= gx, ay[j] -= gy, az[j] -= gz;
+    });
+    ax[i] += fx, ay[i] += fy, az[i] += fz;
+  };
+  if constexpr (kFrom == Candidates::kList) {
+    // The list holds the particles in the order the cells would visit them: a layer at a time.
+    grid.for_each_layer([&](int z, std::uint32_t begin, std::uint32_t end) {
+      const std::uint32_t* at = layers_[std::size_t(z)].data();
+      for (std::uint32_t i = begin; i < end; ++i) {
+        home(i, [&](auto&& candidate) {
+          for (std::uint32_t m = 1; m <= at[0]; ++m) candidate(at[m], nullptr);
+        });
+        at += 1 + at[0];
+      }
+    });
+  } else {
+    grid.for_each_cell_in_layers([&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end, int z) {
+      std::vector<std::uint32_t>* list = kListing ? &layers_[std::size_t(z)] : nullptr;
+      for (std::uint32_t i = begin; i < end; ++i) {
         std::size_t at = 0;
         if constexpr (kListing) at = list->size(), list->push_back(0);
-        grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
-          for (std::uint32_t j = jb; j < je; ++j) candidate(j);
+        home(i, [&](auto&& candidate) {
+          grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+            for (std::uint32_t j = jb; j < je; ++j) candidate(j, list);
+          });
         });
         if constexpr (kListing) (*list)[at] = std::uint32_t(list->size() - at - 1);
       }
-      ax[i] += fx, ay[i] += fy, az[i] += fz;
-    }
-  });
+    });
+  }
 }
 
 std::optional<double> SpringMass::potential_energy(const ParticleSet& p, const UniformGrid& grid) const {

@@ -46,7 +46,6 @@ class SpringMass final : public ForceModel {
   float mass_, radius_, stiffness_, damping_, shear_, attraction_;
   // The contact list (contact_pass): per layer of grid cells, and where it was made.
   std::vector<std::vector<std::uint32_t>> layers_;
-  std::vector<std::size_t> cursor_;
   std::vector<float> listed_x_, listed_y_, listed_z_;
   std::uint64_t listed_generation_ = 0;     // the grid's when listed, 0: no list
   std::uint64_t evaluated_generation_ = 0;  // the grid's at the last evaluation
