@@ -211,8 +211,11 @@ double median_ratio(const std::vector<double>& a, const std::vector<double>& b) 
 // caches then take up to 1.8x as long on it), and a 2-thread step, whose threads take equal shares, waits
 // for the slower core. Each iteration times the same 10 steps (3 to 12, from a fresh simulation) three
 // times, one right after the other in a rotating order: on 1 thread pinned to each of the two cores, and
-// on 2 threads, one pinned to each. An iteration counts where its two 1-thread times agree within 5%.
-// Counters: speedup = the median over those iterations of their mean 1-thread time / their 2-thread time;
+// on 2 threads, one pinned to each. An iteration counts where its two 1-thread times agree within 10%
+// (one core of this machine has run a few percent slower for hours: a window of 5% kept no iteration of
+// spring_mass at 524,288 in a run of 9). Counters: speedup = the median over those iterations of their
+// mean 1-thread time / their 2-thread time, which the 2-thread step, waiting for the slower core,
+// can only understate as the two differ;
 // alike = the fraction of iterations that count; ms_1_thread, ms_2_threads: medians over them (speedup 0
 // where none does).
 void BM_Threads(benchmark::State& state, const std::string& model) {
@@ -223,7 +226,7 @@ void BM_Threads(benchmark::State& state, const std::string& model) {
   const auto t = time_in_pairs(state, {{1, {c[0], c[1]}, make}, {1, {c[1], c[0]}, make}, {2, c, make}});
   std::vector<double> one, two, speedup;
   for (std::size_t i = 0; i < t[2].size(); ++i) {
-    if (std::max(t[0][i], t[1][i]) > 1.05 * std::min(t[0][i], t[1][i])) continue;
+    if (std::max(t[0][i], t[1][i]) > 1.10 * std::min(t[0][i], t[1][i])) continue;
     one.push_back(0.5 * (t[0][i] + t[1][i])), two.push_back(t[2][i]), speedup.push_back(one.back() / t[2][i]);
   }
   state.counters["speedup"] = median(speedup);

@@ -105,7 +105,7 @@ def main():
             print(f"| {n:,} | {t} | {s.text()} | {sp.text()} | {b} | {r} | {per} |"
                   f" {100 * s['grid_ms'] / s.fastest:.1f}% | {builds(s)}, {builds(sp)} |")
     print("\n| model | particles | 1 thread ÷ 2 threads, paired (iterations with the cores alike) |"
-          " ns per particle-step (2 threads) | stable dt (ms) | wall s per simulated s |")
+          " ns per particle-step (2 threads, median) | stable dt (ms) | wall s per simulated s |")
     print("|---|---|---|---|---|---|")
     for model in ("sph", "spring_mass"):
         for n in counts:
@@ -113,7 +113,7 @@ def main():
             if not two:
                 continue
             stable = two["stable_dt_ms"]
-            print(f"| {model} | {n:,} | {speedup_text(speedup(rows, model, n))} | {1e6 * two.fastest / n:.1f} |"
+            print(f"| {model} | {n:,} | {speedup_text(speedup(rows, model, n))} | {1e6 * two.median / n:.1f} |"
                   f" {stable:.3f} | {two.fastest / stable:.1f} |")
     phases = sorted({(k[1], k[2]) for k in rows if k[0] == "BM_Phase"})
     if phases:

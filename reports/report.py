@@ -527,7 +527,7 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
              f"interleaved repetition(s), ratios between fastest times of this one run (raw data: `bench.json`). "
              f"Thread scaling is measured apart (`threads.json`, BM_Threads): the same steps on 1 thread pinned "
              f"to each core and on 2, one right after the other, kept where the two 1-thread times agree within "
-             f"5% (the share kept in brackets), since on a shared machine one core can run slower for a while "
+             f"10% (the share kept in brackets), since on a shared machine one core can run slower for a while "
              f"and a 2-thread step waits for it.")
     doc.figure(figs_bench["ms_per_step"], "ms per step against particle count, log-log, with a linear-scaling "
                "guide through sph's first point")
