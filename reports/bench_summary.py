@@ -82,7 +82,7 @@ def builds(r):
 
 def main():
     context, rows = load(*sys.argv[1:])
-    count = max(r.count for r in rows.values())
+    count = max(r.count for (kind, *_), r in rows.items() if kind == "BM_Step")
     print(f"Machine: {context.get('cpu_model', '?')}, {context.get('num_cpus')} cores, "
           f"{context.get('date', '')[:10]}. ms per step: fastest of {count} randomly interleaved repetitions "
           f"(median in brackets); ratios between fastest times, except those marked paired: medians of ratios "
