@@ -208,16 +208,15 @@ double median_ratio(const std::vector<double>& a, const std::vector<double>& b) 
 
 // Thread scaling, measured where the two cores are alike. On a shared machine either core can run slower
 // than the other for seconds at a time (its host core busy with other work: loops that stream through the
-// caches then take up to 1.8x as long on it), and a 2-thread step, whose threads take equal shares, waits
-// for the slower core. Each iteration times the same 10 steps (3 to 12, from a fresh simulation) three
-// times, one right after the other in a rotating order: on 1 thread pinned to each of the two cores, and
-// on 2 threads, one pinned to each. An iteration counts where its two 1-thread times agree within 10%
-// (one core of this machine has run a few percent slower for hours: a window of 5% kept no iteration of
-// spring_mass at 524,288 in a run of 9). Counters: speedup = the median over those iterations of their
-// mean 1-thread time / their 2-thread time, which the 2-thread step, waiting for the slower core,
-// can only understate as the two differ;
-// alike = the fraction of iterations that count; ms_1_thread, ms_2_threads: medians over them (speedup 0
-// where none does).
+// caches then took 1.5 to 2.6x as long on it in a pinned probe), and a 2-thread step, whose threads take
+// equal shares, waits for the slower core. Each iteration times the same 10 steps (3 to 12, from a fresh
+// simulation) three times, one right after the other in a rotating order: on 1 thread pinned to each of the
+// two cores, and on 2 threads, one pinned to each. An iteration counts where its two 1-thread times agree
+// within 10% (one core of this machine ran spring_mass 6 to 7% slower than the other for the minutes of a
+// run: a window of 5% kept no iteration of spring_mass at 524,288 in a run of 9). Counters: speedup = the
+// median over those iterations of their mean 1-thread time / their 2-thread time, which the 2-thread step,
+// waiting for the slower core, can only understate as the two differ; alike = the fraction of iterations that
+// count; ms_1_thread, ms_2_threads: medians over them (speedup 0 where none does).
 void BM_Threads(benchmark::State& state, const std::string& model) {
   const Scene scene = seed_scene(model, state.range(0));
   const std::vector<int> c = two_cores();

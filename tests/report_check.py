@@ -14,8 +14,8 @@ CASES = ["spring_pair", "oscillator", "hydrostatic", "dam_break", "resting_block
 FIGURES = (["seed_ms_per_step.png", "seed_phases.png", "seed_scaling_ratio_cost.png", "dam_break_front.png"]
            + [f"work_precision_{c}.png" for c in CASES] + [f"stability_{m}.png" for m in MODELS]
            + [f"run_{s}_{m}.png" for s in ("dam_break", "seed") for m in MODELS])
-DATA = ["bench.json", "threads.json", "sweep.csv", "sweep_curves.csv", "stability_map.csv", "stability_critical.csv",
-        "work_precision.md", "report.md"]
+DATA = ["bench.json", "threads.json", "sweep.csv", "sweep_curves.csv", "stability_map.csv",
+        "stability_critical.csv", "work_precision.md", "report.md"]
 
 
 class Page(HTMLParser):
