@@ -131,7 +131,7 @@ class UniformGrid {
   // order for any number of threads. Each thread takes one contiguous run of the layers of a parity,
   // holding about its share of their work (layers_of): about the same run in both parities and every
   // step, and about the part of memory that the column loops give it (for_each_chunk), so its particles
-  // stay in its own cache.
+  // stay in its own cache. Which thread visits a layer changes no result.
   template <class Visit>
   void for_each_cell_in_layers(Visit&& visit) const {
     for_each_layer([&](int z, std::uint32_t, std::uint32_t) {
@@ -148,19 +148,26 @@ class UniformGrid {
 
   // The same order and threads, a layer at a time: visit(z, begin, end) for every layer z of cells, whose
   // particles are [begin, end), for a pass that needs the layers but not their cells.
+  // Each visit is timed, and the next pass over these layers splits them by those times (layers_of).
   template <class Visit>
   void for_each_layer(Visit&& visit) const {
     const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
+    if (layer_seconds_.size() != std::size_t(n_[2])) layer_seconds_.clear();  // other layers: estimate
+    timing_seconds_.assign(std::size_t(n_[2]), 0.0);
 #pragma omp parallel
     {
       const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
       for (int parity = 0; parity < 2; ++parity) {
         const auto [z0, z1] = layers_of(parity, thread, threads);
-        for (int z = z0; z < z1; z += 2)
+        for (int z = z0; z < z1; z += 2) {
+          const double start = omp_get_wtime();
           visit(z, cell_start_[std::uint32_t(z) * per_layer], cell_start_[std::uint32_t(z + 1) * per_layer]);
+          timing_seconds_[std::size_t(z)] = omp_get_wtime() - start;
+        }
 #pragma omp barrier
       }
     }
+    layer_seconds_.swap(timing_seconds_);
   }
 
   // A pair loop's block: one AVX-512 vector of floats. A block may load up to kLanes - 1 values past its
@@ -202,28 +209,34 @@ class UniformGrid {
   }
 
   // The layers z0, z0 + 2, ... < z1 of one parity that thread `thread` of `threads` visits: the layers of
-  // that parity cut into contiguous runs of about equal work. A visit to a cell of layer z meets, per
-  // particle, the rest of its own row and one more row of layer z and three rows of layer z + 1, so the
-  // work of layer z is taken as n(z) (n(z) + 2 n(z + 1)), n the layers' particle counts: the top layer
-  // costs a third of one inside.
+  // that parity cut into contiguous runs of about equal work. The work of a layer is the time its visit
+  // took in the last pass over these layers, whatever the pass: the passes differ in cost per pair more
+  // than in how it spreads over the layers, and the times take in what no count does (how many particles
+  // of a cell share a block, how full a row's blocks are, a core slower than the other). Before any pass
+  // it is estimated: a visit to a cell of layer z meets, per particle, the rest of its own row and one
+  // more row of layer z and three rows of layer z + 1, so n(z) (n(z) + 2 n(z + 1)), n the layers'
+  // particle counts (on the seed's lattice this weighs a layer of one particle layer instead of two at
+  // 0.47 to 0.65 of a full one, where its visits took 0.62 to 0.86 of the time).
   std::pair<int, int> layers_of(int parity, int thread, int threads) const {
     const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
-    auto count = [&](int z) -> std::uint64_t {
-      if (z >= n_[2]) return 0;
+    auto count = [&](int z) -> double {
+      if (z >= n_[2]) return 0.0;
       return cell_start_[std::uint32_t(z + 1) * per_layer] - cell_start_[std::uint32_t(z) * per_layer];
     };
-    auto work = [&](int z) { return count(z) * (count(z) + 2 * count(z + 1)); };
-    std::uint64_t total = 0;
+    const bool timed = layer_seconds_.size() == std::size_t(n_[2]);
+    auto work = [&](int z) {
+      return timed ? layer_seconds_[std::size_t(z)] : count(z) * (count(z) + 2.0 * count(z + 1));
+    };
+    double total = 0.0;
     for (int z = parity; z < n_[2]; z += 2) total += work(z);
-    const std::uint64_t lo = total * std::uint64_t(thread) / std::uint64_t(threads);
-    const std::uint64_t hi = total * std::uint64_t(thread + 1) / std::uint64_t(threads);
-    // Layer z goes to the thread whose [lo, hi) holds the middle of its work: contiguous runs, every layer
-    // in exactly one.
+    const double lo = total * thread / threads, hi = total * (thread + 1) / threads;
+    // Layer z goes to the thread whose [lo, hi) holds the middle of its work, the last thread taking what
+    // lies at the very end: contiguous runs, every layer in exactly one.
     int z0 = 0, z1 = 0;
-    std::uint64_t before = 0;
+    double before = 0.0;
     for (int z = parity; z < n_[2]; z += 2) {
-      const std::uint64_t w = work(z), middle = before + w / 2;
-      if (middle >= lo && middle < hi) {
+      const double w = work(z), middle = before + 0.5 * w;
+      if (middle >= lo && (middle < hi || thread == threads - 1)) {
         if (z1 == 0) z0 = z;
         z1 = z + 2;
       }
@@ -243,6 +256,10 @@ class UniformGrid {
   std::array<int, 3> n_;
   float skin_;
   int split_x_;
+  // The time each layer's visit took in the last pass (layers_of's work; kept across builds while the
+  // number of layers stays, as a step moves few particles to another layer), and the times of the pass
+  // under way: written a layer per thread, and swapped in once the pass is done.
+  mutable std::vector<double> layer_seconds_, timing_seconds_;
   long builds_ = 0;
   std::uint64_t generation_ = 0;
   std::vector<std::uint32_t> cell_start_;     // cell_count() + 1 offsets; the seed's F, with L = next F - 1

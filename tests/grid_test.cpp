@@ -1,7 +1,12 @@
 // The grid's neighbour search against a brute-force oracle.
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <set>
 #include <utility>
+#include <vector>
+
+#include <omp.h>
 
 #include <catch2/catch.hpp>
 
@@ -143,4 +148,41 @@ TEST_CASE("without a skin the grid is kept while no particle leaves its cell, an
   const long builds = kicked_builds(0.07f, 0.0f, 1e-5f, 10);
   CHECK(builds > 1);
   CHECK(builds < 40);
+}
+
+TEST_CASE("the pair loops visit every layer once per pass, even layers before odd, whatever the visits took",
+          "[grid]") {
+  // The passes after the first split the layers by how long their visits took; here some take far
+  // longer than others, in a pattern that changes from pass to pass, and one thread may get no layer.
+  const ParticleSet p0 = test::random_cloud(3000, 0.0f, 1.0f, 0.0f, 4);
+  const int before = omp_get_max_threads();
+  for (int threads : {1, 2, 3, 5}) {
+    ParticleSet p = p0;
+    UniformGrid g({0, 0, 0}, {1, 1, 1}, 0.08f);
+    g.build(p);
+    const int layers = g.dims()[2];
+    REQUIRE(layers >= 8);
+    omp_set_num_threads(threads);
+    for (int pass = 0; pass < 6; ++pass) {
+      std::vector<int> visits(std::size_t(layers), 0), order(std::size_t(layers), -1);
+      std::atomic<int> next{0};
+      g.for_each_layer([&](int z, std::uint32_t begin, std::uint32_t end) {
+        REQUIRE(begin <= end);
+        ++visits[std::size_t(z)];  // a layer to one thread only, so no two writes meet here
+        order[std::size_t(z)] = next++;
+        const int busy_ms = (z + pass) % 4 == 0 ? 4 : 0;  // a few slow layers, moving each pass
+        const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(busy_ms);
+        while (std::chrono::steady_clock::now() < until) {
+        }
+      });
+      for (int z = 0; z < layers; ++z) {
+        INFO("threads " << threads << ", pass " << pass << ", layer " << z);
+        CHECK(visits[std::size_t(z)] == 1);
+        // the barrier between the parities: every even layer before every odd one
+        if (z % 2 == 1)
+          for (int e = 0; e < layers; e += 2) CHECK(order[std::size_t(e)] < order[std::size_t(z)]);
+      }
+    }
+  }
+  omp_set_num_threads(before);
 }
