@@ -107,48 +107,63 @@ inline float lane_sum(const float* acc) {
 }
 
 // The mask of lane l of a block at j0 for home a + k: the lane's range mask `in`, and 0 for a candidate at
-// or before the home itself (a's own row starts at a + 1, so for k = 0 every lane of the range counts).
-template <int k>
+// or before the home itself. Only the homes' own row (kOwnRow), which starts at a + 1, holds such
+// candidates, and for k = 0 not even it: every other range lies wholly after the homes.
+template <int k, bool kOwnRow>
 inline float home_mask(float in, std::uint32_t l, const std::uint32_t* lo) {
-  if constexpr (k == 0)
+  if constexpr (k == 0 || !kOwnRow)
     return in;
   else
     return l >= lo[k] ? in : 0.0f;
 }
 
-// Pass 1: the poly6 factors (h^2 - r^2)^3 of the pairs of homes a .. a + K - 1, 0 beyond h, added to S;
-// returns the home sums in sum[0 .. K).
+// Pass 1: the poly6 factors (h^2 - r^2)^3 of homes a .. a + K - 1 (positions hx, hy, hz) with the
+// candidates [begin, end), 0 beyond h: the candidates' shares added to S, the homes' to acc lane by lane.
+// Inlined into density_home, so that acc stays in registers from one range to the next.
+template <int K, bool kOwnRow>
+[[gnu::always_inline]] inline void density_blocks(const float* __restrict X, const float* __restrict Y,
+                                                  const float* __restrict Z, float* __restrict S,
+                                                  std::uint32_t begin, std::uint32_t end, std::uint32_t a,
+                                                  const float* __restrict hx, const float* __restrict hy,
+                                                  const float* __restrict hz, float h2,
+                                                  float* __restrict acc) {
+  for (std::uint32_t j0 = begin; j0 < end; j0 += L) {
+    const std::uint32_t lanes = end - j0;
+    std::uint32_t lo[K] = {};
+    if constexpr (kOwnRow)
+      for (int k = 0; k < K; ++k) lo[k] = first_lane(j0, a + std::uint32_t(k));
+#pragma omp simd
+    for (std::uint32_t l = 0; l < L; ++l) {
+      const std::size_t j = std::size_t(j0) + l;
+      const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values
+      float w = 0.0f;
+      [&]<int... k>(std::integer_sequence<int, k...>) {
+        (
+            (void)[&] {
+              const float dx = X[j] - hx[k], dy = Y[j] - hy[k], dz = Z[j] - hz[k];
+              const float wk =
+                  home_mask<k, kOwnRow>(in, l, lo) * kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
+              acc[k * L + l] += wk;
+              w += wk;
+            }(),
+            ...);
+      }
+      (std::make_integer_sequence<int, K>{});
+      if (l < lanes) S[j] += w;
+    }
+  }
+}
+
+// Pass 1 for the homes a .. a + K - 1 and their forward ranges r: their sums returned in sum[0 .. K).
 template <int K>
 void density_home(const float* __restrict X, const float* __restrict Y, const float* __restrict Z,
                   float* __restrict S, const Ranges r, std::uint32_t a, float h2, float* __restrict sum) {
   float hx[K], hy[K], hz[K];
   for (int k = 0; k < K; ++k) hx[k] = X[a + k], hy[k] = Y[a + k], hz[k] = Z[a + k];
   float acc[K * L] = {};
-  for (int q = 0; q < r.count; ++q)
-    for (std::uint32_t j0 = r.begin[q]; j0 < r.end[q]; j0 += L) {
-      const std::uint32_t lanes = r.end[q] - j0;
-      std::uint32_t lo[K];
-      for (int k = 0; k < K; ++k) lo[k] = first_lane(j0, a + std::uint32_t(k));
-#pragma omp simd
-      for (std::uint32_t l = 0; l < L; ++l) {
-        const std::size_t j = std::size_t(j0) + l;
-        const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values
-        float w = 0.0f;
-        [&]<int... k>(std::integer_sequence<int, k...>) {
-          (
-              (void)[&] {
-                const float dx = X[j] - hx[k], dy = Y[j] - hy[k], dz = Z[j] - hz[k];
-                const float wk =
-                    home_mask<k>(in, l, lo) * kernels::poly6_factor(h2, dx * dx + dy * dy + dz * dz);
-                acc[k * L + l] += wk;
-                w += wk;
-              }(),
-              ...);
-        }
-        (std::make_integer_sequence<int, K>{});
-        if (l < lanes) S[j] += w;
-      }
-    }
+  density_blocks<K, true>(X, Y, Z, S, r.begin[0], r.end[0], a, hx, hy, hz, h2, acc);
+  for (int q = 1; q < r.count; ++q)
+    density_blocks<K, false>(X, Y, Z, S, r.begin[q], r.end[q], a, hx, hy, hz, h2, acc);
   for (int k = 0; k < K; ++k) sum[k] = lane_sum(acc + k * L);
 }
 
@@ -158,8 +173,58 @@ struct Home {
   float x, y, z, pt, vx, vy, vz, mi;
 };
 
-// Pass 2: the pressure and viscosity terms of the pairs of homes a .. a + K - 1 (in h), equal and opposite
-// on the two particles of a pair: the candidates' shares are added to AX, AY, AZ, the home sums returned in
+// Pass 2: the pressure and viscosity terms of homes a .. a + K - 1 (hm, in h) with the candidates [begin,
+// end), equal and opposite on the two particles of a pair: the candidates' shares added to AX, AY, AZ, the
+// homes' to acc lane by lane (acc[(3 k + axis) L + lane]). Inlined into force_home, as density_blocks.
+template <int K, bool kViscous, bool kOwnRow>
+[[gnu::always_inline]] inline void force_blocks(const float* __restrict X, const float* __restrict Y,
+                                                const float* __restrict Z, const float* __restrict P,
+                                                const float* __restrict R, const float* __restrict VX,
+                                                const float* __restrict VY, const float* __restrict VZ,
+                                                float* __restrict AX, float* __restrict AY,
+                                                float* __restrict AZ, std::uint32_t begin, std::uint32_t end,
+                                                std::uint32_t a, const Home* __restrict hm, float h,
+                                                float min_r2, float* __restrict acc) {
+  for (std::uint32_t j0 = begin; j0 < end; j0 += L) {
+    const std::uint32_t lanes = end - j0;
+    std::uint32_t lo[K] = {};
+    if constexpr (kOwnRow)
+      for (int k = 0; k < K; ++k) lo[k] = first_lane(j0, a + std::uint32_t(k));
+#pragma omp simd
+    for (std::uint32_t l = 0; l < L; ++l) {
+      const std::size_t j = std::size_t(j0) + l;
+      const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values: in * f = 0
+      float gx = 0.0f, gy = 0.0f, gz = 0.0f;     // the candidate's share: minus the home particles'
+      [&]<int... k>(std::integer_sequence<int, k...>) {
+        (
+            (void)[&] {
+              const Home& i = hm[k];
+              const float mask = home_mask<k, kOwnRow>(in, l, lo);
+              float* __restrict out = acc + 3 * k * L;
+              const float dx = X[j] - i.x, dy = Y[j] - i.y, dz = Z[j] - i.z;  // x_j - x_i
+              const float r2 = dx * dx + dy * dy + dz * dz;
+              const float rr = std::sqrt(std::max(r2, min_r2));
+              // the lane's mask, and 0 for the pressure term of a coincident pair
+              const float near = r2 >= min_r2 ? mask : 0.0f;
+              const float s = near * (i.pt + P[j]) * kernels::spiky_gradient_factor(h, rr) / rr;
+              float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
+              if constexpr (kViscous) {
+                const float w = mask * i.mi * kernels::viscosity_laplacian_factor(h, rr) *
+                                R[j];  // mu (h - r)/(rho_i rho_j)
+                fx += w * (VX[j] - i.vx), fy += w * (VY[j] - i.vy), fz += w * (VZ[j] - i.vz);
+              }
+              out[l] += fx, out[L + l] += fy, out[2 * L + l] += fz;
+              gx -= fx, gy -= fy, gz -= fz;
+            }(),
+            ...);
+      }
+      (std::make_integer_sequence<int, K>{});
+      if (l < lanes) AX[j] += gx, AY[j] += gy, AZ[j] += gz;
+    }
+  }
+}
+
+// Pass 2 for the homes a .. a + K - 1 (hs) and their forward ranges r: their sums returned in
 // sum[3 k + axis].
 template <int K, bool kViscous>
 void force_home(const float* __restrict X, const float* __restrict Y, const float* __restrict Z,
@@ -170,43 +235,11 @@ void force_home(const float* __restrict X, const float* __restrict Y, const floa
   Home hm[K];
   for (int k = 0; k < K; ++k) hm[k] = hs[k];
   float acc[3 * K * L] = {};
-  for (int q = 0; q < r.count; ++q)
-    for (std::uint32_t j0 = r.begin[q]; j0 < r.end[q]; j0 += L) {
-      const std::uint32_t lanes = r.end[q] - j0;
-      std::uint32_t lo[K];
-      for (int k = 0; k < K; ++k) lo[k] = first_lane(j0, a + std::uint32_t(k));
-#pragma omp simd
-      for (std::uint32_t l = 0; l < L; ++l) {
-        const std::size_t j = std::size_t(j0) + l;
-        const float in = l < lanes ? 1.0f : 0.0f;  // lanes past the range hold finite values: in * f = 0
-        float gx = 0.0f, gy = 0.0f, gz = 0.0f;     // the candidate's share: minus the home particles'
-        [&]<int... k>(std::integer_sequence<int, k...>) {
-          (
-              (void)[&] {
-                const Home& i = hm[k];
-                const float mask = home_mask<k>(in, l, lo);
-                float* __restrict out = acc + 3 * k * L;
-                const float dx = X[j] - i.x, dy = Y[j] - i.y, dz = Z[j] - i.z;  // x_j - x_i
-                const float r2 = dx * dx + dy * dy + dz * dz;
-                const float rr = std::sqrt(std::max(r2, min_r2));
-                // the lane's mask, and 0 for the pressure term of a coincident pair
-                const float near = r2 >= min_r2 ? mask : 0.0f;
-                const float s = near * (i.pt + P[j]) * kernels::spiky_gradient_factor(h, rr) / rr;
-                float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
-                if constexpr (kViscous) {
-                  const float w = mask * i.mi * kernels::viscosity_laplacian_factor(h, rr) *
-                                  R[j];  // mu (h - r)/(rho_i rho_j)
-                  fx += w * (VX[j] - i.vx), fy += w * (VY[j] - i.vy), fz += w * (VZ[j] - i.vz);
-                }
-                out[l] += fx, out[L + l] += fy, out[2 * L + l] += fz;
-                gx -= fx, gy -= fy, gz -= fz;
-              }(),
-              ...);
-        }
-        (std::make_integer_sequence<int, K>{});
-        if (l < lanes) AX[j] += gx, AY[j] += gy, AZ[j] += gz;
-      }
-    }
+  force_blocks<K, kViscous, true>(X, Y, Z, P, R, VX, VY, VZ, AX, AY, AZ, r.begin[0], r.end[0], a, hm, h,
+                                  min_r2, acc);
+  for (int q = 1; q < r.count; ++q)
+    force_blocks<K, kViscous, false>(X, Y, Z, P, R, VX, VY, VZ, AX, AY, AZ, r.begin[q], r.end[q], a, hm, h,
+                                     min_r2, acc);
   for (int k = 0; k < 3 * K; ++k) sum[k] = lane_sum(acc + k * L);
 }
 
