@@ -38,6 +38,11 @@ using Vec3f = std::array<float, 3>;
 
 class UniformGrid {
  public:
+  // A first or last of for_each_layer that does nothing.
+  struct NoRange {
+    void operator()(std::uint32_t, std::uint32_t) const {}
+  };
+
   // Throws InputError when the box is empty or would need an unreasonable number of cells.
   // split_x: cells are (radius + skin) / split_x long along x and a row spans split_x cells either side, so a
   // row is (2 + 1/split_x) search sizes long instead of 3: fewer candidates, more cells.
@@ -132,41 +137,58 @@ class UniformGrid {
   // holding about its share of their work (layers_of): about the same run in both parities and every
   // step, and about the part of memory that the column loops give it (for_each_chunk), so its particles
   // stay in its own cache. Which thread visits a layer changes no result.
-  template <class Visit>
-  void for_each_cell_in_layers(Visit&& visit) const {
-    for_each_layer([&](int z, std::uint32_t, std::uint32_t) {
-      const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
-      for (std::uint32_t c = std::uint32_t(z) * per_layer, stop = c + per_layer; c < stop; ++c)
-        if (cell_start_[c] < cell_start_[c + 1]) {
-          if constexpr (std::is_invocable_v<Visit&, std::uint32_t, std::uint32_t, std::uint32_t, int>)
-            visit(c, cell_start_[c], cell_start_[c + 1], z);
-          else
-            visit(c, cell_start_[c], cell_start_[c + 1]);
-        }
-    });
+  //
+  // first(begin, end) is called on particle ranges [begin, end) before any visit writes to them (to clear
+  // the sums), last(begin, end) once no visit writes to them any more (to finish them): each particle is
+  // in one range of each, passed by the thread that visits the layers around it, in its cache.
+  template <class Visit, class First = NoRange, class Last = NoRange>
+  void for_each_cell_in_layers(Visit&& visit, First&& first = {}, Last&& last = {}) const {
+    for_each_layer(
+        [&](int z, std::uint32_t, std::uint32_t) {
+          const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
+          for (std::uint32_t c = std::uint32_t(z) * per_layer, stop = c + per_layer; c < stop; ++c)
+            if (cell_start_[c] < cell_start_[c + 1]) {
+              if constexpr (std::is_invocable_v<Visit&, std::uint32_t, std::uint32_t, std::uint32_t, int>)
+                visit(c, cell_start_[c], cell_start_[c + 1], z);
+              else
+                visit(c, cell_start_[c], cell_start_[c + 1]);
+            }
+        },
+        first, last);
   }
 
   // The same order and threads, a layer at a time: visit(z, begin, end) for every layer z of cells, whose
-  // particles are [begin, end), for a pass that needs the layers but not their cells.
-  // Each visit is timed, and the next pass over these layers splits them by those times (layers_of).
-  template <class Visit>
-  void for_each_layer(Visit&& visit) const {
+  // particles are [begin, end), for a pass that needs the layers but not their cells; first and last as
+  // above. Each visit is timed, and the next pass over these layers splits them by those times
+  // (layers_of). An even layer's visit clears its own layer and the odd one above, which no visit has
+  // written yet; after the barrier an odd layer's visit finishes its own layer and the even one above,
+  // which no visit writes any more, and the thread that visits layer 1 finishes layer 0 first.
+  template <class Visit, class First = NoRange, class Last = NoRange>
+  void for_each_layer(Visit&& visit, First&& first = {}, Last&& last = {}) const {
     const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
-    if (layer_seconds_.size() != std::size_t(n_[2])) layer_seconds_.clear();  // other layers: estimate
-    timing_seconds_.assign(std::size_t(n_[2]), 0.0);
+    const int nz = n_[2];
+    auto begin_of = [&](int z) { return cell_start_[std::uint32_t(z) * per_layer]; };
+    if (layer_seconds_.size() != std::size_t(nz)) layer_seconds_.clear();  // other layers: estimate
+    timing_seconds_.assign(std::size_t(nz), 0.0);
 #pragma omp parallel
     {
       const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
       for (int parity = 0; parity < 2; ++parity) {
         const auto [z0, z1] = layers_of(parity, thread, threads);
+        if (parity == 1 && z0 == 1) last(begin_of(0), begin_of(1));
         for (int z = z0; z < z1; z += 2) {
           const double start = omp_get_wtime();
-          visit(z, cell_start_[std::uint32_t(z) * per_layer], cell_start_[std::uint32_t(z + 1) * per_layer]);
+          const std::uint32_t below = begin_of(z), here = begin_of(z + 1),
+                              above = begin_of(std::min(z + 2, nz));
+          if (parity == 0) first(below, above);
+          visit(z, below, here);
+          if (parity == 1) last(below, above);
           timing_seconds_[std::size_t(z)] = omp_get_wtime() - start;
         }
 #pragma omp barrier
       }
     }
+    if (nz == 1) last(begin_of(0), begin_of(1));  // no odd layer to finish it
     layer_seconds_.swap(timing_seconds_);
   }
 

@@ -10,7 +10,6 @@
 #include <immintrin.h>
 #endif
 
-#include "core/columns.h"
 #include "models/sph_kernels.h"
 
 namespace forcelab {
@@ -258,12 +257,15 @@ inline void visit_group(std::uint32_t k, Visit& visit, std::uint32_t a, const Ra
 // Calls visit(std::integral_constant<int, K>{}, a, ranges) for every cell's particles up to N at a time
 // (homes a .. a + K - 1, K <= N; a cell's last group may be smaller), with their forward ranges: the
 // homes of a group share each block's loads of the candidates.
-template <int N, class Visit>
-void for_each_home_group(const UniformGrid& grid, Visit&& visit) {
-  grid.for_each_cell_in_layers([&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
-    for (std::uint32_t a = begin; a < end; a += N)
-      visit_group<N>(std::min<std::uint32_t>(end - a, N), visit, a, forward_ranges(grid, c, a + 1));
-  });
+// first and last as UniformGrid::for_each_cell_in_layers's.
+template <int N, class Visit, class First, class Last = UniformGrid::NoRange>
+void for_each_home_group(const UniformGrid& grid, Visit&& visit, First&& first, Last&& last = {}) {
+  grid.for_each_cell_in_layers(
+      [&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
+        for (std::uint32_t a = begin; a < end; a += N)
+          visit_group<N>(std::min<std::uint32_t>(end - a, N), visit, a, forward_ranges(grid, c, a + 1));
+      },
+      first, last);
 }
 
 }  // namespace
@@ -277,27 +279,33 @@ void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
   const std::size_t n = p.size();
   pressure_term_.resize(n + ParticleSet::kSlack);
   inv_density_.resize(n + ParticleSet::kSlack);
-  float* rho = p.column(density_).data();  // the sums of pass 1 until the last loop
+  float* rho = p.column(density_).data();  // the sums of pass 1 until they are finished
   float* pr = p.column(pressure_).data();
+  float *pt = pressure_term_.data(), *inv_rho = inv_density_.data();
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
-  zero_columns(n, rho);
-  for_each_home_group<kHomes>(grid, [&](auto k, std::uint32_t a, const Ranges& r) {
-    constexpr int K = decltype(k)::value;
-    float sum[K];
-    density_home<K>(px, py, pz, rho, r, a, h2, sum);
-    for (int i = 0; i < K; ++i) rho[a + std::uint32_t(i)] += sum[i];
-  });
   const float pressure_scale = float(mass_ * kernels::spiky_gradient_coefficient(h_));
-  const auto count = std::int64_t(n);
-#pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < count; ++i) {
-    const float d = std::max(1.0f, scale * (rho[i] + h2 * h2 * h2));  // + the particle's own term
-    const float pi = rest_pressure_ + gas_stiffness_ * (d - rest_density_);
-    rho[i] = d;
-    pr[i] = pi;
-    pressure_term_[i] = pressure_scale * pi / (d * d);
-    inv_density_[i] = 1.0f / d;
-  }
+  const float rest_pressure = rest_pressure_, gas_stiffness = gas_stiffness_, rest_density = rest_density_;
+  auto clear = [&](std::uint32_t begin, std::uint32_t end) { std::fill(rho + begin, rho + end, 0.0f); };
+  // A plain loop: with omp simd the compiler's vector code gave other bits than the loop of before.
+  auto finish = [&](std::uint32_t begin, std::uint32_t end) {
+    for (std::uint32_t i = begin; i < end; ++i) {
+      const float d = std::max(1.0f, scale * (rho[i] + h2 * h2 * h2));  // + the particle's own term
+      const float pi = rest_pressure + gas_stiffness * (d - rest_density);
+      rho[i] = d;
+      pr[i] = pi;
+      pt[i] = pressure_scale * pi / (d * d);
+      inv_rho[i] = 1.0f / d;
+    }
+  };
+  for_each_home_group<kHomes>(
+      grid,
+      [&](auto k, std::uint32_t a, const Ranges& r) {
+        constexpr int K = decltype(k)::value;
+        float sum[K];
+        density_home<K>(px, py, pz, rho, r, a, h2, sum);
+        for (int i = 0; i < K; ++i) rho[a + std::uint32_t(i)] += sum[i];
+      },
+      clear, finish);
 }
 
 // Pass 2. Per candidate and particle: one sqrt, one division, ~30 flops, no branch: r is floored at 1e-6 h
@@ -311,22 +319,27 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) const {
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
-  const std::size_t n = p.size();
-  zero_columns(n, ax, ay, az);
+  auto clear = [&](std::uint32_t begin, std::uint32_t end) {
+    std::fill(ax + begin, ax + end, 0.0f), std::fill(ay + begin, ay + end, 0.0f);
+    std::fill(az + begin, az + end, 0.0f);
+  };
   auto home = [&](std::uint32_t i) {
     return Home{px[i], py[i], pz[i], pt[i], vx[i], vy[i], vz[i], kViscous ? mu * inv_rho[i] : 0.0f};
   };
-  for_each_home_group<kHomes>(grid, [&](auto k, std::uint32_t a, const Ranges& r) {
-    constexpr int K = decltype(k)::value;
-    Home hs[K];
-    for (int i = 0; i < K; ++i) hs[i] = home(a + std::uint32_t(i));
-    float sum[3 * K];
-    force_home<K, kViscous>(px, py, pz, pt, inv_rho, vx, vy, vz, ax, ay, az, r, hs, a, h, min_r2, sum);
-    for (int i = 0; i < K; ++i) {
-      const std::uint32_t q = a + std::uint32_t(i);
-      ax[q] += sum[3 * i], ay[q] += sum[3 * i + 1], az[q] += sum[3 * i + 2];
-    }
-  });
+  for_each_home_group<kHomes>(
+      grid,
+      [&](auto k, std::uint32_t a, const Ranges& r) {
+        constexpr int K = decltype(k)::value;
+        Home hs[K];
+        for (int i = 0; i < K; ++i) hs[i] = home(a + std::uint32_t(i));
+        float sum[3 * K];
+        force_home<K, kViscous>(px, py, pz, pt, inv_rho, vx, vy, vz, ax, ay, az, r, hs, a, h, min_r2, sum);
+        for (int i = 0; i < K; ++i) {
+          const std::uint32_t q = a + std::uint32_t(i);
+          ax[q] += sum[3 * i], ay[q] += sum[3 * i + 1], az[q] += sum[3 * i + 2];
+        }
+      },
+      clear);
 }
 
 // Three explicit limits (Monaghan 1992; Mueller et al. 2003), the smallest wins:

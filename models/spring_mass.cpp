@@ -5,8 +5,6 @@
 #include <cmath>
 #include <limits>
 
-#include "core/columns.h"
-
 namespace forcelab {
 
 std::vector<ParamSpec> SpringMass::parameters() {
@@ -117,7 +115,10 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) {
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
-  zero_columns(p.size(), ax, ay, az);
+  auto clear = [&](std::uint32_t begin, std::uint32_t end) {
+    std::fill(ax + begin, ax + end, 0.0f), std::fill(ay + begin, ay + end, 0.0f);
+    std::fill(az + begin, az + end, 0.0f);
+  };
   // One list per layer of cells, each read or written front to back by the one thread that visits the
   // layer: per particle, its count of candidates and then their indices.
   constexpr bool kListing = kFrom == Candidates::kRangesListed;
@@ -153,29 +154,33 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) {
   };
   if constexpr (kFrom == Candidates::kList) {
     // The list holds the particles in the order the cells would visit them: a layer at a time.
-    grid.for_each_layer([&](int z, std::uint32_t begin, std::uint32_t end) {
-      const std::uint32_t* at = layers_[std::size_t(z)].data();
-      for (std::uint32_t i = begin; i < end; ++i) {
-        home(i, [&](auto&& candidate) {
-          for (std::uint32_t m = 1; m <= at[0]; ++m) candidate(at[m], nullptr);
-        });
-        at += 1 + at[0];
-      }
-    });
+    grid.for_each_layer(
+        [&](int z, std::uint32_t begin, std::uint32_t end) {
+          const std::uint32_t* at = layers_[std::size_t(z)].data();
+          for (std::uint32_t i = begin; i < end; ++i) {
+            home(i, [&](auto&& candidate) {
+              for (std::uint32_t m = 1; m <= at[0]; ++m) candidate(at[m], nullptr);
+            });
+            at += 1 + at[0];
+          }
+        },
+        clear);
   } else {
-    grid.for_each_cell_in_layers([&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end, int z) {
-      std::vector<std::uint32_t>* list = kListing ? &layers_[std::size_t(z)] : nullptr;
-      for (std::uint32_t i = begin; i < end; ++i) {
-        std::size_t at = 0;
-        if constexpr (kListing) at = list->size(), list->push_back(0);
-        home(i, [&](auto&& candidate) {
-          grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
-            for (std::uint32_t j = jb; j < je; ++j) candidate(j, list);
-          });
-        });
-        if constexpr (kListing) (*list)[at] = std::uint32_t(list->size() - at - 1);
-      }
-    });
+    grid.for_each_cell_in_layers(
+        [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end, int z) {
+          std::vector<std::uint32_t>* list = kListing ? &layers_[std::size_t(z)] : nullptr;
+          for (std::uint32_t i = begin; i < end; ++i) {
+            std::size_t at = 0;
+            if constexpr (kListing) at = list->size(), list->push_back(0);
+            home(i, [&](auto&& candidate) {
+              grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+                for (std::uint32_t j = jb; j < je; ++j) candidate(j, list);
+              });
+            });
+            if constexpr (kListing) (*list)[at] = std::uint32_t(list->size() - at - 1);
+          }
+        },
+        clear);
   }
 }
 
