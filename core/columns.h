@@ -2,6 +2,7 @@
 // Bulk column arithmetic for integrators, external accelerations and the models' sums: each thread takes one
 // contiguous chunk (a static schedule) and works on it through Eigen array maps, which the compiler
 // vectorises. Results are element-wise, so identical for any thread count.
+#include <algorithm>
 #include <cstddef>
 
 #include <omp.h>
@@ -27,11 +28,11 @@ void for_each_chunk(std::size_t n, F&& f) {
   }
 }
 
-// Sets [0, n) of each column to 0, a chunk per thread.
+// Sets [begin, end) of each column to 0, on the calling thread (a pair loop clears the layers it is about
+// to write, UniformGrid::for_each_layer's `first`).
 template <class... Columns>
-void zero_columns(std::size_t n, Columns*... columns) {
-  for_each_chunk(
-      n, [&](std::size_t begin, std::size_t count) { (segment(columns, begin, count).setZero(), ...); });
+void zero_range(std::size_t begin, std::size_t end, Columns*... columns) {
+  (std::fill(columns + begin, columns + end, 0.0f), ...);
 }
 
 }  // namespace forcelab

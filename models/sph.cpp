@@ -10,6 +10,7 @@
 #include <immintrin.h>
 #endif
 
+#include "core/columns.h"
 #include "models/sph_kernels.h"
 
 namespace forcelab {
@@ -285,7 +286,7 @@ void Sph::density_pass(ParticleSet& p, const UniformGrid& grid) {
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   const float pressure_scale = float(mass_ * kernels::spiky_gradient_coefficient(h_));
   const float rest_pressure = rest_pressure_, gas_stiffness = gas_stiffness_, rest_density = rest_density_;
-  auto clear = [&](std::uint32_t begin, std::uint32_t end) { std::fill(rho + begin, rho + end, 0.0f); };
+  auto clear = [&](std::uint32_t begin, std::uint32_t end) { zero_range(begin, end, rho); };
   // A plain loop: with omp simd the compiler's vector code gave other bits than the loop of before.
   auto finish = [&](std::uint32_t begin, std::uint32_t end) {
     for (std::uint32_t i = begin; i < end; ++i) {
@@ -319,10 +320,7 @@ void Sph::force_pass(ParticleSet& p, const UniformGrid& grid) const {
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
-  auto clear = [&](std::uint32_t begin, std::uint32_t end) {
-    std::fill(ax + begin, ax + end, 0.0f), std::fill(ay + begin, ay + end, 0.0f);
-    std::fill(az + begin, az + end, 0.0f);
-  };
+  auto clear = [&](std::uint32_t begin, std::uint32_t end) { zero_range(begin, end, ax, ay, az); };
   auto home = [&](std::uint32_t i) {
     return Home{px[i], py[i], pz[i], pt[i], vx[i], vy[i], vz[i], kViscous ? mu * inv_rho[i] : 0.0f};
   };

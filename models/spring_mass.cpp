@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/columns.h"
+
 namespace forcelab {
 
 std::vector<ParamSpec> SpringMass::parameters() {
@@ -115,10 +117,7 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) {
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
-  auto clear = [&](std::uint32_t begin, std::uint32_t end) {
-    std::fill(ax + begin, ax + end, 0.0f), std::fill(ay + begin, ay + end, 0.0f);
-    std::fill(az + begin, az + end, 0.0f);
-  };
+  auto clear = [&](std::uint32_t begin, std::uint32_t end) { zero_range(begin, end, ax, ay, az); };
   // One list per layer of cells, each read or written front to back by the one thread that visits the
   // layer: per particle, its count of candidates and then their indices.
   constexpr bool kListing = kFrom == Candidates::kRangesListed;
