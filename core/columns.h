@@ -1,7 +1,8 @@
 #pragma once
 // Bulk column arithmetic for integrators, external accelerations and the models' sums: each thread takes one
 // contiguous chunk (a static schedule) and works on it through Eigen array maps, which the compiler
-// vectorises. Results are element-wise, so identical for any thread count.
+// vectorises (zero_range: one range, on the calling thread). Results are element-wise, so identical for
+// any thread count.
 #include <algorithm>
 #include <cstddef>
 

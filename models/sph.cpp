@@ -87,6 +87,13 @@ inline std::uint32_t first_lane(std::uint32_t j0, std::uint32_t b) {
   return j0 <= b ? b + 1 - j0 : 0u;
 }
 
+// lo[k] = the first lane of a block at j0 that is a candidate of home a + k: in the homes' own row
+// (kOwnRow) first_lane's, in every other range 0.
+template <int K, bool kOwnRow>
+inline void first_lanes(std::uint32_t j0, std::uint32_t a, std::uint32_t* lo) {
+  for (int k = 0; k < K; ++k) lo[k] = kOwnRow ? first_lane(j0, a + std::uint32_t(k)) : 0u;
+}
+
 // The sum of lanes [0, L) of acc, as a fixed tree of halves: with AVX, a few adds and shuffles on registers
 // instead of a chain of 15 scalar adds through memory; the portable loop adds in the same order, so both
 // give the same bits.
@@ -129,9 +136,8 @@ template <int K, bool kOwnRow>
                                                   float* __restrict acc) {
   for (std::uint32_t j0 = begin; j0 < end; j0 += L) {
     const std::uint32_t lanes = end - j0;
-    std::uint32_t lo[K] = {};
-    if constexpr (kOwnRow)
-      for (int k = 0; k < K; ++k) lo[k] = first_lane(j0, a + std::uint32_t(k));
+    std::uint32_t lo[K];
+    first_lanes<K, kOwnRow>(j0, a, lo);
 #pragma omp simd
     for (std::uint32_t l = 0; l < L; ++l) {
       const std::size_t j = std::size_t(j0) + l;
@@ -187,9 +193,8 @@ template <int K, bool kViscous, bool kOwnRow>
                                                 float min_r2, float* __restrict acc) {
   for (std::uint32_t j0 = begin; j0 < end; j0 += L) {
     const std::uint32_t lanes = end - j0;
-    std::uint32_t lo[K] = {};
-    if constexpr (kOwnRow)
-      for (int k = 0; k < K; ++k) lo[k] = first_lane(j0, a + std::uint32_t(k));
+    std::uint32_t lo[K];
+    first_lanes<K, kOwnRow>(j0, a, lo);
 #pragma omp simd
     for (std::uint32_t l = 0; l < L; ++l) {
       const std::size_t j = std::size_t(j0) + l;
