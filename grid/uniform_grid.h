@@ -22,6 +22,7 @@
 // never indexes outside the grid.
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <span>
 #include <type_traits>
@@ -136,7 +137,9 @@ class UniformGrid {
   // order for any number of threads. Each thread takes one contiguous run of the layers of a parity,
   // holding about its share of their work (layers_of): about the same run in both parities and every
   // step, and about the part of memory that the column loops give it (for_each_chunk), so its particles
-  // stay in its own cache. Which thread visits a layer changes no result.
+  // stay in its own cache. A thread done with its run takes the layers still left of another's from
+  // that run's end (Run), so a core slowed by something else holds the others up by one layer at most.
+  // Which thread visits a layer changes no result.
   //
   // first(begin, end) is called on particle ranges [begin, end) before any visit writes to them (to clear
   // the sums), last(begin, end) once no visit writes to them any more (to finish them): each particle is
@@ -166,25 +169,32 @@ class UniformGrid {
   template <class Visit, class First = NoRange, class Last = NoRange>
   void for_each_layer(Visit&& visit, First&& first = {}, Last&& last = {}) const {
     const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
-    const int nz = n_[2];
+    const int nz = n_[2], threads = omp_get_max_threads();
     auto begin_of = [&](int z) { return cell_start_[std::uint32_t(z) * per_layer]; };
     if (layer_seconds_.size() != std::size_t(nz)) layer_seconds_.clear();  // other layers: estimate
     timing_seconds_.assign(std::size_t(nz), 0.0);
-#pragma omp parallel
+    std::vector<Run> runs(2 * std::size_t(threads));
+    for (int parity = 0; parity < 2; ++parity)
+      for (int t = 0; t < threads; ++t)
+        runs[std::size_t(parity * threads + t)].set(layers_of(parity, t, threads));
+#pragma omp parallel num_threads(threads)
     {
-      const int threads = omp_get_num_threads(), thread = omp_get_thread_num();
+      const int thread = omp_get_thread_num();
       for (int parity = 0; parity < 2; ++parity) {
-        const auto [z0, z1] = layers_of(parity, thread, threads);
-        if (parity == 1 && z0 == 1) last(begin_of(0), begin_of(1));
-        for (int z = z0; z < z1; z += 2) {
+        auto visit_layer = [&](int z) {
           const double start = omp_get_wtime();
           const std::uint32_t below = begin_of(z), here = begin_of(z + 1),
                               above = begin_of(std::min(z + 2, nz));
           if (parity == 0) first(below, above);
+          if (z == 1) last(begin_of(0), begin_of(1));
           visit(z, below, here);
           if (parity == 1) last(below, above);
           timing_seconds_[std::size_t(z)] = omp_get_wtime() - start;
-        }
+        };
+        Run* run = runs.data() + parity * threads;
+        for (int z; run[thread].take(true, z);) visit_layer(z);
+        for (int other = 1; other < threads; ++other)
+          for (int z; run[(thread + other) % threads].take(false, z);) visit_layer(z);
 #pragma omp barrier
       }
     }
@@ -229,6 +239,28 @@ class UniformGrid {
         row(gy - cy, gz - cz, cell_start_[first_cell + x0], cell_start_[first_cell + x1 + 1]);
       }
   }
+
+  // The layers of one parity not yet visited of one thread's run, z = front, front + 2, ... < back: its
+  // own thread takes them from the front, a thread done with its own run from the back.
+  struct alignas(64) Run {
+    std::atomic<std::uint64_t> span{0};  // front << 32 | back
+    void set(std::pair<int, int> layers) {
+      span.store(std::uint64_t(std::uint32_t(layers.first)) << 32 | std::uint32_t(layers.second));
+    }
+    bool take(bool from_front, int& z) {
+      std::uint64_t s = span.load(std::memory_order_relaxed);
+      for (;;) {
+        const std::uint32_t front = std::uint32_t(s >> 32), back = std::uint32_t(s);
+        if (front >= back) return false;
+        const std::uint64_t next =
+            from_front ? std::uint64_t(front + 2) << 32 | back : std::uint64_t(front) << 32 | (back - 2);
+        if (span.compare_exchange_weak(s, next, std::memory_order_relaxed)) {
+          z = int(from_front ? front : back - 2);
+          return true;
+        }
+      }
+    }
+  };
 
   // The layers z0, z0 + 2, ... < z1 of one parity that thread `thread` of `threads` visits: the layers of
   // that parity cut into contiguous runs of about equal work. The work of a layer is the time its visit

@@ -186,3 +186,33 @@ TEST_CASE("the pair loops visit every layer once per pass, even layers before od
   }
   omp_set_num_threads(before);
 }
+
+TEST_CASE("a thread held up in a pair loop has the rest of its layers taken by the others", "[grid]") {
+  // The visit of layer 0 waits until every other even layer has been visited: it can only end that way
+  // if the threads done with their own runs take the held-up thread's remaining layers.
+  const ParticleSet p0 = test::random_cloud(3000, 0.0f, 1.0f, 0.0f, 4);
+  const int before = omp_get_max_threads();
+  for (int threads : {2, 3}) {
+    ParticleSet p = p0;
+    UniformGrid g({0, 0, 0}, {1, 1, 1}, 0.08f);
+    g.build(p);
+    const int even_layers = (g.dims()[2] + 1) / 2;
+    REQUIRE(even_layers >= 4);
+    omp_set_num_threads(threads);
+    std::atomic<int> visited{0};
+    bool waited_out = false;
+    g.for_each_layer([&](int z, std::uint32_t, std::uint32_t) {
+      if (z == 0) {
+        const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+        while (visited.load() < even_layers - 1 && std::chrono::steady_clock::now() < give_up) {
+        }
+        waited_out = visited.load() < even_layers - 1;
+      }
+      if (z % 2 == 0 && z > 0) ++visited;
+    });
+    INFO("threads " << threads);
+    CHECK_FALSE(waited_out);
+    CHECK(visited.load() == even_layers - 1);
+  }
+  omp_set_num_threads(before);
+}
