@@ -209,13 +209,13 @@ template <int K, bool kViscous, bool kOwnRow>
               const float dx = X[j] - i.x, dy = Y[j] - i.y, dz = Z[j] - i.z;  // x_j - x_i
               const float r2 = dx * dx + dy * dy + dz * dz;
               const float rr = std::sqrt(std::max(r2, min_r2));
-              // the lane's mask, and 0 for the pressure term of a coincident pair
-              const float near = r2 >= min_r2 ? mask : 0.0f;
-              const float s = near * (i.pt + P[j]) * kernels::spiky_gradient_factor(h, rr) / rr;
+              // (h - r) with the lane's mask, one multiplication for both terms: fall^2 is the spiky
+              // gradient's factor (kernels::spiky_gradient_factor) and fall the viscosity kernel's
+              const float fall = mask * kernels::viscosity_laplacian_factor(h, rr);
+              const float s = (i.pt + P[j]) * (fall * fall) / rr;
               float fx = -s * dx, fy = -s * dy, fz = -s * dz;  // along x_i - x_j
               if constexpr (kViscous) {
-                const float w = mask * i.mi * kernels::viscosity_laplacian_factor(h, rr) *
-                                R[j];  // mu (h - r)/(rho_i rho_j)
+                const float w = i.mi * fall * R[j];  // mu (h - r)/(rho_i rho_j)
                 fx += w * (VX[j] - i.vx), fy += w * (VY[j] - i.vy), fz += w * (VZ[j] - i.vz);
               }
               out[l] += fx, out[L + l] += fy, out[2 * L + l] += fz;
