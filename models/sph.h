@@ -6,7 +6,8 @@
 // Pass 2, over j != i with r < h:
 //   a_i = M sum_j [ (p_i/rho_i^2 + p_j/rho_j^2) 45/(pi h^6) (h - r)^2 (x_i - x_j)/r
 //                 + mu (v_j - v_i)/(rho_i rho_j) 45/(pi h^6) (h - r) ]
-// A pair closer than 1e-6 h adds no pressure term (its direction is undefined).
+// r is taken as at least 1e-6 h, so two coincident particles, whose direction is undefined, exert no
+// pressure on each other.
 #include <string_view>
 #include <vector>
 
