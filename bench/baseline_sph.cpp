@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/columns.h"
+
 namespace forcelab::bench {
 
 BaselineSph::BaselineSph(const ParamValues& v, const Vec3f& box_min, const Vec3f& box_max)
@@ -51,7 +53,7 @@ void BaselineSph::sort(ParticleSet& p) {
   p.reorder(order_);
 }
 
-void BaselineSph::compute(ParticleSet& p, const UniformGrid&, Profile& profile) {
+void BaselineSph::compute(ParticleSet& p, const UniformGrid&, Profile& profile, const Finish& finish) {
   {
     ScopedTimer t(profile, "grid");
     sort(p);
@@ -91,27 +93,30 @@ void BaselineSph::compute(ParticleSet& p, const UniformGrid&, Profile& profile) 
       pr[i] = rest_pressure_ + gas_stiffness_ * (rho[i] - rest_density_);
     }
   }
-  ScopedTimer t(profile, "sph.force");
+  {
+    ScopedTimer t(profile, "sph.force");
 #pragma omp parallel for schedule(static)
-  for (std::int64_t i = 0; i < n; ++i) {
-    float ap[3] = {0, 0, 0}, av[3] = {0, 0, 0};
-    for_27_cells(i, [&](std::int32_t j) {
-      if (j == i) return;
-      const float d[3] = {p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]};
-      const float r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-      if (r2 >= h2) return;
-      const float r = std::sqrt(r2);
-      const float dv[3] = {p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i]};
-      const float pressure = pr[i] / (rho[i] * rho[i]) + pr[j] / (rho[j] * rho[j]);
-      for (int k = 0; k < 3; ++k) {
-        if (r > 1e-6f * h) ap[k] += pressure * (h - r) * (h - r) * d[k] / r;
-        av[k] += viscosity_ * dv[k] / (rho[i] * rho[j]) * (h - r);
-      }
-    });
-    p.ax[i] = mass_ * kernel * (ap[0] + av[0]);
-    p.ay[i] = mass_ * kernel * (ap[1] + av[1]);
-    p.az[i] = mass_ * kernel * (ap[2] + av[2]);
+    for (std::int64_t i = 0; i < n; ++i) {
+      float ap[3] = {0, 0, 0}, av[3] = {0, 0, 0};
+      for_27_cells(i, [&](std::int32_t j) {
+        if (j == i) return;
+        const float d[3] = {p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]};
+        const float r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        if (r2 >= h2) return;
+        const float r = std::sqrt(r2);
+        const float dv[3] = {p.vx[j] - p.vx[i], p.vy[j] - p.vy[i], p.vz[j] - p.vz[i]};
+        const float pressure = pr[i] / (rho[i] * rho[i]) + pr[j] / (rho[j] * rho[j]);
+        for (int k = 0; k < 3; ++k) {
+          if (r > 1e-6f * h) ap[k] += pressure * (h - r) * (h - r) * d[k] / r;
+          av[k] += viscosity_ * dv[k] / (rho[i] * rho[j]) * (h - r);
+        }
+      });
+      p.ax[i] = mass_ * kernel * (ap[0] + av[0]);
+      p.ay[i] = mass_ * kernel * (ap[1] + av[1]);
+      p.az[i] = mass_ * kernel * (ap[2] + av[2]);
+    }
   }
+  finish_in_chunks(p.size(), finish);
 }
 
 }  // namespace forcelab::bench

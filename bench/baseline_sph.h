@@ -24,7 +24,7 @@ class BaselineSph final : public ForceModel {
   double particle_mass() const override { return mass_; }
   float interaction_radius() const override { return 0.0f; }
   void attach(ParticleSet& p) override;
-  void compute(ParticleSet& p, const UniformGrid& unused, Profile& profile) override;
+  void compute(ParticleSet& p, const UniformGrid& unused, Profile& profile, const Finish& finish) override;
   // The same equations, so the same limits as models/sph (the run guard checks every step against them).
   double stable_dt(const StateBounds& b) const override { return limits_.stable_dt(b); }
   bool stable_dt_needs_acceleration() const override { return limits_.stable_dt_needs_acceleration(); }

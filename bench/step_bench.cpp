@@ -7,7 +7,7 @@
 //
 // Counters (per second of wall time): particles/s (particle-steps), pairs/s (neighbour pairs {i, j}, r <
 // radius, summed over passes), candidates/s (candidate pairs examined: see count_work), and the
-// mean ms per step of each phase (grid, each model pass, external, integrate) from the run's own profile.
+// mean ms per step of each phase (grid, each model pass, integrate) from the run's own profile.
 // sim_s_cost_ms: ms of wall time per simulated second at the model's own largest stable dt.
 #include <algorithm>
 #include <chrono>
@@ -25,6 +25,7 @@
 #endif
 
 #include "baseline_sph.h"
+#include "core/columns.h"
 #include "core/diagnostics.h"
 #include "seed_scene.h"
 
@@ -261,10 +262,10 @@ void BM_Skip(benchmark::State& state, const std::string& model, const std::strin
 // Each phase on its own, on the seed scene's particles after two steps: "grid" (a full build: cell index,
 // counting sort, reorder), "cell_check" (what a step without a skin pays instead when no particle has left
 // its cell: the whole scan, the test's worst case), "model" (the model's passes, split in the counters),
-// "external" (gravity and walls), "integrate" (the integrator's own arithmetic, with an evaluation that does
-// nothing), "guard" (the run guard's pass over the state, scan_state), "energy" (the sums of the guard's
-// energy check, which runs every Simulation::kEnergyEvery steps; spring_mass only, sph has no potential
-// energy).
+// "external" (gravity and walls, which a step does as it finishes each particle), "integrate" (the
+// integrator's own arithmetic, with an evaluation that only finishes the particles: leapfrog's closing kick),
+// "guard" (the run guard's pass over the state, scan_state), "energy" (the sums of the guard's energy check,
+// which runs every Simulation::kEnergyEvery steps; spring_mass only, sph has no potential energy).
 void BM_Phase(benchmark::State& state, const std::string& model, const std::string& phase) {
   omp_set_num_threads(int(state.range(1)));
   const Scene scene = seed_scene(model, state.range(0));
@@ -279,14 +280,16 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
   UniformGrid grid(e.box_min, e.box_max, m->interaction_radius(), 0.0f, m->grid_split_x());
   grid.build(p);
   Profile profile;
-  const Evaluate nothing = [](ParticleSet&) {};
+  const Evaluate nothing = [](ParticleSet& q, const Finish& then) {
+    if (then) finish_in_chunks(q.size(), then);
+  };
   for (auto _ : state) {
     if (phase == "grid")
       grid.build(p);
     else if (phase == "cell_check")
       benchmark::DoNotOptimize(grid.left_cells(p));
     else if (phase == "model")
-      m->compute(p, grid, profile);
+      m->compute(p, grid, profile, finish_nothing);
     else if (phase == "guard")
       benchmark::DoNotOptimize(scan_state(p));
     else if (phase == "energy") {

@@ -9,6 +9,8 @@
 #include <omp.h>
 #include <Eigen/Core>
 
+#include "core/finish.h"
+
 namespace forcelab {
 
 using ColumnMap = Eigen::Map<Eigen::ArrayXf>;
@@ -27,6 +29,11 @@ void for_each_chunk(std::size_t n, F&& f) {
     const std::size_t begin = n * t / threads, end = n * (t + 1) / threads;
     if (end > begin) f(begin, end - begin);
   }
+}
+
+// finish over [0, n), a chunk per thread: for a model whose last pass does not end on the particles.
+inline void finish_in_chunks(std::size_t n, const Finish& finish) {
+  for_each_chunk(n, [&](std::size_t b, std::size_t m) { finish(std::uint32_t(b), std::uint32_t(b + m)); });
 }
 
 // Sets [begin, end) of each column to 0, on the calling thread (a pair loop clears the layers it is about

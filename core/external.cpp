@@ -10,32 +10,34 @@ namespace forcelab {
 // work only where a particle has crossed it: each block of particles is tested against the box along an
 // axis first (a vectorised compare of one column), and only a block with a particle outside is walked one
 // particle at a time.
-void add_external(ParticleSet& p, const External& e) {
+void add_external(ParticleSet& p, const External& e, std::size_t begin, std::size_t end) {
   constexpr std::size_t kBlock = 256;
   const auto x = p.position(), v = p.velocity(), a = p.acceleration();
   const float kw = e.wall_stiffness, cw = e.wall_damping;
-  for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
-    for (int k = 0; k < 3; ++k) {
-      if (e.gravity[k] != 0.0f) segment(a[k], b, m) += e.gravity[k];
-      if (!e.walls) continue;
-      const float lo = e.box_min[k], hi = e.box_max[k];
-      const float *xk = x[k], *vk = v[k];
-      float* ak = a[k];
-      for (std::size_t i0 = b; i0 < b + m; i0 += kBlock) {
-        const std::size_t i1 = std::min(b + m, i0 + kBlock);
-        int outside = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (e.gravity[k] != 0.0f) segment(a[k], begin, end - begin) += e.gravity[k];
+    if (!e.walls) continue;
+    const float lo = e.box_min[k], hi = e.box_max[k];
+    const float *xk = x[k], *vk = v[k];
+    float* ak = a[k];
+    for (std::size_t i0 = begin; i0 < end; i0 += kBlock) {
+      const std::size_t i1 = std::min(end, i0 + kBlock);
+      int outside = 0;
 #pragma omp simd reduction(| : outside)
-        for (std::size_t i = i0; i < i1; ++i) outside |= int(xk[i] < lo) | int(xk[i] > hi);
-        if (!outside) continue;
-        for (std::size_t i = i0; i < i1; ++i) {
-          if (xk[i] < lo)  // inward normal +e_k
-            ak[i] += kw * (lo - xk[i]) - cw * vk[i];
-          else if (xk[i] > hi)  // inward normal -e_k: v_n = -v
-            ak[i] -= kw * (xk[i] - hi) + cw * vk[i];
-        }
+      for (std::size_t i = i0; i < i1; ++i) outside |= int(xk[i] < lo) | int(xk[i] > hi);
+      if (!outside) continue;
+      for (std::size_t i = i0; i < i1; ++i) {
+        if (xk[i] < lo)  // inward normal +e_k
+          ak[i] += kw * (lo - xk[i]) - cw * vk[i];
+        else if (xk[i] > hi)  // inward normal -e_k: v_n = -v
+          ak[i] -= kw * (xk[i] - hi) + cw * vk[i];
       }
     }
-  });
+  }
+}
+
+void add_external(ParticleSet& p, const External& e) {
+  for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) { add_external(p, e, b, b + m); });
 }
 
 double external_potential_energy(const ParticleSet& p, const External& e, double mass) {

@@ -20,6 +20,8 @@ struct External {
 };
 
 void add_external(ParticleSet& p, const External& e);
+// The same for particles [begin, end) only.
+void add_external(ParticleSet& p, const External& e, std::size_t begin, std::size_t end);
 
 // Potential energy [J] of these accelerations for particles of this mass: M k_w d^2 / 2 per wall crossed
 // by d, and -M g . (x - c) for gravity, with c the corner of the domain box furthest along g, so that it is

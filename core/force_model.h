@@ -4,6 +4,7 @@
 #include <optional>
 #include <string_view>
 
+#include "core/finish.h"
 #include "core/particle_set.h"
 #include "core/profile.h"
 #include "core/state_scan.h"
@@ -25,9 +26,10 @@ class ForceModel {
   virtual int grid_split_x() const { return 1; }
   // Registers the model's extra columns (density, pressure, ...) on the particle set.
   virtual void attach(ParticleSet&) {}
-  // Overwrites ax, ay, az with the model's acceleration at the current positions and velocities. The grid
-  // was built from these positions. Each pass is timed into the profile under "<model>.<pass>".
-  virtual void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) = 0;
+  // Overwrites ax, ay, az with the model's acceleration at the current positions and velocities, and calls
+  // finish on every particle once its acceleration is final (Finish). The grid was built from these
+  // positions. Each pass is timed into the profile under "<model>.<pass>".
+  virtual void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) = 0;
   // Largest time step [s] at which an explicit integrator stays stable, for a state with these extremes
   // (the estimate, with its safety factors; README "Stability").
   virtual double stable_dt(const StateBounds& b) const = 0;

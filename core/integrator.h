@@ -5,11 +5,14 @@
 #include <functional>
 #include <string_view>
 
+#include "core/finish.h"
 #include "core/particle_set.h"
 
 namespace forcelab {
 
-using Evaluate = std::function<void(ParticleSet&)>;
+// evaluate(p, then): then(begin, end) runs on each range of particles once its acceleration is final
+// (Finish), for an update that needs nothing but each particle's own columns and changes no position.
+using Evaluate = std::function<void(ParticleSet&, const Finish& then)>;
 
 class Integrator {
  public:

@@ -1,5 +1,5 @@
 #pragma once
-// Profile: wall time per named phase of a step (grid, each model pass, external, integrate), accumulated
+// Profile: wall time per named phase of a step (grid, each model pass, integrate), accumulated
 // over a run. A handful of phases, looked up by name once per phase per step: never inside a pair loop.
 #include <chrono>
 #include <string>

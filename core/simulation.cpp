@@ -31,20 +31,20 @@ Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
   integrator_->attach(particles_);
 }
 
-void Simulation::evaluate_into(ParticleSet& p) {
+void Simulation::evaluate_into(ParticleSet& p, const Finish& then) {
   if (model_->interaction_radius() > 0.0f) {
     ScopedTimer t(profile_, "grid");
     grid_.update(p);
   }
-  model_->compute(p, grid_, profile_);
-  if (external_.active()) {
-    ScopedTimer t(profile_, "external");
-    add_external(p, external_);
-  }
+  const bool external = external_.active();
+  model_->compute(p, grid_, profile_, [&](std::uint32_t begin, std::uint32_t end) {
+    if (external) add_external(p, external_, begin, end);
+    if (then) then(begin, end);
+  });
 }
 
 void Simulation::evaluate() {
-  evaluate_into(particles_);
+  evaluate_into(particles_, {});
   acceleration_current_ = true;
 }
 
@@ -92,7 +92,7 @@ void Simulation::step(double dt) {
   const double before = evaluated();
   const auto start = std::chrono::steady_clock::now();
   // Made here, not stored: a stored copy of `this` would dangle once the Simulation moved.
-  const Evaluate evaluate = [this](ParticleSet& p) { evaluate_into(p); };
+  const Evaluate evaluate = [this](ParticleSet& p, const Finish& then) { evaluate_into(p, then); };
   integrator_->advance(particles_, static_cast<float>(dt), evaluate);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   profile_.add("integrate", total - (evaluated() - before));

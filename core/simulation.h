@@ -2,7 +2,8 @@
 // Simulation: owns the particles, the grid, one force model and one integrator, and advances them.
 //
 //   step(dt):  [evaluate if the acceleration is stale]  then  integrator.advance(dt, evaluate)  then  guard
-//   evaluate:  grid.build (reorders the particles)  ->  model.compute  ->  external accelerations
+//   evaluate:  grid.update (may reorder the particles)  ->  model.compute, which finishes each particle once
+//              its acceleration is final (Finish): the external accelerations, then the integrator's `then`
 //
 // The guard is one pass over the new state (scan_state): a non-finite position or velocity, or a dt more
 // than guard_factor() times the model's stable step for that state, stops the run with a NumericalError
@@ -15,8 +16,9 @@
 // such as explicit Euler on springs. A symplectic scheme near its stability limit can trip it too: its
 // measured energy then swings by more than its value, and its results are no better.
 //
-// Each phase is timed into profile(): "grid", the model's passes, "external", "integrate" (the integrator's
-// own arithmetic, without the evaluations it calls).
+// Each phase is timed into profile(): "grid", the model's passes (the last of them includes the finishing:
+// the external accelerations and the integrator's `then`), "integrate" (the integrator's own arithmetic
+// outside the evaluations it calls).
 #include <memory>
 #include <optional>
 
@@ -80,7 +82,7 @@ class Simulation {
   long steps_done() const { return steps_; }
 
  private:
-  void evaluate_into(ParticleSet& p);
+  void evaluate_into(ParticleSet& p, const Finish& then);
   void guard(double dt);
   void guard_energy(double dt);
   // Evaluates if the acceleration is stale, and before the first step finds the state's bounds.

@@ -42,7 +42,7 @@ void Sph::attach(ParticleSet& p) {
   pressure_ = p.add_column("pressure", true);
 }
 
-void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) {
+void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) {
   {
     ScopedTimer t(profile, "sph.density");
     density_pass(p, grid);
@@ -53,6 +53,9 @@ void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) {
     force_pass<true>(p, grid);
   else
     force_pass<false>(p, grid);
+  // After the pass, not on each layer as the pass finishes it: a block loads up to 15 lanes past its range,
+  // which may be particles of a layer another thread has finished, and finish may change their velocities.
+  finish_in_chunks(p.size(), finish);
 }
 
 namespace {

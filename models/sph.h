@@ -28,7 +28,7 @@ class Sph final : public ForceModel {
   float interaction_radius() const override { return h_; }
   int grid_split_x() const override { return 3; }  // rows of 2.33 h: measured faster than 1, 2 or 4
   void attach(ParticleSet& p) override;
-  void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) override;
+  void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) override;
   double stable_dt(const StateBounds& b) const override;
 
  private:

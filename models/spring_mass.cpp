@@ -32,7 +32,7 @@ SpringMass::SpringMass(const ParamValues& v)
       shear_(float(param(v, "shear"))),
       attraction_(float(param(v, "attraction"))) {}
 
-void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) {
+void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) {
   const auto start = std::chrono::steady_clock::now();
   // Where the candidates come from (see contact_pass): the list while it holds; else the grid's ranges,
   // listed on the way unless the last list was never read and the grid is fresh (in a flow that rebuilds
@@ -49,11 +49,11 @@ void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profi
   // Disabled terms and the candidates' source are separate instantiations, chosen once per evaluation.
   auto pass = [&]<bool kShear, bool kAttraction>() {
     if (from == Candidates::kList)
-      contact_pass<kShear, kAttraction, Candidates::kList>(p, grid);
+      contact_pass<kShear, kAttraction, Candidates::kList>(p, grid, finish);
     else if (from == Candidates::kRangesListed)
-      contact_pass<kShear, kAttraction, Candidates::kRangesListed>(p, grid);
+      contact_pass<kShear, kAttraction, Candidates::kRangesListed>(p, grid, finish);
     else
-      contact_pass<kShear, kAttraction, Candidates::kRanges>(p, grid);
+      contact_pass<kShear, kAttraction, Candidates::kRanges>(p, grid, finish);
   };
   const bool shear = shear_ > 0.0f, attraction = attraction_ > 0.0f;
   if (shear && attraction)
@@ -108,7 +108,7 @@ bool SpringMass::list_holds(const ParticleSet& p, const UniformGrid& grid) const
 // without a visit per cell, which at a particle per cell cost a fifth of the pass). The candidates it
 // leaves out cannot be in contact, so every pass adds the same terms in the same order.
 template <bool kShear, bool kAttraction, SpringMass::Candidates kFrom>
-void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) {
+void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid, const Finish& finish) {
   const float d0 = 2.0f * radius_, d02 = d0 * d0;
   const float listed2 = (1.0f + kListMargin) * d0 * (1.0f + kListMargin) * d0;
   const float min_r2 = (1e-6f * d0) * (1e-6f * d0);
@@ -163,7 +163,7 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) {
             at += 1 + at[0];
           }
         },
-        clear);
+        clear, finish);
   } else {
     grid.for_each_cell_in_layers(
         [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end, int z) {
@@ -179,7 +179,7 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid) {
             if constexpr (kListing) (*list)[at] = std::uint32_t(list->size() - at - 1);
           }
         },
-        clear);
+        clear, finish);
   }
 }
 

@@ -24,7 +24,7 @@ class SpringMass final : public ForceModel {
   std::string_view name() const override { return kName; }
   double particle_mass() const override { return mass_; }
   float interaction_radius() const override { return 2.0f * radius_; }
-  void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile) override;
+  void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) override;
   double stable_dt(const StateBounds& b) const override;
   bool stable_dt_needs_acceleration() const override { return false; }
   // Sum over pairs in contact of U(d) = k (d0 - d)^2 / 2 + alpha (d^2 - d0^2) / 2, whose force is the
@@ -40,7 +40,7 @@ class SpringMass final : public ForceModel {
   // listing those within d0 + margin, or that list.
   enum class Candidates { kRanges, kRangesListed, kList };
   template <bool kShear, bool kAttraction, Candidates kFrom>
-  void contact_pass(ParticleSet& p, const UniformGrid& grid);
+  void contact_pass(ParticleSet& p, const UniformGrid& grid, const Finish& finish);
   bool list_holds(const ParticleSet& p, const UniformGrid& grid) const;
 
   float mass_, radius_, stiffness_, damping_, shear_, attraction_;

@@ -177,7 +177,7 @@ def bench_figures(plt, steps, scaling, out):
         for k in steps.get((m, counts[-1], threads), {}).counters:
             if k.endswith("_ms") and k not in ("stable_dt_ms", "sim_s_cost_ms") and k[:-3] not in phase_names:
                 phase_names.append(k[:-3])
-    order = sorted(phase_names, key=lambda p: ({"grid": 0, "external": 2, "integrate": 3}.get(p, 1), p))
+    order = sorted(phase_names, key=lambda p: ({"grid": 0, "integrate": 2}.get(p, 1), p))
     labels, ticks, x = [], [], 0.0
     cmap = plt.get_cmap("tab10")
     for m in MODELS:
@@ -531,8 +531,8 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
              f"and a 2-thread step waits for it.")
     doc.figure(figs_bench["ms_per_step"], "ms per step against particle count, log-log, with a linear-scaling "
                "guide through sph's first point")
-    doc.figure(figs_bench["phases"], "the phase split of a step, stacked: grid build, each model pass, external "
-               "accelerations, integration")
+    doc.figure(figs_bench["phases"], "the phase split of a step, stacked: grid build, each model pass (the last "
+               "includes the external accelerations and the integrator's closing update), integration")
     doc.figure(figs_bench["scaling"], "thread scaling; the sph step over the spring_mass step; the cost per "
                "simulated second with each model at its own largest stable dt (`max_stable_dt`)")
     doc.table(header, table)

@@ -18,8 +18,9 @@ class Harmonic final : public ForceModel {
   std::string_view name() const override { return "harmonic"; }
   double particle_mass() const override { return 1.0; }
   float interaction_radius() const override { return 0.0f; }
-  void compute(ParticleSet& p, const UniformGrid&, Profile&) override {
+  void compute(ParticleSet& p, const UniformGrid&, Profile&, const Finish& finish) override {
     for (std::size_t i = 0; i < p.size(); ++i) p.ax[i] = -p.x[i], p.ay[i] = -p.y[i], p.az[i] = -p.z[i];
+    finish(0, std::uint32_t(p.size()));
   }
   double stable_dt(const StateBounds&) const override { return 2.0; }
 };

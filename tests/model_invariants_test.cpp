@@ -1,8 +1,10 @@
 // Invariants that every registered model must keep; a newly registered model is checked here without a new
 // test. Each model sees a random cloud a few interaction radii wide, with velocities, no gravity, no walls.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -160,4 +162,49 @@ TEST_CASE("every model gives the same accelerations on a reused (Verlet skin) gr
     // The same pairs summed in another order (the cells differ): float rounding only.
     CHECK(diff < 1e-5 * scale);
   }
+}
+
+TEST_CASE("every model finishes each particle once, with its final acceleration, and reads no velocity after",
+          "[models][invariants]") {
+  // Finishing a particle poisons its velocity, as an integrator's update there would change it: a pass that
+  // read the velocity of a finished particle would give another acceleration. Three evaluations on the same
+  // cells take spring_mass through its three sources of candidates (grid ranges, ranges and listing, list).
+  const Registry reg = builtin_registry();
+  for (const auto& entry : reg.models())
+    for (int threads : {1, 2, 3}) {
+      INFO("model " << entry.name << ", " << threads << " threads");
+      omp_set_num_threads(threads);
+      auto model = entry.make(defaults_of(entry.parameters)),
+           plain = entry.make(defaults_of(entry.parameters));
+      ParticleSet p = cloud_for(entry, 23);
+      model->attach(p), plain->attach(p);
+      const External box = no_external(*model);
+      UniformGrid grid(box.box_min, box.box_max, model->interaction_radius(), 0.0f, model->grid_split_x());
+      grid.build(p);
+      Profile profile;
+      for (int evaluation = 0; evaluation < 3; ++evaluation) {
+        ParticleSet expected = p;
+        plain->compute(expected, grid, profile, finish_nothing);
+        ParticleSet q = p;
+        std::vector<std::atomic<int>> calls(q.size());
+        std::vector<float> seen(q.size());
+        model->compute(q, grid, profile, [&](std::uint32_t begin, std::uint32_t end) {
+          for (std::uint32_t i = begin; i < end; ++i) {
+            ++calls[i];
+            seen[i] = q.ax[i];
+            q.vx[i] = q.vy[i] = q.vz[i] = std::numeric_limits<float>::quiet_NaN();
+          }
+        });
+        int once = 0, final = 0, same = 0;
+        for (std::size_t i = 0; i < q.size(); ++i) {
+          once += calls[i] == 1;
+          final += std::memcmp(&seen[i], &q.ax[i], sizeof(float)) == 0;
+          same += q.ax[i] == expected.ax[i] && q.ay[i] == expected.ay[i] && q.az[i] == expected.az[i];
+        }
+        CHECK(once == int(q.size()));
+        CHECK(final == int(q.size()));
+        CHECK(same == int(q.size()));
+      }
+    }
+  omp_set_num_threads(2);
 }

@@ -95,10 +95,10 @@ TEST_CASE("spring_mass's contact list gives bitwise the accelerations of a pass 
     Profile profile;
     for (int s = 0; s < 40; ++s) {
       grid.update(p);
-      kept->compute(p, grid, profile);
+      kept->compute(p, grid, profile, finish_nothing);
       ParticleSet q = p;
       Profile fresh;
-      entry.make(values)->compute(q, grid, fresh);
+      entry.make(values)->compute(q, grid, fresh, finish_nothing);
       for (auto col : {&ParticleSet::ax, &ParticleSet::ay, &ParticleSet::az})
         REQUIRE(std::memcmp((p.*col).data(), (q.*col).data(), p.size() * sizeof(float)) == 0);
       for (std::size_t i = 0; i < p.size(); ++i)

@@ -33,7 +33,7 @@ Evaluated evaluate(ParticleSet p, const ParamValues& values) {
   UniformGrid grid({-0.02f, -0.02f, -0.02f}, {0.05f, 0.05f, 0.05f}, model.interaction_radius());
   grid.build(p);
   Profile profile;
-  model.compute(p, grid, profile);
+  model.compute(p, grid, profile, finish_nothing);
   const auto at = p.index_by_id();
   const std::size_t density = p.find_column("density"), pressure = p.find_column("pressure");
   return {std::move(p), density, pressure, at};
