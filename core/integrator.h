@@ -25,6 +25,9 @@ class Integrator {
   virtual void advance(ParticleSet& p, float dt, const Evaluate& evaluate) = 0;
   // True when ax, ay, az on return hold the acceleration at the new state, so the next step reuses it.
   virtual bool ends_with_current_acceleration() const { return false; }
+  // True when the last thing advance writes is its last evaluation's `then`: each particle's new state is
+  // final as that evaluation finishes it (the run guard then scans it there, in cache).
+  virtual bool ends_with_then() const { return false; }
 };
 
 }  // namespace forcelab

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include <fmt/core.h>
+#include <omp.h>
 
 #include "core/diagnostics.h"
 #include "core/error.h"
@@ -31,20 +32,22 @@ Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
   integrator_->attach(particles_);
 }
 
-void Simulation::evaluate_into(ParticleSet& p, const Finish& then) {
+void Simulation::evaluate_into(ParticleSet& p, const Finish& then, bool scan) {
   if (model_->interaction_radius() > 0.0f) {
     ScopedTimer t(profile_, "grid");
     grid_.update(p);
   }
-  const bool external = external_.active();
+  const bool external = external_.active(), acceleration = model_->stable_dt_needs_acceleration();
+  if (scan) scan_parts_.assign(std::size_t(omp_get_max_threads()), {});
   model_->compute(p, grid_, profile_, [&](std::uint32_t begin, std::uint32_t end) {
     if (external) add_external(p, external_, begin, end);
     if (then) then(begin, end);
+    if (scan) scan_parts_[std::size_t(omp_get_thread_num())].part.add(scan_part(p, acceleration, begin, end));
   });
 }
 
 void Simulation::evaluate() {
-  evaluate_into(particles_, {});
+  evaluate_into(particles_, {}, false);
   acceleration_current_ = true;
 }
 
@@ -91,19 +94,29 @@ void Simulation::step(double dt) {
   };
   const double before = evaluated();
   const auto start = std::chrono::steady_clock::now();
-  // Made here, not stored: a stored copy of `this` would dangle once the Simulation moved.
-  const Evaluate evaluate = [this](ParticleSet& p, const Finish& then) { evaluate_into(p, then); };
+  // Made here, not stored: a stored copy of `this` would dangle once the Simulation moved. The guard's scan
+  // of the new state runs as the evaluation finishes each particle, where the integrator's last write is
+  // there; each evaluation starts the scan afresh, so the last one's is what the guard reads.
+  const bool scan = integrator_->ends_with_then();
+  const Evaluate evaluate = [this, scan](ParticleSet& p, const Finish& then) {
+    evaluate_into(p, then, scan);
+  };
   integrator_->advance(particles_, static_cast<float>(dt), evaluate);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   profile_.add("integrate", total - (evaluated() - before));
   acceleration_current_ = integrator_->ends_with_current_acceleration();
   time_ += dt;
   ++steps_;
-  guard(dt);
+  if (scan) {
+    ScanPart whole;
+    for (const auto& slot : scan_parts_) whole.add(slot.part);
+    guard(dt, scan_result(particles_, whole));
+  } else {
+    guard(dt, scan_state(particles_, model_->stable_dt_needs_acceleration()));
+  }
 }
 
-void Simulation::guard(double dt) {
-  const StateScan s = scan_state(particles_, model_->stable_dt_needs_acceleration());
+void Simulation::guard(double dt, const StateScan& s) {
   const ParticleSet& p = particles_;
   if (s.first_bad != StateScan::npos) {
     const std::size_t i = s.first_bad;

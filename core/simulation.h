@@ -21,6 +21,7 @@
 // outside the evaluations it calls).
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "core/external.h"
 #include "core/force_model.h"
@@ -62,6 +63,9 @@ class Simulation {
   // The model's stable step for the current state (for dt = "auto"): from the guard's scan after a step,
   // from a scan of its own (after an evaluation, for the acceleration) before the first.
   double stable_dt();
+  // The extremes the guard's scan found in the state the last step left (max_acceleration 0 for a model
+  // whose stable step does not read it).
+  const StateBounds& last_bounds() const { return last_bounds_; }
   const ParticleSet* last_good() const { return last_good_ ? &*last_good_ : nullptr; }
   // Fills the acceleration (and model columns such as density) at the current state.
   void evaluate();
@@ -82,8 +86,10 @@ class Simulation {
   long steps_done() const { return steps_; }
 
  private:
-  void evaluate_into(ParticleSet& p, const Finish& then);
-  void guard(double dt);
+  // scan: scan each particle for the guard as it is finished, after `then` (scan_parts_).
+  void evaluate_into(ParticleSet& p, const Finish& then, bool scan);
+  // s: the scan of the new state.
+  void guard(double dt, const StateScan& s);
   void guard_energy(double dt);
   // Evaluates if the acceleration is stale, and before the first step finds the state's bounds.
   void prepare();
@@ -95,7 +101,11 @@ class Simulation {
   UniformGrid grid_;  // unused (empty) for a model with no interaction radius
   Profile profile_;
   std::optional<ParticleSet> last_good_;
-  StateBounds last_bounds_;  // of the state before the step
+  StateBounds last_bounds_;      // of the state before the step
+  struct alignas(64) ScanSlot {  // a thread's part of the guard's scan, a cache line of its own
+    ScanPart part;
+  };
+  std::vector<ScanSlot> scan_parts_;
   double guard_factor_ = kGuardFactor;
   double energy_limit_ = kEnergyLimit;
   std::optional<Energy> initial_energy_;  // for the energy check, from the first prepare()

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <vector>
 
+#include <omp.h>
+
 namespace forcelab {
 
 namespace {
@@ -15,21 +17,14 @@ inline float finiteness(float x, float y, float z, float v2) {
   return (x - x) + (y - y) + (z - z) + (v2 - v2);
 }
 
-struct Maxima {
-  float v2 = 0.0f, a2 = 0.0f, bad = 0.0f;
-};
-
-// One parallel loop over the columns: the largest |v|^2 (and |a|^2 with kAcceleration), and the count of
-// particles that fail the finiteness test.
 template <bool kAcceleration>
-Maxima scan_columns(const ParticleSet& p) {
-  const auto n = static_cast<std::int64_t>(p.size());
+ScanPart scan_columns(const ParticleSet& p, std::size_t begin, std::size_t end) {
   const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   const float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
   float v2max = 0.0f, a2max = 0.0f, bad = 0.0f;
-#pragma omp parallel for simd schedule(static) reduction(max : v2max, a2max) reduction(+ : bad)
-  for (std::int64_t i = 0; i < n; ++i) {
+#pragma omp simd reduction(max : v2max, a2max) reduction(+ : bad)
+  for (std::size_t i = begin; i < end; ++i) {
     const float v2 = vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i];
     bad += finiteness(x[i], y[i], z[i], v2) == 0.0f ? 0.0f : 1.0f;
     v2max = std::max(v2max, v2);
@@ -40,22 +35,40 @@ Maxima scan_columns(const ParticleSet& p) {
 
 }  // namespace
 
-// The common case, a healthy state, is one vectorised reduction over the columns; only a state that fails
-// the finiteness test, or a caller that wants the particles, pays for a second pass that finds them.
-StateScan scan_state(const ParticleSet& p, bool with_acceleration) {
-  const Maxima m = with_acceleration ? scan_columns<true>(p) : scan_columns<false>(p);
+// One vectorised pass over the range's columns: the largest |v|^2 (and |a|^2 with the acceleration), and
+// the count of particles that fail the finiteness test.
+ScanPart scan_part(const ParticleSet& p, bool with_acceleration, std::size_t begin, std::size_t end) {
+  return with_acceleration ? scan_columns<true>(p, begin, end) : scan_columns<false>(p, begin, end);
+}
+
+// The common case, a healthy state, needs nothing more than the parts; only a state that fails the
+// finiteness test, or a caller that wants the particles, pays for a second pass that finds them.
+StateScan scan_result(const ParticleSet& p, const ScanPart& whole) {
   const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   StateScan s;
-  s.bounds.max_speed = std::sqrt(double(m.v2));
-  s.bounds.max_acceleration = std::sqrt(double(m.a2));
-  if (m.bad > 0.0f)
+  s.bounds.max_speed = std::sqrt(double(whole.v2));
+  s.bounds.max_acceleration = std::sqrt(double(whole.a2));
+  if (whole.bad > 0.0f)
     for (std::size_t i = 0; i < p.size(); ++i)
       if (!(finiteness(x[i], y[i], z[i], vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]) == 0.0f)) {
         s.first_bad = i;
         break;
       }
   return s;
+}
+
+// A part per thread, its chunk of the particles.
+StateScan scan_state(const ParticleSet& p, bool with_acceleration) {
+  float v2 = 0.0f, a2 = 0.0f, bad = 0.0f;
+#pragma omp parallel reduction(max : v2, a2) reduction(+ : bad)
+  {
+    const std::size_t n = p.size(), t = std::size_t(omp_get_thread_num()),
+                      nt = std::size_t(omp_get_num_threads());
+    const ScanPart part = scan_part(p, with_acceleration, n * t / nt, n * (t + 1) / nt);
+    v2 = part.v2, a2 = part.a2, bad = part.bad;
+  }
+  return scan_result(p, {v2, a2, bad});
 }
 
 namespace {

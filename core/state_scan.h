@@ -24,6 +24,20 @@ struct StateScan {
 // whose stable step does not depend on it).
 StateScan scan_state(const ParticleSet& p, bool with_acceleration = true);
 
+// The same scan in pieces, for a caller that scans each range of particles while it is in cache
+// (Simulation, as the evaluation finishes the particles): scan_part on each range, add the parts (in any
+// order: the maxima and the count are exact), then scan_result.
+struct ScanPart {
+  float v2 = 0.0f, a2 = 0.0f;  // the largest |v|^2 and |a|^2
+  float bad = 0.0f;            // how many particles fail the finiteness test
+  void add(const ScanPart& o) {
+    v2 = v2 < o.v2 ? o.v2 : v2, a2 = a2 < o.a2 ? o.a2 : a2;
+    bad += o.bad;
+  }
+};
+ScanPart scan_part(const ParticleSet& p, bool with_acceleration, std::size_t begin, std::size_t end);
+StateScan scan_result(const ParticleSet& p, const ScanPart& whole);
+
 // The index of the fastest particle and of the most accelerated one (the first of equals), for messages.
 std::size_t fastest(const ParticleSet& p);
 std::size_t most_accelerated(const ParticleSet& p);

@@ -13,6 +13,7 @@ class Leapfrog final : public Integrator {
   std::string_view name() const override { return kName; }
   void advance(ParticleSet& p, float dt, const Evaluate& evaluate) override;
   bool ends_with_current_acceleration() const override { return true; }
+  bool ends_with_then() const override { return true; }  // the closing kick
 };
 
 }  // namespace forcelab

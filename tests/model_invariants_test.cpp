@@ -208,3 +208,26 @@ TEST_CASE("every model finishes each particle once, with its final acceleration,
     }
   omp_set_num_threads(2);
 }
+
+TEST_CASE("every model and integrator: the guard's scan is that of the new state", "[models][invariants]") {
+  // leapfrog's guard scans each particle as the evaluation finishes it (Integrator::ends_with_then), the
+  // others scan after the step: either way the guard's extremes are those of a fresh scan of the state the
+  // step left (the maxima are exact, so equal, not close). At dt = 1e-6 s the closing kick changes the
+  // cloud's speeds (0.05 m/s) by about 5% (accelerations to ~1e5 m/s^2), so a scan before it would differ.
+  const Registry reg = builtin_registry();
+  for (const auto& entry : reg.models())
+    for (const auto& integrator : reg.integrators())
+      for (int threads : {1, 2, 3}) {
+        INFO("model " << entry.name << ", integrator " << integrator.name << ", " << threads << " threads");
+        omp_set_num_threads(threads);
+        Simulation sim = simulation(entry, cloud_for(entry, 29), integrator.name.c_str());
+        for (int s = 0; s < 3; ++s) {
+          sim.step(1e-6);
+          const StateScan fresh = scan_state(sim.particles(), sim.model().stable_dt_needs_acceleration());
+          CHECK(fresh.bounds.max_speed > 0.0);
+          CHECK(sim.last_bounds().max_speed == fresh.bounds.max_speed);
+          CHECK(sim.last_bounds().max_acceleration == fresh.bounds.max_acceleration);
+        }
+      }
+  omp_set_num_threads(2);
+}
