@@ -195,7 +195,9 @@ class UniformGrid {
         for (int z; run[thread].take(true, z);) visit_layer(z);
         for (int other = 1; other < threads; ++other)
           for (int z; run[(thread + other) % threads].take(false, z);) visit_layer(z);
+        if (parity == 0) {  // the odd layers wait for the even ones; the region's end waits for the odd
 #pragma omp barrier
+        }
       }
     }
     if (nz == 1) last(begin_of(0), begin_of(1));  // no odd layer to finish it
