@@ -94,9 +94,10 @@ void Simulation::step(double dt) {
   };
   const double before = evaluated();
   const auto start = std::chrono::steady_clock::now();
-  // Made here, not stored: a stored copy of `this` would dangle once the Simulation moved. The guard's scan
-  // of the new state runs as the evaluation finishes each particle, where the integrator's last write is
-  // there; each evaluation starts the scan afresh, so the last one's is what the guard reads.
+  // Made here, not stored: a stored copy of `this` would dangle once the Simulation moved. With an
+  // integrator whose last write is its last evaluation's `then`, the guard's scan of the new state runs
+  // there, on each particle as it is finished; each evaluation starts the scan afresh, so the guard reads
+  // the last one's.
   const bool scan = integrator_->ends_with_then();
   const Evaluate evaluate = [this, scan](ParticleSet& p, const Finish& then) {
     evaluate_into(p, then, scan);
