@@ -112,6 +112,11 @@ bool UniformGrid::update(ParticleSet& p) {
 // A parallel counting sort that is stable in memory order, so its result does not depend on the thread
 // count: thread t histograms its chunk of particles, the offsets of (cell c, thread t) are the prefix sum
 // over c-major, t-minor order, and each thread scatters its chunk from its own offsets.
+//
+// The passes over the cells split them where the particle chunks start: the particles are still nearly
+// in the previous build's cell order, so a thread's cells hold mostly its own particles, and each thread
+// clears, sums and sorts the entries that its own histogram and scatter wrote, in its own cache. The split
+// changes which thread does what, never the result.
 void UniformGrid::build(ParticleSet& p) {
   // Cover only the particles' bounding box (within the domain): cells where no particle is cost memory and
   // time in every pass over the cells. Min and max are exact, so the fit is the same for any thread count.
@@ -143,23 +148,38 @@ void UniformGrid::build(ParticleSet& p) {
   counts_.resize(std::size_t(threads) * ncell);
   chunk_total_.resize(std::size_t(threads));
   const std::uint32_t* ids = p.id.data();
+  const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
 
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    std::uint32_t* mine = counts_.data() + std::size_t(t) * ncell;
-    std::fill(mine, mine + ncell, 0u);
     const auto [pb, pe] = chunk(n, t, nt);
-    const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
+    // Thread t's cells: from the cell of its first particle to that of the next thread's first, each
+    // bound raised to the one before it, so that the cells are cut into nt contiguous runs whatever the
+    // particles' order.
+    auto cells_from = [&](int u) {
+      std::uint32_t bound = 0;
+      for (int v = 1; v <= u; ++v) {
+        const std::size_t i = chunk(n, v, nt).first;
+        bound = std::max(bound, i < n ? cell_of(x[i], y[i], z[i]) : std::uint32_t(ncell));
+      }
+      return std::size_t(bound);
+    };
+    const std::size_t cb = cells_from(t), ce = cells_from(t + 1);
+    for (int u = 0; u < nt; ++u) std::fill_n(counts_.data() + std::size_t(u) * ncell + cb, ce - cb, 0u);
     std::uint32_t* cells = cell_.data();
 #pragma omp simd
     for (std::size_t i = pb; i < pe; ++i) cells[i] = cell_of(x[i], y[i], z[i]);
+#pragma omp barrier
+    std::uint32_t* mine = counts_.data() + std::size_t(t) * ncell;
     for (std::size_t i = pb; i < pe; ++i) ++mine[cells[i]];
 #pragma omp barrier
-    const auto [cb, ce] = chunk(ncell, t, nt);
     std::uint32_t total = 0;
-    for (std::size_t c = cb; c < ce; ++c)
-      for (int u = 0; u < nt; ++u) total += counts_[std::size_t(u) * ncell + c];
+    for (int u = 0; u < nt; ++u) {
+      const std::uint32_t* theirs = counts_.data() + std::size_t(u) * ncell;
+#pragma omp simd reduction(+ : total)
+      for (std::size_t c = cb; c < ce; ++c) total += theirs[c];
+    }
     chunk_total_[std::size_t(t)] = total;
 #pragma omp barrier
     std::uint32_t offset = 0;
@@ -175,23 +195,29 @@ void UniformGrid::build(ParticleSet& p) {
     }
     if (t == nt - 1) cell_start_[ncell] = static_cast<std::uint32_t>(n);
 #pragma omp barrier
-    for (std::size_t i = pb; i < pe; ++i) order_[mine[cell_[i]]++] = static_cast<std::uint32_t>(i);
+    for (std::size_t i = pb; i < pe; ++i) order_[mine[cells[i]]++] = static_cast<std::uint32_t>(i);
 #pragma omp barrier
-    // Ties by id: insertion sort within each cell (a handful of particles, nearly sorted already since the
-    // previous build left memory in (cell, id) order). This makes the order, and so every floating-point
-    // sum, independent of the order the particles came in.
-    for (std::size_t c = cb; c < ce; ++c) {
+    // Ties by id: the cells hold a handful of particles each, nearly always in id order already, since the
+    // previous build left memory in (cell, id) order. So one pass notes each particle's cell and meets the
+    // first particle out of order in a cell, whose cell it then insertion-sorts whole. This makes the
+    // order, and so every floating-point sum, independent of the order the particles came in.
+    const std::uint32_t kb = cell_start_[cb], ke = cell_start_[ce];
+#pragma omp simd
+    for (std::uint32_t k = kb; k < ke; ++k) particle_cell_[k] = cells[order_[k]];
+    for (std::uint32_t k = kb + 1; k < ke; ++k) {
+      const std::uint32_t c = particle_cell_[k];
+      if (c != particle_cell_[k - 1] || ids[order_[k]] > ids[order_[k - 1]]) continue;
       const std::uint32_t first = cell_start_[c], last = cell_start_[c + 1];
-      for (std::uint32_t k = first + 1; k < last; ++k) {
-        const std::uint32_t moving = order_[k];
-        std::uint32_t m = k;
+      for (std::uint32_t j = first + 1; j < last; ++j) {
+        const std::uint32_t moving = order_[j];
+        std::uint32_t m = j;
         while (m > first && ids[order_[m - 1]] > ids[moving]) {
           order_[m] = order_[m - 1];
           --m;
         }
         order_[m] = moving;
       }
-      for (std::uint32_t k = first; k < last; ++k) particle_cell_[k] = static_cast<std::uint32_t>(c);
+      k = last - 1;
     }
   }
   p.reorder_state(order_);  // evaluations recompute the rest after the sort

@@ -2,6 +2,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <numeric>
+#include <random>
 #include <set>
 #include <utility>
 #include <vector>
@@ -148,6 +150,53 @@ TEST_CASE("without a skin the grid is kept while no particle leaves its cell, an
   const long builds = kicked_builds(0.07f, 0.0f, 1e-5f, 10);
   CHECK(builds > 1);
   CHECK(builds < 40);
+}
+
+// Memory order (cell, id), each cell's range holding exactly the particles binned into it.
+void check_cell_order(const UniformGrid& g, const ParticleSet& p) {
+  REQUIRE(g.first(0) == 0);
+  REQUIRE(g.end(std::uint32_t(g.cell_count() - 1)) == p.size());
+  for (std::uint32_t c = 0; c < g.cell_count(); ++c)
+    for (std::uint32_t k = g.first(c); k < g.end(c); ++k) {
+      REQUIRE(g.cell_of(p.x[k], p.y[k], p.z[k]) == c);
+      if (k > g.first(c)) REQUIRE(p.id[k - 1] < p.id[k]);
+    }
+}
+
+TEST_CASE("a build orders the particles by (cell, id) for any thread count and any order they came in",
+          "[grid]") {
+  // From a random memory order (every cell out of order), then after kicks that move a few particles to
+  // another cell (nearly in order, the common case), then all in one cell (every thread's share of the
+  // cells but one empty), then fewer particles than threads.
+  const int before = omp_get_max_threads();
+  for (int threads : {1, 2, 3, 5}) {
+    INFO(threads << " threads");
+    omp_set_num_threads(threads);
+    ParticleSet p = test::random_cloud(4000, 0.0f, 1.0f, 0.0f, 21);
+    std::vector<std::uint32_t> order(p.size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::shuffle(order.begin(), order.end(), std::mt19937(22));
+    p.reorder(order);
+    UniformGrid g({0, 0, 0}, {1, 1, 1}, 0.05f);
+    g.build(p);
+    check_cell_order(g, p);
+    std::mt19937 rng(23);
+    std::normal_distribution<float> kick(0.0f, 0.01f);
+    for (int s = 0; s < 3; ++s) {
+      for (std::size_t i = 0; i < p.size(); ++i)
+        p.x[i] += kick(rng), p.y[i] += kick(rng), p.z[i] += kick(rng);
+      g.build(p);
+      check_cell_order(g, p);
+    }
+    for (std::size_t i = 0; i < p.size(); ++i) p.x[i] = p.y[i] = p.z[i] = 0.5f + 1e-3f * float(i % 7);
+    g.build(p);
+    REQUIRE(g.end(g.cell_of(0.5f, 0.5f, 0.5f)) - g.first(g.cell_of(0.5f, 0.5f, 0.5f)) == p.size());
+    check_cell_order(g, p);
+    ParticleSet few = test::random_cloud(2, 0.0f, 1.0f, 0.0f, 24);
+    g.build(few);
+    check_cell_order(g, few);
+  }
+  omp_set_num_threads(before);
 }
 
 TEST_CASE("the pair loops visit every layer once per pass, even layers before odd, whatever the visits took",
