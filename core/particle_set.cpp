@@ -2,6 +2,8 @@
 
 #include <numeric>
 
+#include <omp.h>
+
 namespace forcelab {
 
 ParticleSet::ParticleSet(std::size_t n)
@@ -41,25 +43,57 @@ void ParticleSet::reorder_state(std::span<const std::uint32_t> order) {
   permute(order, false);
 }
 
+namespace {
+// dst[k] = src[order[k]] for k in [begin, end). Where 16 successive entries of order are successive
+// indices, as nearly all are after a grid build that moved few particles to another cell, one vector
+// copy does the 16 loads.
+template <class T>
+void gather(T* dst, const T* src, const std::uint32_t* order, std::size_t begin, std::size_t end) {
+  constexpr std::size_t kRun = 16;
+  std::size_t k = begin;
+  for (; k + kRun <= end; k += kRun) {
+    const std::uint32_t base = order[k];
+    int run = 1;
+#pragma omp simd reduction(& : run)
+    for (std::size_t l = 0; l < kRun; ++l) run &= order[k + l] == base + l;
+    if (run) {
+#pragma omp simd
+      for (std::size_t l = 0; l < kRun; ++l) dst[k + l] = src[base + l];
+    } else {
+      for (std::size_t l = 0; l < kRun; ++l) dst[k + l] = src[order[k + l]];
+    }
+  }
+  for (; k < end; ++k) dst[k] = src[order[k]];
+}
+}  // namespace
+
+// One parallel region: column j is gathered into the buffer that column j - 1 had (the scratch for the
+// first), which is free once every thread is done with column j - 1, so the columns cost a barrier each
+// and one spare column of memory. The swaps after it hand each column its new buffer.
 void ParticleSet::permute(std::span<const std::uint32_t> order, bool derived_too) {
   const std::size_t n = size();
-  scratch_.resize(n + kSlack);  // its slack stays zero: only [0, n) is ever written
-  auto move_column = [&](std::vector<float>& col) {
-    float* dst = scratch_.data();
-    const float* src = col.data();
-#pragma omp parallel for schedule(static)
-    for (std::size_t k = 0; k < n; ++k) dst[k] = src[order[k]];
-    col.swap(scratch_);
-  };
-  for (auto* col : {&x, &y, &z, &vx, &vy, &vz}) move_column(*col);
-  if (derived_too)
-    for (auto* col : {&ax, &ay, &az}) move_column(*col);
+  std::vector<std::vector<float>*> columns = {&x, &y, &z, &vx, &vy, &vz};
+  if (derived_too) columns.insert(columns.end(), {&ax, &ay, &az});
   for (auto& c : extra_)
-    if (derived_too || !c.derived) move_column(c.data);
-
+    if (derived_too || !c.derived) columns.push_back(&c.data);
+  scratch_.resize(n + kSlack);  // its slack stays zero: only [0, n) is ever written
   scratch_id_.resize(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t k = 0; k < n; ++k) scratch_id_[k] = id[order[k]];
+  std::vector<float*> into(columns.size());
+  for (std::size_t j = 0; j < columns.size(); ++j)
+    into[j] = j == 0 ? scratch_.data() : columns[j - 1]->data();
+#pragma omp parallel
+  {
+    const auto t = std::size_t(omp_get_thread_num()), threads = std::size_t(omp_get_num_threads());
+    const std::size_t begin = n * t / threads, end = n * (t + 1) / threads;
+    gather(scratch_id_.data(), id.data(), order.data(), begin, end);
+    for (std::size_t j = 0; j < columns.size(); ++j) {
+      if (j > 0) {
+#pragma omp barrier
+      }
+      gather(into[j], columns[j]->data(), order.data(), begin, end);
+    }
+  }
+  for (auto* c : columns) c->swap(scratch_);
   id.swap(scratch_id_);
 }
 

@@ -199,6 +199,51 @@ TEST_CASE("a build orders the particles by (cell, id) for any thread count and a
   omp_set_num_threads(before);
 }
 
+TEST_CASE("a reorder moves every column it carries, within runs of successive indices and outside them",
+          "[grid]") {
+  // Successive indices for the most part (copied 16 at a time), a particle moved far back as a build
+  // moves one to another cell (every index between shifts by one), a few swapped, and a tail shorter than
+  // a run of 16; then a random order.
+  const std::size_t n = 1003;
+  std::vector<std::uint32_t> near(n);
+  std::iota(near.begin(), near.end(), 0u);
+  std::rotate(near.begin() + 100, near.begin() + 700, near.begin() + 701);
+  std::swap(near[5], near[6]);
+  std::swap(near[998], near[1001]);
+  std::vector<std::uint32_t> random = near;
+  std::shuffle(random.begin(), random.end(), std::mt19937(31));
+  const int before = omp_get_max_threads();
+  for (int threads : {1, 2, 3})
+    for (const auto* order : {&near, &random})
+      for (bool state_only : {false, true}) {
+        INFO(threads << " threads, " << (order == &near ? "near" : "random") << " order, state only "
+                     << state_only);
+        omp_set_num_threads(threads);
+        ParticleSet p(n);
+        const std::size_t kept = p.add_column("kept"), derived = p.add_column("derived", true);
+        for (std::size_t i = 0; i < n; ++i) {
+          const float f = float(i);
+          p.x[i] = f, p.y[i] = f + 0.1f, p.z[i] = f + 0.2f, p.vx[i] = f + 0.3f, p.vy[i] = f + 0.4f;
+          p.vz[i] = f + 0.5f, p.ax[i] = f + 0.6f, p.column(kept)[i] = f + 0.7f,
+          p.column(derived)[i] = f + 0.8f;
+        }
+        state_only ? p.reorder_state(*order) : p.reorder(*order);
+        for (std::size_t k = 0; k < n; ++k) {
+          const std::uint32_t from = (*order)[k];
+          const float f = float(from);
+          REQUIRE(p.id[k] == from);
+          REQUIRE((p.x[k] == f && p.y[k] == f + 0.1f && p.z[k] == f + 0.2f));
+          REQUIRE((p.vx[k] == f + 0.3f && p.vy[k] == f + 0.4f && p.vz[k] == f + 0.5f));
+          REQUIRE(p.column(kept)[k] == f + 0.7f);
+          const float g = state_only ? float(k) : f;  // the derived columns stay where they were
+          REQUIRE((p.ax[k] == g + 0.6f && p.column(derived)[k] == g + 0.8f));
+        }
+        for (std::size_t k = n; k < n + ParticleSet::kSlack; ++k)
+          REQUIRE((p.x[k] == 0.0f && p.vz[k] == 0.0f));
+      }
+  omp_set_num_threads(before);
+}
+
 TEST_CASE("the pair loops visit every layer once per pass, even layers before odd, whatever the visits took",
           "[grid]") {
   // The passes after the first split the layers by how long their visits took; here some take far
