@@ -5,6 +5,7 @@
 // any thread count.
 #include <algorithm>
 #include <cstddef>
+#include <utility>
 
 #include <omp.h>
 #include <Eigen/Core>
@@ -19,14 +20,18 @@ inline ColumnMap segment(float* column, std::size_t begin, std::size_t count) {
   return ColumnMap(column + begin, static_cast<Eigen::Index>(count));
 }
 
+// The t-th of `parts` near-equal contiguous chunks of [0, n): the split every loop over the particles uses,
+// so that a thread meets the same particles, in its cache, from one loop to the next.
+inline std::pair<std::size_t, std::size_t> chunk(std::size_t n, int t, int parts) {
+  return {n * std::size_t(t) / std::size_t(parts), n * std::size_t(t + 1) / std::size_t(parts)};
+}
+
 // Calls f(begin, count) on one chunk of [0, n) per thread.
 template <class F>
 void for_each_chunk(std::size_t n, F&& f) {
 #pragma omp parallel
   {
-    const auto t = static_cast<std::size_t>(omp_get_thread_num());
-    const auto threads = static_cast<std::size_t>(omp_get_num_threads());
-    const std::size_t begin = n * t / threads, end = n * (t + 1) / threads;
+    const auto [begin, end] = chunk(n, omp_get_thread_num(), omp_get_num_threads());
     if (end > begin) f(begin, end - begin);
   }
 }

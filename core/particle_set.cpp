@@ -4,6 +4,8 @@
 
 #include <omp.h>
 
+#include "core/columns.h"
+
 namespace forcelab {
 
 ParticleSet::ParticleSet(std::size_t n)
@@ -83,8 +85,7 @@ void ParticleSet::permute(std::span<const std::uint32_t> order, bool derived_too
     into[j] = j == 0 ? scratch_.data() : columns[j - 1]->data();
 #pragma omp parallel
   {
-    const auto t = std::size_t(omp_get_thread_num()), threads = std::size_t(omp_get_num_threads());
-    const std::size_t begin = n * t / threads, end = n * (t + 1) / threads;
+    const auto [begin, end] = chunk(n, omp_get_thread_num(), omp_get_num_threads());
     gather(scratch_id_.data(), id.data(), order.data(), begin, end);
     for (std::size_t j = 0; j < columns.size(); ++j) {
       if (j > 0) {

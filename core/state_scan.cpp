@@ -7,6 +7,8 @@
 
 #include <omp.h>
 
+#include "core/columns.h"
+
 namespace forcelab {
 
 namespace {
@@ -63,9 +65,8 @@ StateScan scan_state(const ParticleSet& p, bool with_acceleration) {
   float v2 = 0.0f, a2 = 0.0f, bad = 0.0f;
 #pragma omp parallel reduction(max : v2, a2) reduction(+ : bad)
   {
-    const std::size_t n = p.size(), t = std::size_t(omp_get_thread_num()),
-                      nt = std::size_t(omp_get_num_threads());
-    const ScanPart part = scan_part(p, with_acceleration, n * t / nt, n * (t + 1) / nt);
+    const auto [begin, end] = chunk(p.size(), omp_get_thread_num(), omp_get_num_threads());
+    const ScanPart part = scan_part(p, with_acceleration, begin, end);
     v2 = part.v2, a2 = part.a2, bad = part.bad;
   }
   return scan_result(p, {v2, a2, bad});

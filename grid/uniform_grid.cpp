@@ -7,6 +7,7 @@
 #include <fmt/core.h>
 #include <omp.h>
 
+#include "core/columns.h"
 #include "core/error.h"
 
 namespace forcelab {
@@ -15,10 +16,6 @@ namespace {
 // 2^28 cells is 1 GiB of offsets: far beyond any sensible domain-to-radius ratio.
 constexpr double kMaxCells = 268435456.0;
 
-// The t-th of `parts` near-equal chunks of [0, n).
-std::pair<std::size_t, std::size_t> chunk(std::size_t n, int t, int parts) {
-  return {n * std::size_t(t) / std::size_t(parts), n * std::size_t(t + 1) / std::size_t(parts)};
-}
 }  // namespace
 
 UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin, int split_x)
