@@ -236,7 +236,8 @@ void BM_Threads(benchmark::State& state, const std::string& model) {
 }
 
 // The seed scene at 524,288 particles with one option changed, in pairs with the scene in full (see
-// time_in_pairs): what a step saves when the scene does not need a piece of work. Counters: saving = 1 -
+// time_in_pairs): what a step saves when the scene does not need a piece of work (for spring_mass's skin,
+// which its scene has by default, what the step loses without it). Counters: saving = 1 -
 // the median over the iterations of changed / full time; ms_full, ms_changed: the medians; grid_builds
 // (and range_passes for spring_mass) of the changed scene's run.
 void BM_Skip(benchmark::State& state, const std::string& model, const std::string& override_text) {
@@ -259,9 +260,10 @@ void BM_Skip(benchmark::State& state, const std::string& model, const std::strin
   if (range_passes >= 0.0) state.counters["range_passes"] = range_passes;
 }
 
-// Each phase on its own, on the seed scene's particles after two steps: "grid" (a full build: cell index,
-// counting sort, reorder), "cell_check" (what a step without a skin pays instead when no particle has left
-// its cell: the whole scan, the test's worst case), "model" (the model's passes, split in the counters),
+// Each phase on its own, on the seed scene's particles after two steps, on a grid with the scene's skin:
+// "grid" (a full build: cell index, counting sort, reorder), "cell_check" (what a step pays instead when the
+// cells still hold, UniformGrid::update finding no reason to build: the whole scan, the check's worst
+// case), "model" (the model's passes, split in the counters),
 // "external" (gravity and walls, which a step does as it finishes each particle), "integrate" (the
 // integrator's own arithmetic, with an evaluation that only finishes the particles: leapfrog's closing kick),
 // "guard" (the run guard's pass over the state, scan_state), "energy" (the sums of the guard's energy check,
@@ -277,7 +279,7 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
   auto integrator = reg.find_integrator("leapfrog")->make({});
   m->attach(p);
   const External e = external_of(scene);
-  UniformGrid grid(e.box_min, e.box_max, m->interaction_radius(), 0.0f, m->grid_split_x());
+  UniformGrid grid = sim.grid();
   grid.build(p);
   Profile profile;
   const Evaluate nothing = [](ParticleSet& q, const Finish& then) {
@@ -287,7 +289,7 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
     if (phase == "grid")
       grid.build(p);
     else if (phase == "cell_check")
-      benchmark::DoNotOptimize(grid.left_cells(p));
+      benchmark::DoNotOptimize(grid.update(p));
     else if (phase == "model")
       m->compute(p, grid, profile, finish_nothing);
     else if (phase == "guard")
@@ -387,7 +389,7 @@ int main(int argc, char** argv) {
   const std::pair<const char*, const char*> skips[] = {
       {"sph", "sph.viscosity=0"},     {"spring_mass", "spring_mass.shear=0"},
       {"sph", "walls.enabled=false"}, {"sph", "domain.gravity=[0,0,0]"},
-      {"sph", "grid.skin=0.1"},       {"spring_mass", "grid.skin=0.1"}};
+      {"sph", "grid.skin=0.1"},       {"spring_mass", "grid.skin=0"}};
   for (const auto& [model, override_text] : skips) {
     const std::string name = std::string("BM_Skip/") + model + "/" + override_text;
     benchmark::RegisterBenchmark(name.c_str(), BM_Skip, std::string(model), std::string(override_text))

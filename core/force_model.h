@@ -24,6 +24,9 @@ class ForceModel {
   // Grid layout: cells along x are 1/split of the interaction radius (see UniformGrid). Chosen by
   // measurement: shorter rows pay for a vectorised pair loop, not for a scalar one.
   virtual int grid_split_x() const { return 1; }
+  // The grid's Verlet skin, as a fraction of interaction_radius(), for a scene that sets none (grid.skin):
+  // the one this model's passes were measured fastest with.
+  virtual float default_skin() const { return 0.0f; }
   // Registers the model's extra columns (density, pressure, ...) on the particle set.
   virtual void attach(ParticleSet&) {}
   // Overwrites ax, ay, az with the model's acceleration at the current positions and velocities, and calls

@@ -252,9 +252,10 @@ Scene Reader::read(const toml::table& root) const {
 
   const toml::table* grid = table(root, "grid", false);
   if (grid) check_keys(*grid, "grid.", {"skin"});
-  s.skin = number(grid, "grid.",
-                  {"skin", 0.0, "1", 0.0, 1.0, false, "Verlet skin as a fraction of the interaction radius"},
-                  false);
+  if (grid && grid->get("skin"))
+    s.skin = number(
+        grid, "grid.",
+        {"skin", 0.0, "1", 0.0, 1.0, false, "Verlet skin as a fraction of the interaction radius"}, false);
 
   if (const toml::node* blocks = root.get("block")) {
     const toml::array* a = blocks->as_array();
@@ -412,8 +413,10 @@ Simulation make_simulation(const Scene& scene, const Registry& registry, Particl
   const IntegratorEntry* integrator = registry.find_integrator(scene.integrator);
   if (!model || !integrator)
     throw InputError(fmt::format("{}: model or integrator not registered", scene.source));
+  std::optional<float> skin;
+  if (scene.skin) skin = float(*scene.skin);
   return Simulation(std::move(particles), model->make(scene.model_parameters),
-                    integrator->make(scene.integrator_parameters), external_of(scene), float(scene.skin));
+                    integrator->make(scene.integrator_parameters), external_of(scene), skin);
 }
 
 double next_dt(const Scene& scene, Simulation& sim) {

@@ -3,6 +3,7 @@
 // the README's "Scene format"). Tables: [simulation], [domain], [walls], [[block]], and one table per model
 // or integrator named after it ([sph], [spring_mass]) holding that entry's parameters, and [grid].
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,7 +41,9 @@ struct Scene {
   bool walls = true;
   double wall_stiffness = 0.0;  // 1/s^2
   double wall_damping = 0.0;    // 1/s
-  double skin = 0.0;            // grid's Verlet skin, as a fraction of the model's interaction radius
+  // The grid's Verlet skin, as a fraction of the model's interaction radius; unset: the model's own
+  // (ForceModel::default_skin).
+  std::optional<double> skin;
   std::vector<Block> blocks;
   ParamValues model_parameters;       // the selected model's, defaults filled in
   ParamValues integrator_parameters;  // the selected integrator's

@@ -22,12 +22,13 @@ UniformGrid make_grid(const External& e, const ForceModel& m, float skin) {
 }  // namespace
 
 Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
-                       std::unique_ptr<Integrator> integrator, const External& external, float skin)
+                       std::unique_ptr<Integrator> integrator, const External& external,
+                       std::optional<float> skin)
     : particles_(std::move(particles)),
       model_(std::move(model)),
       integrator_(std::move(integrator)),
       external_(external),
-      grid_(make_grid(external, *model_, skin)) {
+      grid_(make_grid(external, *model_, skin.value_or(model_->default_skin()))) {
   model_->attach(particles_);
   integrator_->attach(particles_);
 }

@@ -49,10 +49,10 @@ class Simulation {
   void set_energy_limit(double limit) { energy_limit_ = limit; }
   double energy_limit() const { return energy_limit_; }
 
-  // skin: the grid's Verlet skin as a fraction of the model's interaction radius (0: rebuild every
-  // evaluation).
+  // skin: the grid's Verlet skin as a fraction of the model's interaction radius (0: rebuild once a
+  // particle has left its cell; UniformGrid); none: the model's own (ForceModel::default_skin).
   Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model, std::unique_ptr<Integrator> integrator,
-             const External& external, float skin = 0.0f);
+             const External& external, std::optional<float> skin = std::nullopt);
 
   // Throws NumericalError when the guard trips; the state is then the failed one, last_good() the one
   // before (when kept).

@@ -24,6 +24,10 @@ class SpringMass final : public ForceModel {
   std::string_view name() const override { return kName; }
   double particle_mass() const override { return mass_; }
   float interaction_radius() const override { return 2.0f * radius_; }
+  // The contact list's margin: the grid's cells then last as long as a list made at their build (both
+  // until some particle has moved margin/2), where without a skin they go stale, and take the list with
+  // them, as soon as one particle crosses a cell face, which on a lattice at rest is within a few steps.
+  float default_skin() const override { return kListMargin; }
   void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) override;
   double stable_dt(const StateBounds& b) const override;
   bool stable_dt_needs_acceleration() const override { return false; }

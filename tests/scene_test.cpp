@@ -101,3 +101,22 @@ TEST_CASE("nearest names are suggested by edit distance", "[scene]") {
   CHECK(nearest_name("gas_stifness", {"rest_density", "gas_stiffness", "viscosity"}) == "gas_stiffness");
   CHECK(nearest_name("rk5", {"leapfrog", "rk4"}) == "rk4");
 }
+
+TEST_CASE("a scene without grid.skin gets its model's skin, one with it keeps its own", "[scene]") {
+  const Registry reg = builtin_registry();
+  const std::string path = test::temp_file("skin.toml", test::kSmallScene);
+  auto skin_of = [&](const std::string& model, std::vector<std::string> overrides) {
+    overrides.push_back("simulation.model=\"" + model + "\"");
+    const Scene s = load_scene(path, overrides, reg);
+    const Simulation sim = make_simulation(s, reg, make_particles(s));
+    return sim.grid().skin() / sim.model().interaction_radius();
+  };
+  for (const auto& entry : reg.models()) {
+    INFO(entry.name);
+    const float own = entry.make(defaults_of(entry.parameters))->default_skin();
+    CHECK(skin_of(entry.name, {}) == Approx(own));
+    CHECK(skin_of(entry.name, {"grid.skin=0.25"}) == Approx(0.25));
+    CHECK(skin_of(entry.name, {"grid.skin=0"}) == 0.0f);
+  }
+  CHECK(skin_of("spring_mass", {}) > 0.0f);  // its contact list's margin (README, "Skipping work")
+}
