@@ -66,21 +66,31 @@ void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profi
     pass.template operator()<false, false>();
   if (from == Candidates::kRangesListed) {
     listed_generation_ = grid.generation();
-    listed_x_.assign(p.x.begin(), p.x.begin() + std::ptrdiff_t(p.size()));
-    listed_y_.assign(p.y.begin(), p.y.begin() + std::ptrdiff_t(p.size()));
-    listed_z_.assign(p.z.begin(), p.z.begin() + std::ptrdiff_t(p.size()));
+    // A list made where the grid was built, on cells with a skin of at most the margin, holds for as long
+    // as the cells do (list_holds), so it needs no positions of its own.
+    listed_at_build_ = !kept && grid.skin() > 0.0f && grid.skin() <= kListMargin * 2.0f * radius_;
+    if (listed_at_build_) {
+      listed_x_.clear(), listed_y_.clear(), listed_z_.clear();
+    } else {
+      listed_x_.assign(p.x.begin(), p.x.begin() + std::ptrdiff_t(p.size()));
+      listed_y_.assign(p.y.begin(), p.y.begin() + std::ptrdiff_t(p.size()));
+      listed_z_.assign(p.z.begin(), p.z.begin() + std::ptrdiff_t(p.size()));
+    }
   }
   profile.add(from == Candidates::kList ? "spring_mass.contact" : "spring_mass.ranges",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
 }
 
 // The list made at the last listing pass still holds every pair that can be in contact now if the grid
-// has not been rebuilt since (the same generation: every particle is still in the cell it was binned into,
-// so a pair in cells that are not adjacent is a cell edge >= d0 apart) and no particle has moved margin/2
-// since: a pair of adjacent cells left out was at least d0 + margin apart then, so it is still more than
-// d0 apart.
+// has not been rebuilt since (the same generation: the cells still hold, so a pair in cells that are not
+// adjacent is not in contact) and no particle has moved margin/2 since: a pair of adjacent cells left out
+// was at least d0 + margin apart then, so it is still at least d0 apart. For a list made at the grid's
+// build, on cells with a skin s <= margin, the grid's own test is that one: it keeps the cells only while
+// no particle has moved more than s/2 <= margin/2 since the build, so the same generation is enough.
 bool SpringMass::list_holds(const ParticleSet& p, const UniformGrid& grid) const {
-  if (grid.generation() != listed_generation_ || listed_x_.size() != p.size()) return false;
+  if (grid.generation() != listed_generation_) return false;
+  if (listed_at_build_) return true;
+  if (listed_x_.size() != p.size()) return false;
   const float half = 0.5f * kListMargin * 2.0f * radius_, limit2 = half * half;
   const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const float *x0 = listed_x_.data(), *y0 = listed_y_.data(), *z0 = listed_z_.data();

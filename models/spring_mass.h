@@ -52,6 +52,7 @@ class SpringMass final : public ForceModel {
   std::vector<std::vector<std::uint32_t>> layers_;
   std::vector<float> listed_x_, listed_y_, listed_z_;
   std::uint64_t listed_generation_ = 0;     // the grid's when listed, 0: no list
+  bool listed_at_build_ = false;            // made where its grid was built, the skin <= the margin
   std::uint64_t evaluated_generation_ = 0;  // the grid's at the last evaluation
   long list_reads_ = -1;                    // passes that read the last list; -1: none made yet
 };

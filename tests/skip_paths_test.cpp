@@ -80,11 +80,14 @@ TEST_CASE("spring_mass's contact list gives bitwise the accelerations of a pass 
   // Without a skin, kicks of 1e-4 d0 per axis: 1500 x 3 x 0.8 x 1e-4 ~ 0.4 particles cross a cell face per
   // step, so the grid, and with it the list, is kept for some steps and made anew at others. With a skin
   // of 0.3 d0 and kicks of 0.005 d0: the largest move reaches the list's margin/2 (0.05 d0) within a few
-  // steps, long before the grid's skin/2, so the list is made anew while the grid is kept.
+  // steps, long before the grid's skin/2, so the list is made anew while the grid is kept. With the default
+  // skin, the margin (0.1 d0), and the same kicks, grid and list go stale together, and a list made at a
+  // build is kept on the grid's test alone.
   const Registry reg = builtin_registry();
   const ModelEntry& entry = *reg.find_model("spring_mass");
   const ParamValues values = defaults_of(entry.parameters);
-  for (const auto& [skin, sigma] : {std::pair{0.0f, 1e-4f}, std::pair{0.3f, 0.005f}}) {
+  for (const auto& [skin, sigma] :
+       {std::pair{0.0f, 1e-4f}, std::pair{0.3f, 0.005f}, std::pair{0.1f, 0.005f}}) {
     INFO("skin " << skin << " d0, kicks " << sigma << " d0");
     auto kept = entry.make(values);
     const float d0 = kept->interaction_radius(), w = 11.0f * d0;
@@ -107,9 +110,9 @@ TEST_CASE("spring_mass's contact list gives bitwise the accelerations of a pass 
     long ranges = 0, read = 0;  // passes over the grid's ranges (some of them listing), over the list
     for (const auto& ph : profile.phases()) (ph.name == "spring_mass.contact" ? read : ranges) += ph.calls;
     CHECK(read > 1);
-    if (skin == 0.0f)
-      CHECK(grid.builds() > 1);  // the list was dropped with the grid, and made again
-    else
+    if (skin == 0.3f)
       CHECK((grid.builds() >= 1 && ranges > grid.builds() + 1));  // and also when particles moved
+    else
+      CHECK(grid.builds() > 1);  // the list was dropped with the grid, and made again
   }
 }
