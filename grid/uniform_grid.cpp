@@ -218,7 +218,14 @@ void UniformGrid::build(ParticleSet& p) {
     }
   }
   p.reorder_state(order_);  // evaluations recompute the rest after the sort
-  if (skin_ > 0.0f) built_x_ = p.x, built_y_ = p.y, built_z_ = p.z;
+  if (skin_ > 0.0f) {       // in parallel: three columns, at a build that moved every column already
+    built_x_.resize(n), built_y_.resize(n), built_z_.resize(n);
+    for_each_chunk(n, [&](std::size_t b, std::size_t m) {
+      std::copy_n(p.x.data() + b, m, built_x_.data() + b);
+      std::copy_n(p.y.data() + b, m, built_y_.data() + b);
+      std::copy_n(p.z.data() + b, m, built_z_.data() + b);
+    });
+  }
   ++builds_;
   static std::atomic<std::uint64_t> generations{0};
   generation_ = ++generations;
