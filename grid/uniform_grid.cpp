@@ -102,7 +102,10 @@ bool UniformGrid::update(ParticleSet& p) {
     }
     stale = moved != 0;
   }
-  if (stale) build(p);
+  if (stale)
+    build(p);
+  else
+    just_built_ = false;
   return stale;
 }
 
@@ -227,6 +230,7 @@ void UniformGrid::build(ParticleSet& p) {
     });
   }
   ++builds_;
+  just_built_ = true;
   static std::atomic<std::uint64_t> generations{0};
   generation_ = ++generations;
 }

@@ -59,6 +59,9 @@ class UniformGrid {
   // Different for every build of every grid (0 before the first): what a model that keeps something of
   // the cells between evaluations compares to know they are the same cells, holding the same particles.
   std::uint64_t generation() const { return generation_; }
+  // Whether the cells were built at the positions last checked: no update() has kept them since the last
+  // build, so every particle is where it was binned (for a model that keeps data made at a build).
+  bool just_built() const { return just_built_; }
   // Whether some particle has left the cell it was binned into (clamped, as coord() clamps): update()'s
   // test without a skin.
   bool left_cells(const ParticleSet& p) const;
@@ -320,6 +323,7 @@ class UniformGrid {
   mutable std::vector<double> layer_seconds_, timing_seconds_;
   long builds_ = 0;
   std::uint64_t generation_ = 0;
+  bool just_built_ = false;
   std::vector<std::uint32_t> cell_start_;     // cell_count() + 1 offsets; the seed's F, with L = next F - 1
   std::vector<std::uint32_t> particle_cell_;  // cell of each particle, in memory order, at the last build
   std::vector<float> built_x_, built_y_, built_z_;  // positions at the last build (only with a skin)

@@ -68,7 +68,7 @@ void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profi
     listed_generation_ = grid.generation();
     // A list made where the grid was built, on cells with a skin of at most the margin, holds for as long
     // as the cells do (list_holds), so it needs no positions of its own.
-    listed_at_build_ = !kept && grid.skin() > 0.0f && grid.skin() <= kListMargin * 2.0f * radius_;
+    listed_at_build_ = grid.just_built() && grid.skin() > 0.0f && grid.skin() <= kListMargin * 2.0f * radius_;
     if (listed_at_build_) {
       listed_x_.clear(), listed_y_.clear(), listed_z_.clear();
     } else {

@@ -121,15 +121,18 @@ TEST_CASE("grid neighbours equal brute force with split cells along x", "[grid]"
 }
 
 // Kicks the 1500 particles of a random cloud in the unit box by a normal step of sigma per axis, 40 times,
-// checking the grid's neighbours (update() first) against brute force before each kick; returns the number
-// of builds.
+// checking the grid's neighbours (update() first) against brute force before each kick, and that the grid
+// says whether it was just built (what spring_mass's contact list trusts); returns the number of builds.
 long kicked_builds(float radius, float skin, float sigma, unsigned seed) {
   ParticleSet p = test::random_cloud(1500, 0.0f, 1.0f, 0.0f, seed);
   UniformGrid g({0, 0, 0}, {1, 1, 1}, radius, skin);
   std::mt19937 rng(seed + 1);
   std::normal_distribution<float> kick(0.0f, sigma);
   for (int s = 0; s < 40; ++s) {
-    g.update(p);
+    const long before = g.builds();
+    const bool built = g.update(p);
+    REQUIRE(built == g.just_built());
+    REQUIRE(g.builds() == before + (built ? 1 : 0));
     REQUIRE(from_grid(g, p, radius) == brute_force(p, radius));
     for (std::size_t i = 0; i < p.size(); ++i) p.x[i] += kick(rng), p.y[i] += kick(rng), p.z[i] += kick(rng);
   }
