@@ -2,8 +2,8 @@
 // particle count and for 1 and 2 threads, side by side with the straightforward Algorithm 12 baseline
 // (BM_Step, BM_BaselineStep); each phase on its own (BM_Phase). The ratios that the targets are about are
 // measured in pairs of runs made one right after the other on pinned cores (time_in_pairs): thread
-// scaling (BM_Threads), the baseline, sph and spring_mass (BM_Versus), and the seed scene with one piece
-// of work skipped against the scene in full (BM_Skip).
+// scaling (BM_Threads), the baseline, sph and spring_mass (BM_Versus), 65,536 against 1,048,576 particles
+// (BM_Linear), and the seed scene with one piece of work skipped against the scene in full (BM_Skip).
 //
 // Counters (per second of wall time): particles/s (particle-steps), pairs/s (neighbour pairs {i, j}, r <
 // radius, summed over passes), candidates/s (candidate pairs examined: see count_work), and the
@@ -337,6 +337,23 @@ void BM_Versus(benchmark::State& state) {
   state.counters["ms_spring_mass"] = 1e3 * median(t[2]);
 }
 
+// Linearity in N, measured in pairs (see time_in_pairs): each iteration times the same 10 steps at 65,536
+// and at 1,048,576 particles, one right after the other on the same pinned cores, so that both see the same
+// machine. Counters: ratio = the median over the iterations of the ns per particle-step at 1,048,576 over
+// that at 65,536 (the target: at most 1.3); ns_65536, ns_1048576: the medians.
+void BM_Linear(benchmark::State& state, const std::string& model) {
+  const Scene small = seed_scene(model, 65536), large = seed_scene(model, 1048576);
+  const int threads = int(state.range(0));
+  const std::vector<int> cores = two_cores();
+  const auto t = time_in_pairs(state, {{threads, cores, maker(small)}, {threads, cores, maker(large)}});
+  std::vector<double> ns_small, ns_large;
+  for (double s : t[0]) ns_small.push_back(1e9 * s / 65536.0);
+  for (double s : t[1]) ns_large.push_back(1e9 * s / 1048576.0);
+  state.counters["ratio"] = median_ratio(ns_large, ns_small);
+  state.counters["ns_65536"] = median(ns_small);
+  state.counters["ns_1048576"] = median(ns_large);
+}
+
 std::string cpu_name() {
   std::ifstream in("/proc/cpuinfo");
   for (std::string line; std::getline(in, line);)
@@ -370,6 +387,14 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kMillisecond)
           ->UseManualTime()
           ->Iterations(std::clamp<long>(30 * 65536 / n, 3, 60));
+  for (const char* model : {"sph", "spring_mass"})
+    benchmark::RegisterBenchmark((std::string("BM_Linear/") + model).c_str(), BM_Linear, std::string(model))
+        ->ArgNames({"threads"})
+        ->Arg(1)
+        ->Arg(2)
+        ->Unit(benchmark::kMillisecond)
+        ->UseManualTime()
+        ->Iterations(10);
   for (long n : particle_counts())
     benchmark::RegisterBenchmark("BM_Versus/seed", BM_Versus)
         ->ArgNames({"particles", "threads"})
