@@ -4,9 +4,9 @@
 For each benchmark: the fastest of its repetitions and their median. On a shared machine interference only
 adds time, so the fastest is the steadier figure and every ratio here is between fastest times; the median
 is shown beside it. The paired benchmarks (BM_Threads: thread scaling; BM_Versus: the baseline, sph and
-spring_mass; BM_Skip: a scene without one piece of work against the scene in full) time their runs one
-right after the other and give their ratios as counters; shown is each counter's median over the
-repetitions. All figures come from one run. Standard library only.
+spring_mass; BM_Linear: 65,536 against 1,048,576 particles; BM_Skip: a scene without one piece of work
+against the scene in full) time their runs one right after the other and give their ratios as counters;
+shown is each counter's median over the repetitions. All figures come from one run. Standard library only.
 Usage: bench_summary.py reports/results/<machine>/bench.json [more JSON files of the same machine]
 """
 import json
@@ -51,6 +51,8 @@ def load(*paths):
         m = re.match(r"(BM_\w+)/(.+)/particles:(\d+)(?:/threads:(\d+))?", name)
         if m:
             rows[(m.group(1), m.group(2), int(m.group(3)), int(m.group(4) or 0))] = Result(r)
+        elif m := re.match(r"(BM_Linear)/(\w+)/threads:(\d+)", name):
+            rows[(m.group(1), m.group(2), 0, int(m.group(3)))] = Result(r)
     return data["context"], rows
 
 
@@ -115,6 +117,14 @@ def main():
             stable = two["stable_dt_ms"]
             print(f"| {model} | {n:,} | {speedup_text(speedup(rows, model, n))} | {1e6 * two.median / n:.1f} |"
                   f" {stable:.3f} | {two.fastest / stable:.1f} |")
+    linear = sorted((k, r) for k, r in rows.items() if k[0] == "BM_Linear")
+    if linear:
+        print("\n| model | threads | ns per particle-step at 65,536 | at 1,048,576 | 1,048,576 ÷ 65,536, paired |")
+        print("|---|---|---|---|---|")
+        for (kind, model, n, t), r in linear:
+            ratios = sorted(rep["ratio"] for rep in r.reps)
+            print(f"| {model} | {t} | {r.median_of('ns_65536'):.1f} | {r.median_of('ns_1048576'):.1f} |"
+                  f" {r.median_of('ratio'):.2f} ({ratios[0]:.2f} to {ratios[-1]:.2f}) |")
     phases = sorted({(k[1], k[2]) for k in rows if k[0] == "BM_Phase"})
     if phases:
         print("\n| phase on its own | model | particles | ms, 1 thread | ms, 2 threads | 1 ÷ 2 threads |")
