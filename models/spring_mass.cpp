@@ -110,13 +110,13 @@ bool SpringMass::list_holds(const ParticleSet& p, const UniformGrid& grid) const
 // sqrt, one division, ~30 flops, the velocity of j and its acceleration updated. The constants are taken
 // per unit mass, so the sums are the accelerations.
 //
-// At cell = d0 a cell holds about one particle and its forward ranges about 13 candidates, few of them in
-// contact (1.8 on the seed scene at rest): walking the ranges costs more than the contacts. So a pass over
-// the ranges may also list (kRangesListed), per layer of cells, each particle's candidates within
-// d0 + margin in the order met; while the list holds (list_holds), the pass reads the candidates from it
-// instead (kList), walking the particles a layer at a time (UniformGrid::for_each_layer: the same order,
-// without a visit per cell, which at a particle per cell cost a fifth of the pass). The candidates it
-// leaves out cannot be in contact, so every pass adds the same terms in the same order.
+// At cell = 1.1 d0 (the default skin) a cell holds about 1.3 particles and its forward ranges about 18
+// candidates, few of them in contact (1.8 on the seed scene at rest): walking the ranges costs more than the
+// contacts. So a pass over the ranges may also list (kRangesListed), per layer of cells, each particle's
+// candidates within d0 + margin in the order met; while the list holds (list_holds), the pass reads the
+// candidates from it instead (kList), walking the particles a layer at a time (UniformGrid::for_each_layer:
+// the same order, without a visit per cell, which at a particle per cell cost a fifth of the pass). The
+// candidates it leaves out cannot be in contact, so every pass adds the same terms in the same order.
 template <bool kShear, bool kAttraction, SpringMass::Candidates kFrom>
 void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid, const Finish& finish) {
   const float d0 = 2.0f * radius_, d02 = d0 * d0;
