@@ -153,16 +153,23 @@ class UniformGrid {
   void for_each_cell_in_layers(Visit&& visit, First&& first = {}, Last&& last = {}) const {
     for_each_layer(
         [&](int z, std::uint32_t, std::uint32_t) {
-          const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
-          for (std::uint32_t c = std::uint32_t(z) * per_layer, stop = c + per_layer; c < stop; ++c)
-            if (cell_start_[c] < cell_start_[c + 1]) {
-              if constexpr (std::is_invocable_v<Visit&, std::uint32_t, std::uint32_t, std::uint32_t, int>)
-                visit(c, cell_start_[c], cell_start_[c + 1], z);
-              else
-                visit(c, cell_start_[c], cell_start_[c + 1]);
-            }
+          for_each_cell_of_layer(z, [&](std::uint32_t c, std::uint32_t begin, std::uint32_t end) {
+            if constexpr (std::is_invocable_v<Visit&, std::uint32_t, std::uint32_t, std::uint32_t, int>)
+              visit(c, begin, end, z);
+            else
+              visit(c, begin, end);
+          });
         },
         first, last);
+  }
+
+  // visit(c, begin, end) for every non-empty cell c of layer z along z, holding particles [begin, end),
+  // in cell order, on the calling thread.
+  template <class Visit>
+  void for_each_cell_of_layer(int z, Visit&& visit) const {
+    const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
+    for (std::uint32_t c = std::uint32_t(z) * per_layer, stop = c + per_layer; c < stop; ++c)
+      if (cell_start_[c] < cell_start_[c + 1]) visit(c, cell_start_[c], cell_start_[c + 1]);
   }
 
   // The same order and threads, a layer at a time: visit(z, begin, end) for every layer z of cells, whose
@@ -181,7 +188,7 @@ class UniformGrid {
     std::vector<Run> runs(2 * std::size_t(threads));
     for (int parity = 0; parity < 2; ++parity)
       for (int t = 0; t < threads; ++t)
-        runs[std::size_t(parity * threads + t)].set(layers_of(parity, t, threads));
+        runs[std::size_t(parity * threads + t)].set(layers_of(parity, 2, t, threads), 2);
 #pragma omp parallel num_threads(threads)
     {
       const int thread = omp_get_thread_num();
@@ -206,6 +213,47 @@ class UniformGrid {
       }
     }
     if (nz == 1) last(begin_of(0), begin_of(1));  // no odd layer to finish it
+    layer_seconds_.swap(timing_seconds_);
+  }
+
+  // Every layer z of cells once, visit(z, begin, end, next_end), the particles of layer z being [begin, end)
+  // and those of layer z + 1 [end, next_end), with no two layers' visits ordered: for a pair loop whose visit
+  // of layer z writes to the particles of layer z and to sums of its own for those of layer z + 1, which no
+  // other visit writes. last(begin, end) is called on each layer's particles once the visits of that layer
+  // and the one below are done, by the thread that did the later of the two. Each thread takes one
+  // contiguous run of the layers holding about its share of their work (layers_of), walks it front to back
+  // (a layer's particles are still in cache from the visit of the one below), and then takes the layers
+  // still left of another's run from that run's end (Run). Which thread visits a layer changes no result.
+  // Each visit is timed, as for for_each_layer.
+  template <class Visit, class Last = NoRange>
+  void for_each_layer_apart(Visit&& visit, Last&& last = {}) const {
+    const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
+    const int nz = n_[2], threads = omp_get_max_threads();
+    auto begin_of = [&](int z) { return cell_start_[std::uint32_t(std::min(z, nz)) * per_layer]; };
+    if (layer_seconds_.size() != std::size_t(nz)) layer_seconds_.clear();
+    timing_seconds_.assign(std::size_t(nz), 0.0);
+    visits_done_.assign(std::size_t(nz), 0);
+    std::vector<Run> runs(static_cast<std::size_t>(threads));
+    for (int t = 0; t < threads; ++t) runs[std::size_t(t)].set(layers_of(0, 1, t, threads), 1);
+#pragma omp parallel num_threads(threads)
+    {
+      const int thread = omp_get_thread_num();
+      auto visit_layer = [&](int z) {
+        const double start = omp_get_wtime();
+        visit(z, begin_of(z), begin_of(z + 1), begin_of(z + 2));
+        // Layer k needs the visits of k - 1 and k; the later one's thread finishes it (acq_rel: it then
+        // sees the other visit's sums).
+        for (int k = z; k <= z + 1 && k < nz; ++k)
+          if (std::atomic_ref<int>(visits_done_[std::size_t(k)]).fetch_add(1, std::memory_order_acq_rel) +
+                  1 ==
+              (k == 0 ? 1 : 2))
+            last(begin_of(k), begin_of(k + 1));
+        timing_seconds_[std::size_t(z)] = omp_get_wtime() - start;
+      };
+      for (int z; runs[std::size_t(thread)].take(true, z);) visit_layer(z);
+      for (int other = 1; other < threads; ++other)
+        for (int z; runs[std::size_t((thread + other) % threads)].take(false, z);) visit_layer(z);
+    }
     layer_seconds_.swap(timing_seconds_);
   }
 
@@ -247,38 +295,41 @@ class UniformGrid {
       }
   }
 
-  // The layers of one parity not yet visited of one thread's run, z = front, front + 2, ... < back: its
-  // own thread takes them from the front, a thread done with its own run from the back.
+  // The layers not yet visited of one thread's run, z = front, front + stride, ... < back (stride 2: the
+  // layers of one parity): its own thread takes them from the front, a thread done with its own run from
+  // the back.
   struct alignas(64) Run {
     std::atomic<std::uint64_t> span{0};  // front << 32 | back
-    void set(std::pair<int, int> layers) {
+    std::uint32_t stride = 1;
+    void set(std::pair<int, int> layers, int step) {
       span.store(std::uint64_t(std::uint32_t(layers.first)) << 32 | std::uint32_t(layers.second));
+      stride = std::uint32_t(step);
     }
     bool take(bool from_front, int& z) {
       std::uint64_t s = span.load(std::memory_order_relaxed);
       for (;;) {
         const std::uint32_t front = std::uint32_t(s >> 32), back = std::uint32_t(s);
         if (front >= back) return false;
-        const std::uint64_t next =
-            from_front ? std::uint64_t(front + 2) << 32 | back : std::uint64_t(front) << 32 | (back - 2);
+        const std::uint64_t next = from_front ? std::uint64_t(front + stride) << 32 | back
+                                              : std::uint64_t(front) << 32 | (back - stride);
         if (span.compare_exchange_weak(s, next, std::memory_order_relaxed)) {
-          z = int(from_front ? front : back - 2);
+          z = int(from_front ? front : back - stride);
           return true;
         }
       }
     }
   };
 
-  // The layers z0, z0 + 2, ... < z1 of one parity that thread `thread` of `threads` visits: the layers of
-  // that parity cut into contiguous runs of about equal work. The work of a layer is the time its visit
-  // took in the last pass over these layers, whatever the pass: the passes differ in cost per pair more
-  // than in how it spreads over the layers, and the times take in what no count does (how many particles
-  // of a cell share a block, how full a row's blocks are, a core slower than the other). Before any pass
-  // it is estimated: a visit to a cell of layer z meets, per particle, the rest of its own row and one
-  // more row of layer z and three rows of layer z + 1, so n(z) (n(z) + 2 n(z + 1)), n the layers'
-  // particle counts (on the seed's lattice this weighs a layer of one particle layer instead of two at
-  // 0.47 to 0.65 of a full one, where its visits took 0.62 to 0.86 of the time).
-  std::pair<int, int> layers_of(int parity, int thread, int threads) const {
+  // The layers z0, z0 + stride, ... < z1 that thread `thread` of `threads` visits: the layers z_first,
+  // z_first + stride, ... (all, or those of one parity) cut into contiguous runs of about equal work. The
+  // work of a layer is the time its visit took in the last pass over these layers, whatever the pass: the
+  // passes differ in cost per pair more than in how it spreads over the layers, and the times take in what no
+  // count does (how many particles of a cell share a block, how full a row's blocks are, a core slower than
+  // the other). Before any pass it is estimated: a visit to a cell of layer z meets, per particle, the rest
+  // of its own row and one more row of layer z and three rows of layer z + 1, so n(z) (n(z) + 2 n(z + 1)), n
+  // the layers' particle counts (on the seed's lattice this weighs a layer of one particle layer instead of
+  // two at 0.47 to 0.65 of a full one, where its visits took 0.62 to 0.86 of the time).
+  std::pair<int, int> layers_of(int z_first, int stride, int thread, int threads) const {
     const std::uint32_t per_layer = std::uint32_t(n_[0]) * std::uint32_t(n_[1]);
     auto count = [&](int z) -> double {
       if (z >= n_[2]) return 0.0;
@@ -289,17 +340,17 @@ class UniformGrid {
       return timed ? layer_seconds_[std::size_t(z)] : count(z) * (count(z) + 2.0 * count(z + 1));
     };
     double total = 0.0;
-    for (int z = parity; z < n_[2]; z += 2) total += work(z);
+    for (int z = z_first; z < n_[2]; z += stride) total += work(z);
     const double lo = total * thread / threads, hi = total * (thread + 1) / threads;
     // Layer z goes to the thread whose [lo, hi) holds the middle of its work, the last thread taking what
     // lies at the very end: contiguous runs, every layer in exactly one.
     int z0 = 0, z1 = 0;
     double before = 0.0;
-    for (int z = parity; z < n_[2]; z += 2) {
+    for (int z = z_first; z < n_[2]; z += stride) {
       const double w = work(z), middle = before + 0.5 * w;
       if (middle >= lo && (middle < hi || thread == threads - 1)) {
         if (z1 == 0) z0 = z;
-        z1 = z + 2;
+        z1 = z + stride;
       }
       before += w;
     }
@@ -321,6 +372,7 @@ class UniformGrid {
   // number of layers stays, as a step moves few particles to another layer), and the times of the pass
   // under way: written a layer per thread, and swapped in once the pass is done.
   mutable std::vector<double> layer_seconds_, timing_seconds_;
+  mutable std::vector<int> visits_done_;  // for_each_layer_apart: per layer, visits done
   long builds_ = 0;
   std::uint64_t generation_ = 0;
   bool just_built_ = false;

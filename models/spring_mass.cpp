@@ -105,18 +105,21 @@ bool SpringMass::list_holds(const ParticleSet& p, const UniformGrid& grid) const
 }
 
 // Meets every pair once, from the earlier of its two cells (UniformGrid::for_each_forward_range), and adds
-// its force to both particles, in layers so that no two threads write the same particle (see
-// UniformGrid::for_each_cell_in_layers). Per candidate: loads x, y, z of j and one compare; per contact one
-// sqrt, one division, ~30 flops, the velocity of j and its acceleration updated. The constants are taken
-// per unit mass, so the sums are the accelerations.
+// its force to both particles. The visit of a layer of cells adds the pairs within the layer to ax, ay, az
+// and those with the next layer to that layer's own sums below_x_, below_y_, below_z_, which the layer's
+// `last` adds in; so no two visits write the same value and the layers go to the threads in any order
+// (UniformGrid::for_each_layer_apart), every particle's sums added in the same order for any number of
+// threads. Per candidate: loads x, y, z of j and one compare; per contact one sqrt, one division, ~30 flops,
+// the velocity of j and its acceleration updated. The constants are taken per unit mass, so the sums are the
+// accelerations.
 //
 // At cell = 1.1 d0 (the default skin) a cell holds about 1.3 particles and its forward ranges about 18
 // candidates, few of them in contact (1.8 on the seed scene at rest): walking the ranges costs more than the
 // contacts. So a pass over the ranges may also list (kRangesListed), per layer of cells, each particle's
 // candidates within d0 + margin in the order met; while the list holds (list_holds), the pass reads the
-// candidates from it instead (kList), walking the particles a layer at a time (UniformGrid::for_each_layer:
-// the same order, without a visit per cell, which at a particle per cell cost a fifth of the pass). The
-// candidates it leaves out cannot be in contact, so every pass adds the same terms in the same order.
+// candidates from it instead (kList), walking the particles a layer at a time without a visit per cell
+// (which at a particle per cell cost a fifth of the pass). The candidates it leaves out cannot be in
+// contact, so every pass adds the same terms in the same order.
 template <bool kShear, bool kAttraction, SpringMass::Candidates kFrom>
 void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid, const Finish& finish) {
   const float d0 = 2.0f * radius_, d02 = d0 * d0;
@@ -127,7 +130,20 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid, const Fin
   const float *px = p.x.data(), *py = p.y.data(), *pz = p.z.data();
   const float *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   float *ax = p.ax.data(), *ay = p.ay.data(), *az = p.az.data();
-  auto clear = [&](std::uint32_t begin, std::uint32_t end) { zero_range(begin, end, ax, ay, az); };
+  below_x_.resize(p.size()), below_y_.resize(p.size()), below_z_.resize(p.size());
+  float *bx = below_x_.data(), *by = below_y_.data(), *bz = below_z_.data();
+  // A visit clears what it is about to write: its layer's sums, and the next layer's sums from below (and
+  // layer 0's, which nothing writes, so that every `last` adds the same way).
+  auto clear = [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
+    zero_range(begin, end, ax, ay, az);
+    zero_range(z == 0 ? begin : end, next_end, bx, by, bz);
+  };
+  auto last = [&](std::uint32_t begin, std::uint32_t end) {
+    const std::size_t m = end - begin;
+    segment(ax, begin, m) += segment(bx, begin, m), segment(ay, begin, m) += segment(by, begin, m);
+    segment(az, begin, m) += segment(bz, begin, m);
+    finish(begin, end);
+  };
   // One list per layer of cells, each read or written front to back by the one thread that visits the
   // layer: per particle, its count of candidates and then their indices.
   constexpr bool kListing = kFrom == Candidates::kRangesListed;
@@ -135,11 +151,12 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid, const Fin
     layers_.resize(std::size_t(grid.dims()[2]));
     for (auto& list : layers_) list.clear();
   }
-  // The contacts of particle i with the candidates that `candidates` calls the given function on.
+  // The contacts of particle i with the candidates that `candidates` calls the given function on, each
+  // with the sums that receive j's share: ax, ay, az for a j of i's layer, below_* for one of the next.
   auto home = [&](std::uint32_t i, auto&& candidates) {
     const float xi = px[i], yi = py[i], zi = pz[i], vxi = vx[i], vyi = vy[i], vzi = vz[i];
     float fx = 0, fy = 0, fz = 0;  // on i; j receives minus each pair's share
-    candidates([&](std::uint32_t j, std::vector<std::uint32_t>* list) {
+    candidates([&](std::uint32_t j, std::vector<std::uint32_t>* list, float* tx, float* ty, float* tz) {
       const float dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
       const float r2 = dx * dx + dy * dy + dz * dz;
       if constexpr (kListing)
@@ -157,39 +174,51 @@ void SpringMass::contact_pass(ParticleSet& p, const UniformGrid& grid, const Fin
       }
       if constexpr (kAttraction) gx += alpha * dx, gy += alpha * dy, gz += alpha * dz;
       fx += gx, fy += gy, fz += gz;
-      ax[j] -= gx, ay[j] -= gy, az[j] -= gz;
+      tx[j] -= gx, ty[j] -= gy, tz[j] -= gz;
     });
     ax[i] += fx, ay[i] += fy, az[i] += fz;
   };
   if constexpr (kFrom == Candidates::kList) {
-    // The list holds the particles in the order the cells would visit them: a layer at a time.
-    grid.for_each_layer(
-        [&](int z, std::uint32_t begin, std::uint32_t end) {
+    // The list holds the particles in the order the cells would visit them, each one's candidates in
+    // increasing order (its forward ranges'), those of its own layer first.
+    grid.for_each_layer_apart(
+        [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
+          clear(z, begin, end, next_end);
           const std::uint32_t* at = layers_[std::size_t(z)].data();
           for (std::uint32_t i = begin; i < end; ++i) {
             home(i, [&](auto&& candidate) {
-              for (std::uint32_t m = 1; m <= at[0]; ++m) candidate(at[m], nullptr);
+              std::uint32_t m = 1;
+              for (; m <= at[0] && at[m] < end; ++m) candidate(at[m], nullptr, ax, ay, az);
+              for (; m <= at[0]; ++m) candidate(at[m], nullptr, bx, by, bz);
             });
             at += 1 + at[0];
           }
         },
-        clear, finish);
+        last);
   } else {
-    grid.for_each_cell_in_layers(
-        [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end, int z) {
+    grid.for_each_layer_apart(
+        [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
+          clear(z, begin, end, next_end);
           std::vector<std::uint32_t>* list = kListing ? &layers_[std::size_t(z)] : nullptr;
-          for (std::uint32_t i = begin; i < end; ++i) {
-            std::size_t at = 0;
-            if constexpr (kListing) at = list->size(), list->push_back(0);
-            home(i, [&](auto&& candidate) {
-              grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
-                for (std::uint32_t j = jb; j < je; ++j) candidate(j, list);
+          grid.for_each_cell_of_layer(
+              z, [&](std::uint32_t cell, std::uint32_t cell_begin, std::uint32_t cell_end) {
+                for (std::uint32_t i = cell_begin; i < cell_end; ++i) {
+                  std::size_t at = 0;
+                  if constexpr (kListing) at = list->size(), list->push_back(0);
+                  home(i, [&](auto&& candidate) {
+                    grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+                      // a range lies wholly in one layer
+                      if (jb < end)
+                        for (std::uint32_t j = jb; j < je; ++j) candidate(j, list, ax, ay, az);
+                      else
+                        for (std::uint32_t j = jb; j < je; ++j) candidate(j, list, bx, by, bz);
+                    });
+                  });
+                  if constexpr (kListing) (*list)[at] = std::uint32_t(list->size() - at - 1);
+                }
               });
-            });
-            if constexpr (kListing) (*list)[at] = std::uint32_t(list->size() - at - 1);
-          }
         },
-        clear, finish);
+        last);
   }
 }
 

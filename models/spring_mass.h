@@ -51,6 +51,8 @@ class SpringMass final : public ForceModel {
   // The contact list (contact_pass): per layer of grid cells, and where it was made.
   std::vector<std::vector<std::uint32_t>> layers_;
   std::vector<float> listed_x_, listed_y_, listed_z_;
+  // The sums of each particle's pairs with the layer of cells below its own (contact_pass).
+  std::vector<float> below_x_, below_y_, below_z_;
   std::uint64_t listed_generation_ = 0;     // the grid's when listed, 0: no list
   bool listed_at_build_ = false;            // made where its grid was built, the skin <= the margin
   std::uint64_t evaluated_generation_ = 0;  // the grid's at the last evaluation

@@ -63,6 +63,20 @@ void check_against_oracle(ParticleSet p, const Vec3f& lo, const Vec3f& hi, float
   CHECK(expected.size() > p.size());  // the set is dense enough that real pairs were checked
 }
 
+// The tests of the pair loops' layers: a grid of about 12 layers over a cloud of 3000 particles, and a visit
+// that takes ms milliseconds.
+UniformGrid layered_grid(ParticleSet& p) {
+  UniformGrid g({0, 0, 0}, {1, 1, 1}, 0.08f);
+  g.build(p);
+  return g;
+}
+
+void busy_for(int ms) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+  while (std::chrono::steady_clock::now() < until) {
+  }
+}
+
 }  // namespace
 
 TEST_CASE("grid neighbours equal brute force on a random set", "[grid]") {
@@ -247,6 +261,72 @@ TEST_CASE("a reorder moves every column it carries, within runs of successive in
   omp_set_num_threads(before);
 }
 
+TEST_CASE("a pass over the layers apart visits each once and finishes each after its visit and the one below",
+          "[grid]") {
+  // Some visits take far longer than others, in a pattern that changes from pass to pass; in the last
+  // pass the visit of layer 0 waits until every other layer has been visited, which it can only see if
+  // the threads done with their own runs take the rest of the held-up thread's. Checked after each pass,
+  // from what the visits noted (the assertions are not for use on several threads).
+  const ParticleSet p0 = test::random_cloud(3000, 0.0f, 1.0f, 0.0f, 4);
+  const int before = omp_get_max_threads();
+  for (int threads : {1, 2, 3, 5}) {
+    ParticleSet p = p0;
+    const UniformGrid g = layered_grid(p);
+    const int layers = g.dims()[2];
+    REQUIRE(layers >= 8);
+    const std::size_t count = static_cast<std::size_t>(layers);
+    omp_set_num_threads(threads);
+    for (int pass = 0; pass < 4; ++pass) {
+      const bool held = pass == 3 && threads > 1;
+      std::vector<std::atomic<int>> visits(count), lasts(count);
+      std::vector<int> ranges_ok(count, 0), early(count, 0);
+      std::vector<std::uint32_t> begins(count, 0), ends(count, 0);
+      for (int z = 0; z < layers; ++z) {
+        begins[std::size_t(z)] = g.first(g.cell_index(0, 0, z));
+        ends[std::size_t(z)] = z + 1 < layers ? g.first(g.cell_index(0, 0, z + 1)) : std::uint32_t(p.size());
+      }
+      std::atomic<int> visited{0};
+      bool waited_out = false;
+      g.for_each_layer_apart(
+          [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
+            const std::size_t k = std::size_t(z);
+            ranges_ok[k] =
+                begin == begins[k] && end == ends[k] && next_end == (z + 1 < layers ? ends[k + 1] : end);
+            if (held && z == 0) {
+              const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+              while (visited.load() < layers - 1 && std::chrono::steady_clock::now() < give_up) {
+              }
+              waited_out = visited.load() < layers - 1;
+            }
+            busy_for(!held && (z + pass) % 4 == 0 ? 4 : 0);
+            ++visits[k];
+            if (z > 0) ++visited;
+          },
+          [&](std::uint32_t begin, std::uint32_t end) {
+            // the layer finished: the one that begins here (an empty layer shares its begin with the next)
+            for (int z = 0; z < layers; ++z) {
+              const std::size_t k = std::size_t(z);
+              if (begins[k] != begin || ends[k] != end || lasts[k].load() != 0) continue;
+              ++lasts[k];
+              if (visits[k].load() != 1 || (z > 0 && visits[k - 1].load() != 1)) early[k] = 1;
+              break;
+            }
+          });
+      INFO("threads " << threads << ", pass " << pass);
+      CHECK_FALSE(waited_out);
+      for (int z = 0; z < layers; ++z) {
+        INFO("layer " << z);
+        const std::size_t k = std::size_t(z);
+        CHECK(ranges_ok[k] == 1);
+        CHECK(visits[k].load() == 1);
+        CHECK(lasts[k].load() == 1);
+        CHECK(early[k] == 0);
+      }
+    }
+  }
+  omp_set_num_threads(before);
+}
+
 TEST_CASE("the pair loops visit every layer once per pass, even layers before odd, whatever the visits took",
           "[grid]") {
   // The passes after the first split the layers by how long their visits took; here some take far
@@ -255,8 +335,7 @@ TEST_CASE("the pair loops visit every layer once per pass, even layers before od
   const int before = omp_get_max_threads();
   for (int threads : {1, 2, 3, 5}) {
     ParticleSet p = p0;
-    UniformGrid g({0, 0, 0}, {1, 1, 1}, 0.08f);
-    g.build(p);
+    const UniformGrid g = layered_grid(p);
     const int layers = g.dims()[2];
     REQUIRE(layers >= 8);
     omp_set_num_threads(threads);
@@ -267,10 +346,7 @@ TEST_CASE("the pair loops visit every layer once per pass, even layers before od
         REQUIRE(begin <= end);
         ++visits[std::size_t(z)];  // a layer to one thread only, so no two writes meet here
         order[std::size_t(z)] = next++;
-        const int busy_ms = (z + pass) % 4 == 0 ? 4 : 0;  // a few slow layers, moving each pass
-        const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(busy_ms);
-        while (std::chrono::steady_clock::now() < until) {
-        }
+        busy_for((z + pass) % 4 == 0 ? 4 : 0);  // a few slow layers, moving each pass
       });
       for (int z = 0; z < layers; ++z) {
         INFO("threads " << threads << ", pass " << pass << ", layer " << z);
@@ -291,8 +367,7 @@ TEST_CASE("a thread held up in a pair loop has the rest of its layers taken by t
   const int before = omp_get_max_threads();
   for (int threads : {2, 3}) {
     ParticleSet p = p0;
-    UniformGrid g({0, 0, 0}, {1, 1, 1}, 0.08f);
-    g.build(p);
+    const UniformGrid g = layered_grid(p);
     const int even_layers = (g.dims()[2] + 1) / 2;
     REQUIRE(even_layers >= 4);
     omp_set_num_threads(threads);
