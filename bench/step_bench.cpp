@@ -340,18 +340,26 @@ void BM_Versus(benchmark::State& state) {
 // Linearity in N, measured in pairs (see time_in_pairs): each iteration times the same 10 steps at 65,536
 // and at 1,048,576 particles, one right after the other on the same pinned cores, so that both see the same
 // machine. Counters: ratio = the median over the iterations of the ns per particle-step at 1,048,576 over
-// that at 65,536 (the target: at most 1.3); ns_65536, ns_1048576: the medians.
-void BM_Linear(benchmark::State& state, const std::string& model) {
-  const Scene small = seed_scene(model, 65536), large = seed_scene(model, 1048576);
+// that at 65,536 (the target: at most 1.3); ns_65536, ns_1048576: the medians; pairs_ratio: the neighbour
+// pairs per particle at 1,048,576 over those at 65,536 after the timed steps (count_work), how much more
+// work a particle's step holds there. `overrides` change both scenes alike.
+void BM_Linear(benchmark::State& state, const std::string& model, const std::vector<std::string>& overrides) {
+  const Scene small = seed_scene(model, 65536, overrides), large = seed_scene(model, 1048576, overrides);
   const int threads = int(state.range(0));
   const std::vector<int> cores = two_cores();
-  const auto t = time_in_pairs(state, {{threads, cores, maker(small)}, {threads, cores, maker(large)}});
+  double pairs[2] = {0.0, 0.0};
+  const auto t = time_in_pairs(state, {{threads, cores, maker(small)}, {threads, cores, maker(large)}},
+                               [&](std::size_t run, const Simulation& sim) {
+                                 if (pairs[run] == 0.0)
+                                   pairs[run] = count_work(sim, false).pairs / double(sim.particles().size());
+                               });
   std::vector<double> ns_small, ns_large;
   for (double s : t[0]) ns_small.push_back(1e9 * s / 65536.0);
   for (double s : t[1]) ns_large.push_back(1e9 * s / 1048576.0);
   state.counters["ratio"] = median_ratio(ns_large, ns_small);
   state.counters["ns_65536"] = median(ns_small);
   state.counters["ns_1048576"] = median(ns_large);
+  state.counters["pairs_ratio"] = pairs[1] / pairs[0];
 }
 
 std::string cpu_name() {
@@ -387,8 +395,17 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kMillisecond)
           ->UseManualTime()
           ->Iterations(std::clamp<long>(30 * 65536 / n, 3, 60));
-  for (const char* model : {"sph", "spring_mass"})
-    benchmark::RegisterBenchmark((std::string("BM_Linear/") + model).c_str(), BM_Linear, std::string(model))
+  // spring_mass's seed lattice sits at exactly the contact distance d0, so which of its bonds count as
+  // contacts (r < d0) rests on how its coordinates round, and more do where they are larger: its
+  // every_bond variant sets d0 to 1.01 spacings, every bond a contact at both counts.
+  const std::pair<const char*, std::vector<std::string>> linear[] = {
+      {"sph", {}},
+      {"spring_mass", {}},
+      {"spring_mass/every_bond", {"spring_mass.particle_radius=0.00184502", "spring_mass.stiffness=0"}}};
+  for (const auto& [name, overrides] : linear)
+    benchmark::RegisterBenchmark(
+        (std::string("BM_Linear/") + name).c_str(), BM_Linear,
+        std::string(std::string_view(name).substr(0, std::string_view(name).find('/'))), overrides)
         ->ArgNames({"threads"})
         ->Arg(1)
         ->Arg(2)

@@ -51,7 +51,7 @@ def load(*paths):
         m = re.match(r"(BM_\w+)/(.+)/particles:(\d+)(?:/threads:(\d+))?", name)
         if m:
             rows[(m.group(1), m.group(2), int(m.group(3)), int(m.group(4) or 0))] = Result(r)
-        elif m := re.match(r"(BM_Linear)/(\w+)/threads:(\d+)", name):
+        elif m := re.match(r"(BM_Linear)/([\w/]+)/threads:(\d+)", name):
             rows[(m.group(1), m.group(2), 0, int(m.group(3)))] = Result(r)
     return data["context"], rows
 
@@ -119,12 +119,14 @@ def main():
                   f" {stable:.3f} | {two.fastest / stable:.1f} |")
     linear = sorted((k, r) for k, r in rows.items() if k[0] == "BM_Linear")
     if linear:
-        print("\n| model | threads | ns per particle-step at 65,536 | at 1,048,576 | 1,048,576 ÷ 65,536, paired |")
-        print("|---|---|---|---|---|")
+        print("\n| model | threads | ns per particle-step at 65,536 | at 1,048,576 | 1,048,576 ÷ 65,536, paired |"
+              " pairs per particle, 1,048,576 ÷ 65,536 |")
+        print("|---|---|---|---|---|---|")
         for (kind, model, n, t), r in linear:
             ratios = sorted(rep["ratio"] for rep in r.reps)
+            pairs = f"{r.median_of('pairs_ratio'):.2f}" if r["pairs_ratio"] else "–"
             print(f"| {model} | {t} | {r.median_of('ns_65536'):.1f} | {r.median_of('ns_1048576'):.1f} |"
-                  f" {r.median_of('ratio'):.2f} ({ratios[0]:.2f} to {ratios[-1]:.2f}) |")
+                  f" {r.median_of('ratio'):.2f} ({ratios[0]:.2f} to {ratios[-1]:.2f}) | {pairs} |")
     phases = sorted({(k[1], k[2]) for k in rows if k[0] == "BM_Phase"})
     if phases:
         print("\n| phase on its own | model | particles | ms, 1 thread | ms, 2 threads | 1 ÷ 2 threads |")
