@@ -282,7 +282,8 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
   UniformGrid grid = sim.grid();
   grid.build(p);
   Profile profile;
-  const Evaluate nothing = [](ParticleSet& q, const Finish& then) {
+  const Evaluate nothing = [](ParticleSet& q, const Finish& before, const Finish& then) {
+    if (before) finish_in_chunks(q.size(), before);
     if (then) finish_in_chunks(q.size(), then);
   };
   for (auto _ : state) {

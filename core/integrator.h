@@ -10,9 +10,12 @@
 
 namespace forcelab {
 
-// evaluate(p, then): then(begin, end) runs on each range of particles once its acceleration is final
-// (Finish), for an update that needs nothing but each particle's own columns and changes no position.
-using Evaluate = std::function<void(ParticleSet&, const Finish& then)>;
+// evaluate(p, before, then): before(begin, end), where given, runs first on every particle, a chunk per
+// thread, for an update of the state from each particle's own columns alone (leapfrog's opening kick and
+// drift), and the evaluation checks its grid against the new positions in that same pass. then(begin,
+// end) runs on each range of particles once its acceleration is final (Finish), for an update that needs
+// nothing but each particle's own columns and changes no position.
+using Evaluate = std::function<void(ParticleSet&, const Finish& before, const Finish& then)>;
 
 class Integrator {
  public:

@@ -7,6 +7,7 @@
 #include <fmt/core.h>
 #include <omp.h>
 
+#include "core/columns.h"
 #include "core/diagnostics.h"
 #include "core/error.h"
 
@@ -33,10 +34,24 @@ Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
   integrator_->attach(particles_);
 }
 
-void Simulation::evaluate_into(ParticleSet& p, const Finish& then, bool scan) {
-  if (model_->interaction_radius() > 0.0f) {
+void Simulation::evaluate_into(ParticleSet& p, const Finish& before, const Finish& then, bool scan) {
+  const bool gridded = model_->interaction_radius() > 0.0f;
+  // The integrator's update and the grid's check of the positions it leaves, in one pass over each
+  // thread's chunk (untimed: it counts as the integrator's). The grid's own time is then its builds.
+  int moved = 0;
+  if (before) {
+#pragma omp parallel reduction(| : moved)
+    {
+      const auto [b, e] = chunk(p.size(), omp_get_thread_num(), omp_get_num_threads());
+      if (e > b) {
+        before(std::uint32_t(b), std::uint32_t(e));
+        if (gridded) moved |= int(grid_.moved_too_far(p, b, e));
+      }
+    }
+  }
+  if (gridded) {
     ScopedTimer t(profile_, "grid");
-    grid_.update(p);
+    before ? grid_.update(p, moved != 0) : grid_.update(p);
   }
   const bool external = external_.active(), acceleration = model_->stable_dt_needs_acceleration();
   if (scan) scan_parts_.assign(std::size_t(omp_get_max_threads()), {});
@@ -48,7 +63,7 @@ void Simulation::evaluate_into(ParticleSet& p, const Finish& then, bool scan) {
 }
 
 void Simulation::evaluate() {
-  evaluate_into(particles_, {}, false);
+  evaluate_into(particles_, {}, {}, false);
   acceleration_current_ = true;
 }
 
@@ -93,19 +108,19 @@ void Simulation::step(double dt) {
       if (ph.name != "integrate") s += ph.seconds;
     return s;
   };
-  const double before = evaluated();
+  const double evaluated_before = evaluated();
   const auto start = std::chrono::steady_clock::now();
   // Made here, not stored: a stored copy of `this` would dangle once the Simulation moved. With an
   // integrator whose last write is its last evaluation's `then`, the guard's scan of the new state runs
   // there, on each particle as it is finished; each evaluation starts the scan afresh, so the guard reads
   // the last one's.
   const bool scan = integrator_->ends_with_then();
-  const Evaluate evaluate = [this, scan](ParticleSet& p, const Finish& then) {
-    evaluate_into(p, then, scan);
+  const Evaluate evaluate = [this, scan](ParticleSet& p, const Finish& before, const Finish& then) {
+    evaluate_into(p, before, then, scan);
   };
   integrator_->advance(particles_, static_cast<float>(dt), evaluate);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  profile_.add("integrate", total - (evaluated() - before));
+  profile_.add("integrate", total - (evaluated() - evaluated_before));
   acceleration_current_ = integrator_->ends_with_current_acceleration();
   time_ += dt;
   ++steps_;

@@ -86,8 +86,9 @@ class Simulation {
   long steps_done() const { return steps_; }
 
  private:
-  // scan: scan each particle for the guard as it is finished, after `then` (scan_parts_).
-  void evaluate_into(ParticleSet& p, const Finish& then, bool scan);
+  // before, then: the integrator's updates (Evaluate); scan: scan each particle for the guard as it is
+  // finished, after `then` (scan_parts_).
+  void evaluate_into(ParticleSet& p, const Finish& before, const Finish& then, bool scan);
   // s: the scan of the new state.
   void guard(double dt, const StateScan& s);
   void guard_energy(double dt);

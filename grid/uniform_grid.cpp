@@ -62,46 +62,46 @@ void UniformGrid::fit(const Vec3f& lo, const Vec3f& hi) {
   cell_start_.resize(cells + 1);
 }
 
-// Whether some particle is no longer in the cell it was binned into. Each thread scans its chunk in blocks
-// and all stop at the first block that finds one, so a scene in motion pays for a few blocks, not a pass.
-bool UniformGrid::left_cells(const ParticleSet& p) const {
+// In blocks, stopping at the first block that finds a particle moved too far: a scene in motion pays for a
+// few blocks, not a pass.
+bool UniformGrid::moved_too_far(const ParticleSet& p, std::size_t begin, std::size_t end) const {
+  if (builds_ == 0 || particle_cell_.size() != p.size()) return true;
   constexpr std::size_t kBlock = 4096;
   const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const std::uint32_t* binned = particle_cell_.data();
-  const std::size_t n = p.size();
-  std::atomic<bool> left{false};
-#pragma omp parallel
-  {
-    const auto [pb, pe] = chunk(n, omp_get_thread_num(), omp_get_num_threads());
-    for (std::size_t b = pb; b < pe && !left.load(std::memory_order_relaxed); b += kBlock) {
-      const std::size_t e = std::min(pe, b + kBlock);
-      int moved = 0;
+  const float *bx = built_x_.data(), *by = built_y_.data(), *bz = built_z_.data();
+  const float limit2 = 0.25f * skin_ * skin_;  // (skin/2)^2
+  for (std::size_t b = begin; b < end; b += kBlock) {
+    const std::size_t e = std::min(end, b + kBlock);
+    int moved = 0;
+    if (skin_ == 0.0f) {
 #pragma omp simd reduction(| : moved)
       for (std::size_t i = b; i < e; ++i) moved |= cell_of(x[i], y[i], z[i]) != binned[i];
-      if (moved) left.store(true, std::memory_order_relaxed);
+    } else {
+#pragma omp simd reduction(| : moved)
+      for (std::size_t i = b; i < e; ++i) {
+        const float dx = x[i] - bx[i], dy = y[i] - by[i], dz = z[i] - bz[i];
+        // !(d2 <= limit2) also catches NaN, which must not keep stale cells
+        moved |= !(dx * dx + dy * dy + dz * dz <= limit2);
+      }
     }
+    if (moved) return true;
   }
-  return left.load();
+  return false;
 }
 
 bool UniformGrid::update(ParticleSet& p) {
-  bool stale = builds_ == 0 || particle_cell_.size() != p.size();
-  if (!stale && skin_ == 0.0f) {
-    stale = left_cells(p);
-  } else if (!stale) {
-    const float limit2 = 0.25f * skin_ * skin_;  // (skin/2)^2
-    const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
-    const float *bx = built_x_.data(), *by = built_y_.data(), *bz = built_z_.data();
-    const auto n = static_cast<std::int64_t>(p.size());
-    int moved = 0;
-#pragma omp parallel for simd schedule(static) reduction(| : moved)
-    for (std::int64_t i = 0; i < n; ++i) {
-      const float dx = x[i] - bx[i], dy = y[i] - by[i], dz = z[i] - bz[i];
-      // !(d2 <= limit2) also catches NaN, which must not keep stale cells
-      moved |= !(dx * dx + dy * dy + dz * dz <= limit2);
-    }
-    stale = moved != 0;
+  int moved = 0;
+#pragma omp parallel reduction(| : moved)
+  {
+    const auto [b, e] = chunk(p.size(), omp_get_thread_num(), omp_get_num_threads());
+    moved |= int(moved_too_far(p, b, e));
   }
+  return update(p, moved != 0);
+}
+
+bool UniformGrid::update(ParticleSet& p, bool moved) {
+  const bool stale = moved || builds_ == 0 || particle_cell_.size() != p.size();
   if (stale)
     build(p);
   else

@@ -53,8 +53,17 @@ class UniformGrid {
   // reordered (ParticleSet::reorder_state): the acceleration and derived columns are stale until the next
   // evaluation, which is what every build is for.
   void build(ParticleSet& p);
-  // Builds if the particles have moved too far for the current cells; returns whether it did.
+  // Builds if the particles have moved too far for the current cells (moved_too_far, over all of them);
+  // returns whether it did.
   bool update(ParticleSet& p);
+  // The same for a caller that has run moved_too_far on every particle since the positions last changed:
+  // `moved` is whether some range found one.
+  bool update(ParticleSet& p, bool moved);
+  // Whether some particle of [begin, end) has moved too far for the current cells: with a skin, more than
+  // skin/2 since the last build; without, out of the cell it was binned into (clamped, as coord() clamps).
+  // True before the first build. Reads only, on the calling thread: for a loop that has just moved these
+  // particles (an integrator's drift just before an evaluation, Simulation) to check them in its own pass.
+  bool moved_too_far(const ParticleSet& p, std::size_t begin, std::size_t end) const;
   long builds() const { return builds_; }
   // Different for every build of every grid (0 before the first): what a model that keeps something of
   // the cells between evaluations compares to know they are the same cells, holding the same particles.
@@ -62,10 +71,6 @@ class UniformGrid {
   // Whether the cells were built at the positions last checked: no update() has kept them since the last
   // build, so every particle is where it was binned (for a model that keeps data made at a build).
   bool just_built() const { return just_built_; }
-  // Whether some particle has left the cell it was binned into (clamped, as coord() clamps): update()'s
-  // test without a skin.
-  bool left_cells(const ParticleSet& p) const;
-
   std::array<int, 3> dims() const { return n_; }
   std::size_t cell_count() const { return cell_start_.size() - 1; }
   Vec3f cell_size() const { return {1.0f / inv_[0], 1.0f / inv_[1], 1.0f / inv_[2]}; }

@@ -45,11 +45,11 @@ void Rk4::stage(ParticleSet& p, float w, float c, bool first) const {
 void Rk4::advance(ParticleSet& p, float dt, const Evaluate& evaluate) {
   const float half = 0.5f * dt;
   stage(p, 1.0f, half, true);  // sums = k1, state = y0 + dt/2 k1
-  evaluate(p, {});
+  evaluate(p, {}, {});
   stage(p, 2.0f, half, false);  // sums += 2 k2, state = y0 + dt/2 k2
-  evaluate(p, {});
+  evaluate(p, {}, {});
   stage(p, 2.0f, dt, false);  // sums += 2 k3, state = y0 + dt k3
-  evaluate(p, {});
+  evaluate(p, {}, {});
   // y1 = y0 + dt/6 (sums + k4)
   const float sixth = dt / 6.0f;
   const auto x = p.position(), v = p.velocity(), a = p.acceleration();

@@ -137,6 +137,8 @@ TEST_CASE("grid neighbours equal brute force with split cells along x", "[grid]"
 // Kicks the 1500 particles of a random cloud in the unit box by a normal step of sigma per axis, 40 times,
 // checking the grid's neighbours (update() first) against brute force before each kick, and that the grid
 // says whether it was just built (what spring_mass's contact list trusts); returns the number of builds.
+// The check run over ranges of 97 particles (moved_too_far, as an integrator's drift runs it) decides as
+// update()'s own does; every other step the grid takes that decision instead of checking again.
 long kicked_builds(float radius, float skin, float sigma, unsigned seed) {
   ParticleSet p = test::random_cloud(1500, 0.0f, 1.0f, 0.0f, seed);
   UniformGrid g({0, 0, 0}, {1, 1, 1}, radius, skin);
@@ -144,7 +146,10 @@ long kicked_builds(float radius, float skin, float sigma, unsigned seed) {
   std::normal_distribution<float> kick(0.0f, sigma);
   for (int s = 0; s < 40; ++s) {
     const long before = g.builds();
-    const bool built = g.update(p);
+    bool moved = false;
+    for (std::size_t b = 0; b < p.size(); b += 97) moved |= g.moved_too_far(p, b, std::min(p.size(), b + 97));
+    const bool built = s % 2 == 0 ? g.update(p) : g.update(p, moved);
+    REQUIRE(built == moved);
     REQUIRE(built == g.just_built());
     REQUIRE(g.builds() == before + (built ? 1 : 0));
     REQUIRE(from_grid(g, p, radius) == brute_force(p, radius));
