@@ -265,7 +265,8 @@ void BM_Skip(benchmark::State& state, const std::string& model, const std::strin
 // cells still hold, UniformGrid::update finding no reason to build: the whole scan, the check's worst
 // case), "model" (the model's passes, split in the counters),
 // "external" (gravity and walls, which a step does as it finishes each particle), "integrate" (the
-// integrator's own arithmetic, with an evaluation that only finishes the particles: leapfrog's closing kick),
+// integrator's own arithmetic, with an evaluation that only runs its updates: leapfrog's opening kick and
+// drift, and its closing kick),
 // "guard" (the run guard's pass over the state, scan_state), "energy" (the sums of the guard's energy check,
 // which runs every Simulation::kEnergyEvery steps; spring_mass only, sph has no potential energy).
 void BM_Phase(benchmark::State& state, const std::string& model, const std::string& phase) {

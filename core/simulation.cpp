@@ -1,5 +1,6 @@
 #include "core/simulation.h"
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -38,20 +39,15 @@ void Simulation::evaluate_into(ParticleSet& p, const Finish& before, const Finis
   const bool gridded = model_->interaction_radius() > 0.0f;
   // The integrator's update and the grid's check of the positions it leaves, in one pass over each
   // thread's chunk (untimed: it counts as the integrator's). The grid's own time is then its builds.
-  int moved = 0;
-  if (before) {
-#pragma omp parallel reduction(| : moved)
-    {
-      const auto [b, e] = chunk(p.size(), omp_get_thread_num(), omp_get_num_threads());
-      if (e > b) {
-        before(std::uint32_t(b), std::uint32_t(e));
-        if (gridded) moved |= int(grid_.moved_too_far(p, b, e));
-      }
-    }
-  }
+  std::atomic<bool> moved{false};
+  if (before)
+    for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
+      before(std::uint32_t(b), std::uint32_t(b + m));
+      if (gridded && grid_.moved_too_far(p, b, b + m)) moved.store(true, std::memory_order_relaxed);
+    });
   if (gridded) {
     ScopedTimer t(profile_, "grid");
-    before ? grid_.update(p, moved != 0) : grid_.update(p);
+    before ? grid_.update(p, moved.load()) : grid_.update(p);
   }
   const bool external = external_.active(), acceleration = model_->stable_dt_needs_acceleration();
   if (scan) scan_parts_.assign(std::size_t(omp_get_max_threads()), {});

@@ -91,13 +91,11 @@ bool UniformGrid::moved_too_far(const ParticleSet& p, std::size_t begin, std::si
 }
 
 bool UniformGrid::update(ParticleSet& p) {
-  int moved = 0;
-#pragma omp parallel reduction(| : moved)
-  {
-    const auto [b, e] = chunk(p.size(), omp_get_thread_num(), omp_get_num_threads());
-    moved |= int(moved_too_far(p, b, e));
-  }
-  return update(p, moved != 0);
+  std::atomic<bool> moved{false};
+  for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
+    if (moved_too_far(p, b, b + m)) moved.store(true, std::memory_order_relaxed);
+  });
+  return update(p, moved.load());
 }
 
 bool UniformGrid::update(ParticleSet& p, bool moved) {

@@ -68,6 +68,7 @@ void check_against_oracle(ParticleSet p, const Vec3f& lo, const Vec3f& hi, float
 UniformGrid layered_grid(ParticleSet& p) {
   UniformGrid g({0, 0, 0}, {1, 1, 1}, 0.08f);
   g.build(p);
+  REQUIRE(g.dims()[2] >= 8);
   return g;
 }
 
@@ -278,7 +279,6 @@ TEST_CASE("a pass over the layers apart visits each once and finishes each after
     ParticleSet p = p0;
     const UniformGrid g = layered_grid(p);
     const int layers = g.dims()[2];
-    REQUIRE(layers >= 8);
     const std::size_t count = static_cast<std::size_t>(layers);
     omp_set_num_threads(threads);
     for (int pass = 0; pass < 4; ++pass) {
@@ -342,7 +342,6 @@ TEST_CASE("the pair loops visit every layer once per pass, even layers before od
     ParticleSet p = p0;
     const UniformGrid g = layered_grid(p);
     const int layers = g.dims()[2];
-    REQUIRE(layers >= 8);
     omp_set_num_threads(threads);
     for (int pass = 0; pass < 6; ++pass) {
       std::vector<int> visits(std::size_t(layers), 0), order(std::size_t(layers), -1);
@@ -374,7 +373,6 @@ TEST_CASE("a thread held up in a pair loop has the rest of its layers taken by t
     ParticleSet p = p0;
     const UniformGrid g = layered_grid(p);
     const int even_layers = (g.dims()[2] + 1) / 2;
-    REQUIRE(even_layers >= 4);
     omp_set_num_threads(threads);
     std::atomic<int> visited{0};
     bool waited_out = false;
