@@ -344,9 +344,9 @@ void BM_Versus(benchmark::State& state) {
 // machine. Counters: ratio = the median over the iterations of the ns per particle-step at 1,048,576 over
 // that at 65,536 (the target: at most 1.3); ns_65536, ns_1048576: the medians; pairs_ratio: the neighbour
 // pairs per particle at 1,048,576 over those at 65,536 after the timed steps (count_work), how much more
-// work a particle's step holds there. `overrides` change both scenes alike.
-void BM_Linear(benchmark::State& state, const std::string& model, const std::vector<std::string>& overrides) {
-  const Scene small = seed_scene(model, 65536, overrides), large = seed_scene(model, 1048576, overrides);
+// work a particle's step holds there.
+void BM_Linear(benchmark::State& state, const std::string& model) {
+  const Scene small = seed_scene(model, 65536), large = seed_scene(model, 1048576);
   const int threads = int(state.range(0));
   const std::vector<int> cores = two_cores();
   double pairs[2] = {0.0, 0.0};
@@ -397,17 +397,8 @@ int main(int argc, char** argv) {
           ->Unit(benchmark::kMillisecond)
           ->UseManualTime()
           ->Iterations(std::clamp<long>(30 * 65536 / n, 3, 60));
-  // spring_mass's seed lattice sits at exactly the contact distance d0, so which of its bonds count as
-  // contacts (r < d0) rests on how its coordinates round, and more do where they are larger: its
-  // every_bond variant sets d0 to 1.01 spacings, every bond a contact at both counts.
-  const std::pair<const char*, std::vector<std::string>> linear[] = {
-      {"sph", {}},
-      {"spring_mass", {}},
-      {"spring_mass/every_bond", {"spring_mass.particle_radius=0.00184502", "spring_mass.stiffness=0"}}};
-  for (const auto& [name, overrides] : linear)
-    benchmark::RegisterBenchmark(
-        (std::string("BM_Linear/") + name).c_str(), BM_Linear,
-        std::string(std::string_view(name).substr(0, std::string_view(name).find('/'))), overrides)
+  for (const char* model : {"sph", "spring_mass"})
+    benchmark::RegisterBenchmark((std::string("BM_Linear/") + model).c_str(), BM_Linear, std::string(model))
         ->ArgNames({"threads"})
         ->Arg(1)
         ->Arg(2)

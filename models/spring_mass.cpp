@@ -114,7 +114,7 @@ bool SpringMass::list_holds(const ParticleSet& p, const UniformGrid& grid) const
 // accelerations.
 //
 // At cell = 1.1 d0 (the default skin) a cell holds about 1.3 particles and its forward ranges about 18
-// candidates, few of them in contact (1.8 on the seed scene at rest): walking the ranges costs more than the
+// candidates, few of them in contact (2.9 on the seed scene at rest): walking the ranges costs more than the
 // contacts. So a pass over the ranges may also list (kRangesListed), per layer of cells, each particle's
 // candidates within d0 + margin in the order met; while the list holds (list_holds), the pass reads the
 // candidates from it instead (kList), walking the particles a layer at a time without a visit per cell
