@@ -57,14 +57,23 @@ def load(*paths):
 
 
 def speedup(rows, model, n):
-    """BM_Threads' 1-thread / 2-thread time for a model and count, the median over the repetitions that
-    found the two cores alike, and the fraction of its iterations that did; None without the benchmark."""
+    """BM_Threads' 1-thread / 2-thread time for a model and count, and the fraction of its iterations that
+    found the two cores alike; None without the benchmark. Each repetition's speedup is a median over its
+    own alike iterations, so the repetitions are weighed by how many they had: the weighted median, at which
+    half of all alike iterations lie either side (a repetition that found the cores alike in one iteration of
+    60 counts for one)."""
     r = rows.get(("BM_Threads", model, n, 0))
     if not r:
         return None
-    found = [rep["speedup"] for rep in r.reps if rep.get("speedup", 0.0) > 0.0]
+    found = sorted((rep["speedup"], rep["alike"]) for rep in r.reps if rep.get("speedup", 0.0) > 0.0)
     alike = statistics.mean(rep.get("alike", 0.0) for rep in r.reps)
-    return (statistics.median(found) if found else None), alike
+    if not found:
+        return None, alike
+    half, below = 0.5 * sum(w for _, w in found), 0.0
+    for value, w in found:
+        below += w
+        if below >= half:
+            return value, alike
 
 
 def speedup_text(found):
