@@ -6,7 +6,8 @@ adds time, so the fastest is the steadier figure and every ratio here is between
 is shown beside it. The paired benchmarks (BM_Threads: thread scaling; BM_Versus: the baseline, sph and
 spring_mass; BM_Linear: 65,536 against 1,048,576 particles; BM_Skip: a scene without one piece of work
 against the scene in full) time their runs one right after the other and give their ratios as counters;
-shown is each counter's median over the repetitions. All figures come from one run. Standard library only.
+shown is each counter's median over the repetitions (for BM_Threads' speedup, weighed by each repetition's
+iterations with the cores alike: speedup()). All figures come from one run. Standard library only.
 Usage: bench_summary.py reports/results/<machine>/bench.json [more JSON files of the same machine]
 """
 import json

@@ -40,6 +40,39 @@ TEST_CASE("the seed scene holds exactly 524,288 particles with Table 6.2", "[sce
   CHECK(make_particles(spring).size() == 524288);
 }
 
+// At d0 = one spacing exactly, whether a bond of the lattice counted as a contact rested on how its
+// coordinates rounded, and more did at the larger coordinates of a larger block. The seed scene's d0 is
+// longer by 1.37e-4 of a spacing, 8 times the most that rounding moves a bond below 1 m: every bond is a
+// contact, at the benchmarks' smallest block, the seed's own and the largest (the whole floor of the box).
+TEST_CASE("the seed scene's spring_mass d0 makes every bond of its lattice a contact", "[scene]") {
+  const Registry reg = builtin_registry();
+  for (const char* count : {"[32,16,32]", "[128,64,64]", "[256,64,64]"}) {
+    INFO(count);
+    const Scene s =
+        load_scene(test::source_path("scenes/seed_water.toml"),
+                   {"simulation.model=\"spring_mass\"", std::string("block.0.count=") + count}, reg);
+    const ParticleSet p = make_particles(s);
+    const float d0 = 2.0f * float(param(s.model_parameters, "particle_radius")), d02 = d0 * d0;
+    const auto& n = s.blocks[0].count;
+    const std::size_t stride[3] = {1, std::size_t(n[0]), std::size_t(n[0] * n[1])};
+    long bonds = 0, contacts = 0;
+    for (long kz = 0; kz < n[2]; ++kz)
+      for (long ky = 0; ky < n[1]; ++ky)
+        for (long kx = 0; kx < n[0]; ++kx) {
+          const std::size_t i = std::size_t((kz * n[1] + ky) * n[0] + kx);
+          const bool inside[3] = {kx + 1 < n[0], ky + 1 < n[1], kz + 1 < n[2]};
+          for (int axis = 0; axis < 3; ++axis) {
+            if (!inside[axis]) continue;
+            const std::size_t j = i + stride[axis];
+            const float dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
+            ++bonds, contacts += dx * dx + dy * dy + dz * dz < d02;
+          }
+        }
+    CHECK(bonds == 3 * n[0] * n[1] * n[2] - n[1] * n[2] - n[0] * n[2] - n[0] * n[1]);
+    CHECK(contacts == bonds);
+  }
+}
+
 TEST_CASE("block lattices: max and count agree, particles sit at half spacings", "[scene]") {
   const Registry reg = builtin_registry();
   const std::string base = R"(
