@@ -6,7 +6,8 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
-option(FORCELAB_NATIVE "Tune for the build machine's CPU (-march=native)" OFF)
+option(FORCELAB_NATIVE "Tune for the build machine's CPU (-march=native; the pair loops then compile for its
+       best SIMD target only)" OFF)
 option(FORCELAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 # Every dependency is a Debian package; nothing is downloaded.
@@ -17,12 +18,15 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(Catch2 2 REQUIRED)
 find_package(benchmark REQUIRED)
+find_package(hwy 1.0 REQUIRED)
 
-# Flags for every forcelab target: warnings, and -fno-math-errno so that std::sqrt in the pair loops
-# vectorises (nothing here reads errno after a math function).
+# Flags for every forcelab target: warnings; -fno-math-errno so that std::sqrt compiles to one instruction
+# (nothing here reads errno after a math function); -ffp-contract=off so that no a * b + c becomes a fused
+# multiply-add on a target that has one and not on another: every SIMD target rounds the same operations,
+# so results are the same bits on all of them (README "SIMD").
 add_library(forcelab_flags INTERFACE)
 target_compile_options(forcelab_flags INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-                                                -Wno-sign-conversion -fno-math-errno)
+                                                -Wno-sign-conversion -fno-math-errno -ffp-contract=off)
 if(FORCELAB_NATIVE)
   target_compile_options(forcelab_flags INTERFACE -march=native)
 endif()
@@ -36,10 +40,16 @@ endif()
 add_library(forcelab_lib STATIC)
 target_include_directories(forcelab_lib PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(forcelab_lib PUBLIC Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX tomlplusplus::tomlplusplus
-                                   PRIVATE forcelab_flags)
+                                          hwy::hwy PRIVATE forcelab_flags)
+# The pair loops' SIMD targets (Highway, chosen at run time): AVX-512, AVX2, SSE4 and scalar on x86; SSSE3
+# adds nothing over SSE4 for this code, and AVX3_DL (AVX-512 with VNNI and friends) is not compiled since
+# float arithmetic gains nothing from it. SVE is left out because the kernels hold vectors in structs,
+# which SVE's sizeless types cannot be; NEON is compiled where the compiler targets Arm.
+target_compile_definitions(forcelab_lib PUBLIC "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SVE|HWY_SVE2|HWY_SVE_256|HWY_SVE2_128)")
 
 add_subdirectory(core)
 add_subdirectory(grid)
+add_subdirectory(engine)
 add_subdirectory(models)
 add_subdirectory(integrators)
 add_subdirectory(validation)

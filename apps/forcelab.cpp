@@ -1,4 +1,5 @@
 // forcelab: the command line.
+//   forcelab [--simd NAME] [--version] COMMAND ...
 //   forcelab list
 //   forcelab run SCENE.toml [--model NAME] [--integrator NAME] [--steps N] [--dt S] [--threads N]
 //                [--set KEY=VALUE]... [--init FILE.csv] [--diagnostics FILE.csv] [--dump FILE.csv]
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include <fmt/core.h>
+#include <fmt/ranges.h>
 #include <omp.h>
 #include <CLI/CLI.hpp>
 
@@ -30,6 +32,7 @@
 #include "core/registry.h"
 #include "core/scene.h"
 #include "core/vtk_io.h"
+#include "engine/simd.h"
 #include "validation/stability.h"
 #include "validation/sweep.h"
 
@@ -96,8 +99,10 @@ class Progress {
 void summarise(const Simulation& sim, double seconds, const std::string& timing_path) {
   const long steps = sim.steps_done();
   const double per = steps > 0 ? 1e3 / double(steps) : 0.0;
-  fmt::print("{} steps of {} particles, model {}, integrator {}: {:.3f} ms/step ({:.3f} s)\n", steps,
-             sim.particles().size(), sim.model().name(), sim.integrator().name(), seconds * per, seconds);
+  fmt::print(
+      "{} steps of {} particles, model {}, integrator {}, {} threads, simd {}: {:.3f} ms/step ({:.3f} s)\n",
+      steps, sim.particles().size(), sim.model().name(), sim.integrator().name(), omp_get_max_threads(),
+      chosen_simd_target(), seconds * per, seconds);
   if (sim.model().interaction_radius() > 0.0f)
     fmt::print("  grid rebuilds: {} (skin {:g} of the interaction radius)\n", sim.grid().builds(),
                sim.grid().skin() / sim.model().interaction_radius());
@@ -279,7 +284,13 @@ int stability(const StabilityOptions& o, const Registry& registry) {
 
 int main(int argc, char** argv) {
   CLI::App app{"forcelab: compare particle force models on one particle system, grid and integrator set"};
-  app.require_subcommand(1);
+  app.require_subcommand(0, 1);
+  std::string simd;
+  bool version = false;
+  app.add_option("--simd", simd,
+                 fmt::format("SIMD target of the pair loops (default: the best this CPU runs; available: {})",
+                             fmt::join(available_simd_targets(), ", ")));
+  app.add_flag("--version", version, "print the version, the compiled SIMD targets and the chosen one");
   CLI::App* list_cmd = app.add_subcommand("list", "print every model and integrator with its parameters");
   CLI::App* run_cmd = app.add_subcommand("run", "run a scene");
   RunOptions o;
@@ -351,6 +362,18 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    choose_simd_target(simd);
+    if (version) {
+      fmt::print(
+          "forcelab {}\nsimd targets compiled: {}\nsimd targets this CPU runs: {}\nsimd target chosen: {}\n",
+          FORCELAB_VERSION, fmt::join(compiled_simd_targets(), ", "),
+          fmt::join(available_simd_targets(), ", "), chosen_simd_target());
+      return 0;
+    }
+    if (app.get_subcommands().empty()) {
+      fmt::print(stderr, "{}", app.help());
+      return 2;
+    }
     const Registry registry = builtin_registry();
     if (*list_cmd) list(registry);
     if (*run_cmd) return run(o, registry);

@@ -11,6 +11,7 @@
 // sim_s_cost_ms: ms of wall time per simulated second at the model's own largest stable dt.
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <string>
@@ -27,6 +28,8 @@
 #include "baseline_sph.h"
 #include "core/columns.h"
 #include "core/diagnostics.h"
+#include "engine/pair_kernel.h"
+#include "engine/simd.h"
 #include "seed_scene.h"
 
 using namespace forcelab;
@@ -47,7 +50,7 @@ Work count_work(const Simulation& sim, bool blocks) {
   const ParticleSet& p = sim.particles();
   const UniformGrid& g = sim.grid();
   const float r = sim.model().interaction_radius(), r2 = r * r;
-  constexpr std::uint32_t L = UniformGrid::kLanes;
+  constexpr std::uint32_t L = engine::kBlock;
   Work w;
   for (std::uint32_t i = 0; i < p.size(); ++i)
     g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) { w.pairs += j > i; });
@@ -435,8 +438,27 @@ int main(int argc, char** argv) {
         ->Args({524288, 2});
   }
 
+  // --simd NAME (or --simd=NAME): the pair loops' SIMD target, as forcelab's own option; taken out of argv
+  // before Google Benchmark reads the rest.
+  int kept = 1;
+  for (int a = 1; a < argc; ++a) {
+    const std::string_view arg = argv[a];
+    try {
+      if (arg == "--simd" && a + 1 < argc)
+        choose_simd_target(argv[++a]);
+      else if (arg.starts_with("--simd="))
+        choose_simd_target(arg.substr(7));
+      else
+        argv[kept++] = argv[a];
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "forcelab_bench: %s\n", e.what());
+      return 2;
+    }
+  }
+  argc = kept;
   benchmark::AddCustomContext("cpu_model", cpu_name());
   benchmark::AddCustomContext("omp_max_threads", std::to_string(omp_get_max_threads()));
+  benchmark::AddCustomContext("simd_target", chosen_simd_target());
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -13,8 +13,18 @@
 
 #include "core/force_model.h"
 #include "core/parameters.h"
+#include "engine/layer_schedule.h"
 
 namespace forcelab {
+
+// What the two passes (compiled once per SIMD target in sph.cpp) read and write.
+struct SphPassData {
+  const float *x, *y, *z, *vx, *vy, *vz;
+  float *density, *pressure, *ax, *ay, *az;
+  float *pressure_term, *inv_density;  // pass 1 for pass 2: p_i/rho_i^2 M 45/(pi h^6), 1/rho_i
+  std::size_t n;
+  float h, density_scale, pressure_scale, rest_pressure, gas_stiffness, rest_density, mu;
+};
 
 class Sph final : public ForceModel {
  public:
@@ -32,15 +42,12 @@ class Sph final : public ForceModel {
   double stable_dt(const StateBounds& b) const override;
 
  private:
-  void density_pass(ParticleSet& p, const UniformGrid& grid);
-  template <bool kViscous>
-  void force_pass(ParticleSet& p, const UniformGrid& grid) const;
-
   float mass_, rest_density_, rest_pressure_, gas_stiffness_, h_, viscosity_;
   std::size_t density_ = ParticleSet::npos, pressure_ = ParticleSet::npos;
   // Written by pass 1 for pass 2, in the particles' order (4 bytes per particle each, plus the slack).
   std::vector<float> pressure_term_;  // p_i / rho_i^2 times M 45/(pi h^6)
   std::vector<float> inv_density_;    // 1 / rho_i
+  LayerSchedule schedule_;            // both passes': they spread over the layers alike
 };
 
 }  // namespace forcelab

@@ -11,8 +11,14 @@
 
 #include "core/force_model.h"
 #include "core/parameters.h"
+#include "engine/pair_list.h"
 
 namespace forcelab {
+
+// The contact law's constants, per unit mass, for the pass (compiled once per SIMD target).
+struct SpringMassConstants {
+  float d0, k, c, s, alpha;
+};
 
 class SpringMass final : public ForceModel {
  public:
@@ -40,23 +46,9 @@ class SpringMass final : public ForceModel {
   // has moved half of it. Larger lists last longer and cost more per step.
   static constexpr float kListMargin = 0.1f;
 
-  // Where a pass takes each particle's contact candidates from: the grid's ranges, the ranges while
-  // listing those within d0 + margin, or that list.
-  enum class Candidates { kRanges, kRangesListed, kList };
-  template <bool kShear, bool kAttraction, Candidates kFrom>
-  void contact_pass(ParticleSet& p, const UniformGrid& grid, const Finish& finish);
-  bool list_holds(const ParticleSet& p, const UniformGrid& grid) const;
-
   float mass_, radius_, stiffness_, damping_, shear_, attraction_;
-  // The contact list (contact_pass): per layer of grid cells, and where it was made.
-  std::vector<std::vector<std::uint32_t>> layers_;
-  std::vector<float> listed_x_, listed_y_, listed_z_;
-  // The sums of each particle's pairs with the layer of cells below its own (contact_pass).
-  std::vector<float> below_x_, below_y_, below_z_;
-  std::uint64_t listed_generation_ = 0;     // the grid's when listed, 0: no list
-  bool listed_at_build_ = false;            // made where its grid was built, the skin <= the margin
-  std::uint64_t evaluated_generation_ = 0;  // the grid's at the last evaluation
-  long list_reads_ = -1;                    // passes that read the last list; -1: none made yet
+  // The contact list, reaching kListMargin d0 beyond d0.
+  PairList contacts_{2.0f * radius_, kListMargin*(2.0f * radius_)};
 };
 
 }  // namespace forcelab

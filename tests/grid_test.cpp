@@ -12,6 +12,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "engine/layer_schedule.h"
 #include "grid/uniform_grid.h"
 #include "helpers.h"
 
@@ -292,7 +293,8 @@ TEST_CASE("a pass over the layers apart visits each once and finishes each after
       }
       std::atomic<int> visited{0};
       bool waited_out = false;
-      g.for_each_layer_apart(
+      LayerSchedule().for_each_layer_apart(
+          g,
           [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
             const std::size_t k = std::size_t(z);
             ranges_ok[k] =
@@ -346,7 +348,7 @@ TEST_CASE("the pair loops visit every layer once per pass, even layers before od
     for (int pass = 0; pass < 6; ++pass) {
       std::vector<int> visits(std::size_t(layers), 0), order(std::size_t(layers), -1);
       std::atomic<int> next{0};
-      g.for_each_layer([&](int z, std::uint32_t begin, std::uint32_t end) {
+      LayerSchedule().for_each_layer(g, [&](int z, std::uint32_t begin, std::uint32_t end) {
         REQUIRE(begin <= end);
         ++visits[std::size_t(z)];  // a layer to one thread only, so no two writes meet here
         order[std::size_t(z)] = next++;
@@ -376,7 +378,7 @@ TEST_CASE("a thread held up in a pair loop has the rest of its layers taken by t
     omp_set_num_threads(threads);
     std::atomic<int> visited{0};
     bool waited_out = false;
-    g.for_each_layer([&](int z, std::uint32_t, std::uint32_t) {
+    LayerSchedule().for_each_layer(g, [&](int z, std::uint32_t, std::uint32_t) {
       if (z == 0) {
         const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
         while (visited.load() < even_layers - 1 && std::chrono::steady_clock::now() < give_up) {

@@ -1,0 +1,1 @@
+target_sources(forcelab_lib PRIVATE pair_list.cpp simd.cpp)

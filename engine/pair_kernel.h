@@ -1,0 +1,76 @@
+#pragma once
+// What a model hands the pair-loop engine: a pair kernel, the per-particle columns it reads and the sums
+// it writes. The engine (engine/pair_loop-inl.h) owns everything else: meeting each pair once, the thread
+// schedule that keeps results deterministic, the SIMD blocks and their masks, clearing the sums, and the
+// calls that finish each particle.
+//
+// A pair kernel is a small struct:
+//
+//   struct MyKernel {
+//     static constexpr int kInputs = 3;    // per-particle columns read besides the position
+//     static constexpr int kOutputs = 3;   // per-particle sums written
+//     // j's share of output o is kShare[o] times i's: -1 for an equal-and-opposite term (a force), +1 for
+//     // a symmetric one (a density sum)
+//     static constexpr std::array<int, kOutputs> kShare = {-1, -1, -1};
+//     float cutoff2;                        // the pairs with r^2 < cutoff2 interact
+//     float min_r2;                         // optional: and r^2 >= min_r2 (skips coincident pairs)
+//     template <class V>
+//     void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const;
+//   };
+//
+// operator() returns i's terms of one pair, out[o], from the offset p.dx = x_j - x_i (and dy, dz), its
+// square p.r2 and the inputs of both particles, p.i[q] and p.j[q]. It is written once, for any V: the
+// engine calls it with SIMD vectors of pairs (one lane a pair) and with float for one pair at a time. In it,
+// V supports + - * / (with V or float on either side), and Sqrt, Max and Min. No branch on a value: a term
+// that holds only in part of the range is written with Max or Min, and the engine drops every lane whose
+// pair is outside the cutoff, so a kernel need not be zero there, only finite.
+#include <array>
+#include <cstdint>
+
+#include "core/particle_set.h"
+
+namespace forcelab {
+
+// One pair as a kernel sees it: the offset x_j - x_i, its square, and the inputs of i and j.
+template <class V, int kInputs>
+struct Pair {
+  V dx, dy, dz, r2;
+  std::array<V, kInputs> i, j;
+};
+
+// The columns of a pass: positions and inputs read, sums written (each with ParticleSet::kSlack values
+// past the particles, which the SIMD blocks may load).
+template <int kInputs, int kOutputs>
+struct PassColumns {
+  const float *x, *y, *z;
+  std::array<const float*, kInputs> in;
+  std::array<float*, kOutputs> out;
+};
+
+namespace engine {
+
+// The logical block: every target meets the candidates of a range 16 at a time, in 16 / (its lanes)
+// vectors, and keeps a particle's sums in 16 lanes added up by one fixed tree, so that each sum sees the
+// same operations in the same order on every target (README "SIMD").
+constexpr std::uint32_t kBlock = 16;
+static_assert(kBlock <= ParticleSet::kSlack);
+// The most particles of a cell that share a block's loads (measured for sph: 4 runs its passes 1.14 to
+// 1.25x faster than 2; 8 no faster than 4).
+constexpr int kHomes = 4;
+
+// Calls f.template operator()<b...>() with the runtime flags as template arguments: a term that a scene
+// switches off is another instantiation of the kernel, not a branch per pair.
+template <bool... kFlags, class F>
+void with_flags(F&& f) {
+  f.template operator()<kFlags...>();
+}
+template <bool... kFlags, class F, class... Rest>
+void with_flags(F&& f, bool flag, Rest... rest) {
+  if (flag)
+    with_flags<kFlags..., true>(f, rest...);
+  else
+    with_flags<kFlags..., false>(f, rest...);
+}
+
+}  // namespace engine
+}  // namespace forcelab

@@ -1,0 +1,398 @@
+// The pair-loop engine, compiled once per SIMD target: include it after hwy/foreach_target.h in a model's
+// source, and call its passes from inside forcelab::HWY_NAMESPACE (README "Writing a model").
+//
+//   block_pass:   every pair within the cutoff met once, from the earlier of its two cells, in SIMD blocks
+//                 of candidates; for a kernel that most candidates meet (sph).
+//   listed_pass:  the same pairs one at a time, from the grid's ranges or a Verlet list (PairList); for a
+//                 kernel that few candidates meet (a contact law), where blocks would compute mostly
+//                 masked lanes.
+//
+// Both add each pair's terms to both particles, in a layer schedule (LayerSchedule) that lets no two
+// threads write one particle at once and adds every particle's terms in one order for any thread count.
+// The same kernel runs on every target with the same operations in the same order, so every target gives
+// the same bits: a logical block of engine::kBlock lanes whatever the vector width, sums in those lanes
+// added by one fixed tree, no fused multiply-add (the build's -ffp-contract=off; Highway's MulAdd is not
+// used), and masks that select rather than multiply.
+
+// Per-target include guard (Highway's pattern): the body is compiled once for each target.
+#if defined(FORCELAB_ENGINE_PAIR_LOOP_INL_H_) == defined(HWY_TARGET_TOGGLE)
+#ifdef FORCELAB_ENGINE_PAIR_LOOP_INL_H_
+#undef FORCELAB_ENGINE_PAIR_LOOP_INL_H_
+#else
+#define FORCELAB_ENGINE_PAIR_LOOP_INL_H_
+#endif
+
+#include <hwy/highway.h>
+
+#include <algorithm>
+#include <cmath>
+#include <type_traits>
+#include <utility>
+
+#include "core/columns.h"
+#include "core/finish.h"
+#include "engine/layer_schedule.h"
+#include "engine/pair_kernel.h"
+#include "engine/pair_list.h"
+#include "grid/uniform_grid.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace forcelab::HWY_NAMESPACE {
+
+namespace hn = hwy::HWY_NAMESPACE;
+
+// A kernel's V on this target: one vector of pairs, with the arithmetic a kernel writes.
+template <class D>
+struct Lanes {
+  hn::Vec<D> v;
+  Lanes() = default;
+  Lanes(hn::Vec<D> x) : v(x) {}                       // NOLINT: a vector is Lanes
+  explicit Lanes(float c) : v(hn::Set(D(), c)) {}  // a constant in every lane
+};
+
+#define FORCELAB_LANES_OPERATOR(op, Op)                                                         \
+  template <class D>                                                                          \
+  HWY_INLINE Lanes<D> operator op(Lanes<D> a, Lanes<D> b) {                                   \
+    return hn::Op(a.v, b.v);                                                                  \
+  }                                                                                           \
+  template <class D>                                                                          \
+  HWY_INLINE Lanes<D> operator op(Lanes<D> a, float b) {                                      \
+    return hn::Op(a.v, hn::Set(D(), b));                                                      \
+  }                                                                                           \
+  template <class D>                                                                          \
+  HWY_INLINE Lanes<D> operator op(float a, Lanes<D> b) {                                      \
+    return hn::Op(hn::Set(D(), a), b.v);                                                      \
+  }                                                                                           \
+  template <class D, class B>                                                                 \
+  HWY_INLINE Lanes<D>& operator op##=(Lanes<D>& a, B b) {                                     \
+    return a = a op b;                                                                        \
+  }
+FORCELAB_LANES_OPERATOR(+, Add)
+FORCELAB_LANES_OPERATOR(-, Sub)
+FORCELAB_LANES_OPERATOR(*, Mul)
+FORCELAB_LANES_OPERATOR(/, Div)
+#undef FORCELAB_LANES_OPERATOR
+
+template <class D>
+HWY_INLINE Lanes<D> operator-(Lanes<D> a) {
+  return hn::Neg(a.v);
+}
+template <class D>
+HWY_INLINE Lanes<D> Sqrt(Lanes<D> a) {
+  return hn::Sqrt(a.v);
+}
+template <class D, class B>
+HWY_INLINE Lanes<D> Max(Lanes<D> a, B b) {
+  return hn::Max(a.v, Lanes<D>(b).v);
+}
+template <class D, class B>
+HWY_INLINE Lanes<D> Min(Lanes<D> a, B b) {
+  return hn::Min(a.v, Lanes<D>(b).v);
+}
+
+// The same for one pair at a time (V = float) and for a double-precision reference (V = double).
+template <class T, class = std::enable_if_t<std::is_floating_point_v<T>>>
+HWY_INLINE T Sqrt(T a) {
+  return std::sqrt(a);
+}
+template <class A, class B, class = std::enable_if_t<std::is_arithmetic_v<A> && std::is_arithmetic_v<B>>>
+HWY_INLINE std::common_type_t<A, B> Max(A a, B b) {
+  using T = std::common_type_t<A, B>;
+  return T(a) < T(b) ? T(b) : T(a);
+}
+template <class A, class B, class = std::enable_if_t<std::is_arithmetic_v<A> && std::is_arithmetic_v<B>>>
+HWY_INLINE std::common_type_t<A, B> Min(A a, B b) {
+  using T = std::common_type_t<A, B>;
+  return T(b) < T(a) ? T(b) : T(a);
+}
+
+namespace engine {
+
+using forcelab::engine::kBlock;
+using forcelab::engine::kHomes;
+using forcelab::engine::with_flags;
+
+// Whether the kernel skips pairs closer than its min_r2.
+template <class Kernel>
+constexpr bool kHasMinR2 = requires(const Kernel& k) { k.min_r2; };
+
+// Whether the pair at r2 interacts: within the cutoff, and not closer than min_r2 where the kernel has one.
+template <class Kernel>
+HWY_INLINE bool interacts(const Kernel& kernel, float r2) {
+  if constexpr (kHasMinR2<Kernel>)
+    return r2 < kernel.cutoff2 && r2 >= kernel.min_r2;
+  else
+    return r2 < kernel.cutoff2;
+}
+
+// The sum of kBlock lanes by the fixed tree of halves (lane l + lane l + w, w = 8, 4, 2, 1), on every target.
+HWY_INLINE float tree_sum(float* v) {
+  for (std::uint32_t w = kBlock / 2; w > 0; w /= 2)
+    for (std::uint32_t l = 0; l < w; ++l) v[l] += v[l + w];
+  return v[0];
+}
+
+// The forward ranges of one home cell from a particle on (UniformGrid::for_each_forward_range).
+struct Ranges {
+  std::uint32_t begin[5], end[5];
+  int count = 0;
+};
+
+HWY_INLINE Ranges forward_ranges(const UniformGrid& grid, std::uint32_t c, std::uint32_t from) {
+  Ranges r;
+  grid.for_each_forward_range(c, from, [&](std::uint32_t b, std::uint32_t e) {
+    r.begin[r.count] = b, r.end[r.count] = e, ++r.count;
+  });
+  return r;
+}
+
+// Homes a .. a + K - 1 of one cell against the candidates [begin, end) of one of their ranges, kBlock at
+// a time: the homes' terms summed lane by lane into acc, the candidates' shares added to their columns
+// with a masked store (lanes past the range may be particles another thread writes). In the homes' own row
+// (kOwnRow), which starts at a + 1, home a + k meets only the lanes past itself.
+template <int K, bool kOwnRow, class Kernel, class D, class Acc>
+HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
+                            std::uint32_t begin, std::uint32_t end, std::uint32_t a, const Lanes<D>* hx,
+                            const Lanes<D>* hy, const Lanes<D>* hz,
+                            const std::array<Lanes<D>, Kernel::kInputs>* hin, Acc& acc) {
+  constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
+  const D d;
+  const hn::RebindToSigned<D> di;
+  constexpr std::uint32_t N = std::uint32_t(hn::MaxLanes(D()));
+  const auto cutoff2 = hn::Set(d, kernel.cutoff2);
+  for (std::uint32_t j0 = begin; j0 < end; j0 += kBlock) {
+    const std::uint32_t lanes = end - j0;
+    for (std::uint32_t l0 = 0; l0 < kBlock && l0 < lanes; l0 += N) {
+      // Vectors wholly past the range add only zeros to the homes' sums, which change none of them.
+      const std::size_t j = std::size_t(j0) + l0;
+      const auto in_range = hn::FirstN(d, lanes - l0);
+      const Lanes<D> jx = hn::LoadU(d, c.x + j), jy = hn::LoadU(d, c.y + j), jz = hn::LoadU(d, c.z + j);
+      std::array<Lanes<D>, kIn> jin;
+      for (int q = 0; q < kIn; ++q) jin[std::size_t(q)] = hn::LoadU(d, c.in[std::size_t(q)] + j);
+      hn::Vec<D> share[kOut];
+      for (int o = 0; o < kOut; ++o) share[o] = hn::Zero(d);
+      for (int k = 0; k < K; ++k) {
+        auto mask = in_range;
+        if constexpr (kOwnRow)
+          if (k > 0) {
+            const std::uint32_t home = a + std::uint32_t(k);
+            const std::int32_t first = j0 <= home ? std::int32_t(home + 1 - j0) : 0;
+            mask = hn::And(mask, hn::RebindMask(d, hn::Gt(hn::Iota(di, std::int32_t(l0)), hn::Set(di, first - 1))));
+          }
+        Pair<Lanes<D>, kIn> p;
+        p.dx = jx - hx[k], p.dy = jy - hy[k], p.dz = jz - hz[k];
+        p.r2 = p.dx * p.dx + p.dy * p.dy + p.dz * p.dz;
+        mask = hn::And(mask, hn::Lt(p.r2.v, cutoff2));
+        if constexpr (kHasMinR2<Kernel>) mask = hn::And(mask, hn::Ge(p.r2.v, hn::Set(d, kernel.min_r2)));
+        p.i = hin[k];
+        p.j = jin;
+        std::array<Lanes<D>, kOut> out;
+        kernel(p, out);
+        for (int o = 0; o < kOut; ++o) {
+          const auto v = hn::IfThenElseZero(mask, out[std::size_t(o)].v);
+          auto& sum = acc[k][o][l0 / N];
+          sum = hn::Add(sum, v);
+          share[o] = Kernel::kShare[std::size_t(o)] > 0 ? hn::Add(share[o], v) : hn::Sub(share[o], v);
+        }
+      }
+      for (int o = 0; o < kOut; ++o) {
+        float* column = c.out[std::size_t(o)] + j;
+        hn::BlendedStore(hn::Add(hn::LoadU(d, column), share[o]), in_range, d, column);
+      }
+    }
+  }
+}
+
+// Homes a .. a + K - 1 of cell `cell` against all their forward ranges, then their sums added to them.
+template <int K, class Kernel>
+HWY_NOINLINE void block_homes(const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
+                              const Ranges& r, std::uint32_t a) {
+  using D = hn::CappedTag<float, kBlock>;
+  const D d;
+  constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
+  constexpr std::uint32_t N = std::uint32_t(hn::MaxLanes(D())), kVectors = kBlock / N;
+  Lanes<D> hx[K], hy[K], hz[K];
+  std::array<Lanes<D>, kIn> hin[K];
+  hn::Vec<D> acc[K][kOut][kVectors];
+  for (int k = 0; k < K; ++k) {
+    const std::uint32_t i = a + std::uint32_t(k);
+    hx[k] = Lanes<D>(c.x[i]), hy[k] = Lanes<D>(c.y[i]), hz[k] = Lanes<D>(c.z[i]);
+    for (int q = 0; q < kIn; ++q) hin[k][std::size_t(q)] = Lanes<D>(c.in[std::size_t(q)][i]);
+    for (int o = 0; o < kOut; ++o)
+      for (std::uint32_t s = 0; s < kVectors; ++s) acc[k][o][s] = hn::Zero(d);
+  }
+  block_range<K, true>(kernel, c, r.begin[0], r.end[0], a, hx, hy, hz, hin, acc);
+  for (int q = 1; q < r.count; ++q) block_range<K, false>(kernel, c, r.begin[q], r.end[q], a, hx, hy, hz, hin, acc);
+  for (int k = 0; k < K; ++k)
+    for (int o = 0; o < kOut; ++o) {
+      HWY_ALIGN float lanes[kBlock];
+      for (std::uint32_t s = 0; s < kVectors; ++s) hn::Store(acc[k][o][s], d, lanes + s * N);
+      c.out[std::size_t(o)][a + std::uint32_t(k)] += tree_sum(lanes);
+    }
+}
+
+// Calls block_homes<K> for the runtime K in [1, kHomes].
+template <int K, class Kernel>
+HWY_INLINE void block_group(std::uint32_t count, const Kernel& kernel,
+                            const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, const Ranges& r,
+                            std::uint32_t a) {
+  if constexpr (K > 1)
+    if (count < std::uint32_t(K)) return block_group<K - 1>(count, kernel, c, r, a);
+  block_homes<K>(kernel, c, r, a);
+}
+
+// Every pair of particles closer than the kernel's cutoff, once: the out columns are cleared and receive
+// the kernel's terms of every pair on both particles, i's and j's (kShare times i's). Each cell's
+// particles go up to kHomes at a time against their forward ranges, sharing each block's loads. last(begin,
+// end) is called once on every particle, as soon as no pair adds to its sums any more (from inside the
+// pass: it must not write what the pass reads, the positions and inputs, nor the out columns of particles
+// other than its own; it may write their out columns and any other column); finish, if given, once after
+// the pass, on every particle in chunks (a block loads up to kBlock - 1 lanes past its range, which may
+// be particles another thread has passed to last). Requires the grid built on these positions.
+template <class Kernel, class Last = LayerSchedule::NoRange>
+void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& kernel,
+                const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n, Last&& last = {},
+                const Finish* finish = nullptr) {
+  auto clear = [&](std::uint32_t begin, std::uint32_t end) {
+    for (float* column : c.out) zero_range(begin, end, column);
+  };
+  schedule.for_each_cell_in_layers(
+      grid,
+      [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
+        for (std::uint32_t a = begin; a < end; a += kHomes)
+          block_group<kHomes>(std::min<std::uint32_t>(end - a, kHomes), kernel, c,
+                              forward_ranges(grid, cell, a + 1), a);
+      },
+      clear, last);
+  if (finish) finish_in_chunks(n, *finish);
+}
+
+// The same pairs as block_pass, met one at a time from the source `list` chose, for a kernel that few
+// candidates meet. The visit of a layer of cells adds its pairs within the layer to the out columns and
+// those with the next layer to that layer's own sums (list.below), which the layer's last step adds in;
+// so no two visits write the same value and the layers go to the threads in any order
+// (LayerSchedule::for_each_layer_apart). finish is called on each layer once its sums are final. Per
+// candidate: its position loaded and r^2 compared; per pair met: the kernel once, in float.
+template <PairList::Source kFrom, class Kernel>
+void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
+                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n, const Finish& finish) {
+  constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
+  constexpr bool kListing = kFrom == PairList::Source::kRangesListed;
+  const float listed2 = list.reach() * list.reach();
+  list.below.resize(std::size_t(kOut));
+  std::array<float*, kOut> below;
+  for (int o = 0; o < kOut; ++o) {
+    list.below[std::size_t(o)].resize(n);
+    below[std::size_t(o)] = list.below[std::size_t(o)].data();
+  }
+  // A visit clears what it is about to write: its layer's sums, and the next layer's sums from below (and
+  // layer 0's, which nothing writes, so that every last step adds the same way).
+  auto clear = [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
+    for (int o = 0; o < kOut; ++o) {
+      zero_range(begin, end, c.out[std::size_t(o)]);
+      zero_range(z == 0 ? begin : end, next_end, below[std::size_t(o)]);
+    }
+  };
+  auto last = [&](std::uint32_t begin, std::uint32_t end) {
+    for (int o = 0; o < kOut; ++o)
+      segment(c.out[std::size_t(o)], begin, end - begin) += segment(below[std::size_t(o)], begin, end - begin);
+    finish(begin, end);
+  };
+  if constexpr (kListing) {
+    list.layers.resize(std::size_t(grid.dims()[2]));
+    for (auto& layer : list.layers) layer.clear();
+  }
+  // The pairs of particle i with the candidates that `candidates` calls the given function on, each with the
+  // columns that receive j's share: out for a j of i's layer, below for one of the next.
+  auto home = [&](std::uint32_t i, auto&& candidates) {
+    Pair<float, kIn> p;
+    const float xi = c.x[i], yi = c.y[i], zi = c.z[i];
+    for (int q = 0; q < kIn; ++q) p.i[std::size_t(q)] = c.in[std::size_t(q)][i];
+    std::array<float, kOut> sum{};
+    candidates([&](std::uint32_t j, std::vector<std::uint32_t>* listing, const std::array<float*, kOut>& to) {
+      p.dx = c.x[j] - xi, p.dy = c.y[j] - yi, p.dz = c.z[j] - zi;
+      p.r2 = p.dx * p.dx + p.dy * p.dy + p.dz * p.dz;
+      if constexpr (kListing)
+        if (p.r2 < listed2) listing->push_back(j);
+      if (!interacts(kernel, p.r2)) return;
+      for (int q = 0; q < kIn; ++q) p.j[std::size_t(q)] = c.in[std::size_t(q)][j];
+      std::array<float, kOut> out;
+      kernel(p, out);
+      for (int o = 0; o < kOut; ++o) {
+        sum[std::size_t(o)] += out[std::size_t(o)];
+        if (Kernel::kShare[std::size_t(o)] > 0)  // a constant: the branch folds away
+          to[std::size_t(o)][j] += out[std::size_t(o)];
+        else
+          to[std::size_t(o)][j] -= out[std::size_t(o)];
+      }
+    });
+    for (int o = 0; o < kOut; ++o) c.out[std::size_t(o)][i] += sum[std::size_t(o)];
+  };
+  if constexpr (kFrom == PairList::Source::kList) {
+    // The list holds the particles in the order the cells would visit them, each one's candidates in
+    // increasing order (its forward ranges'), those of its own layer first.
+    list.schedule.for_each_layer_apart(
+        grid,
+        [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
+          clear(z, begin, end, next_end);
+          const std::uint32_t* at = list.layers[std::size_t(z)].data();
+          for (std::uint32_t i = begin; i < end; ++i) {
+            home(i, [&](auto&& candidate) {
+              std::uint32_t m = 1;
+              for (; m <= at[0] && at[m] < end; ++m) candidate(at[m], nullptr, c.out);
+              for (; m <= at[0]; ++m) candidate(at[m], nullptr, below);
+            });
+            at += 1 + at[0];
+          }
+        },
+        last);
+  } else {
+    list.schedule.for_each_layer_apart(
+        grid,
+        [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
+          clear(z, begin, end, next_end);
+          std::vector<std::uint32_t>* listing = kListing ? &list.layers[std::size_t(z)] : nullptr;
+          grid.for_each_cell_of_layer(z, [&](std::uint32_t cell, std::uint32_t cell_begin, std::uint32_t cell_end) {
+            for (std::uint32_t i = cell_begin; i < cell_end; ++i) {
+              std::size_t at = 0;
+              if constexpr (kListing) at = listing->size(), listing->push_back(0);
+              home(i, [&](auto&& candidate) {
+                grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+                  const auto& to = jb < end ? c.out : below;  // a range lies wholly in one layer
+                  for (std::uint32_t j = jb; j < je; ++j) candidate(j, listing, to);
+                });
+              });
+              if constexpr (kListing) (*listing)[at] = std::uint32_t(listing->size() - at - 1);
+            }
+          });
+        },
+        last);
+  }
+}
+
+// listed_pass from the source the list chooses for this evaluation, and the list's record of it; returns
+// that source.
+template <class Kernel>
+PairList::Source listed_pass(const ParticleSet& p, const UniformGrid& grid, PairList& list, const Kernel& kernel,
+                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, const Finish& finish) {
+  const PairList::Source source = list.source(p, grid);
+  switch (source) {
+    case PairList::Source::kList:
+      listed_pass<PairList::Source::kList>(grid, list, kernel, c, p.size(), finish);
+      break;
+    case PairList::Source::kRangesListed:
+      listed_pass<PairList::Source::kRangesListed>(grid, list, kernel, c, p.size(), finish);
+      list.listed(p, grid);
+      break;
+    case PairList::Source::kRanges:
+      listed_pass<PairList::Source::kRanges>(grid, list, kernel, c, p.size(), finish);
+      break;
+  }
+  return source;
+}
+
+}  // namespace engine
+}  // namespace forcelab::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#endif  // FORCELAB_ENGINE_PAIR_LOOP_INL_H_

@@ -1,0 +1,22 @@
+#pragma once
+// The SIMD target the pair loops run on. The pair loops are compiled once per target (Google Highway's
+// foreach_target.h) and each evaluation calls the chosen one (HWY_DYNAMIC_DISPATCH). By default that is the
+// best target the CPU supports; choose_simd_target() picks another, for tests, benchmarks and
+// `forcelab --simd`. Every target gives the same bits (README "SIMD"), so the choice changes speed only.
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace forcelab {
+
+// Names of the targets this build compiled, best first ("avx512", "avx2", "sse4", "scalar"; "neon" on Arm).
+std::vector<std::string> compiled_simd_targets();
+// The compiled targets this CPU supports, best first; the last is always "scalar".
+std::vector<std::string> available_simd_targets();
+// Makes the pair loops run on the named target from now on; "best" (or "") restores the default. Throws
+// InputError naming the available targets for a name that is unknown or that this CPU cannot run.
+void choose_simd_target(std::string_view name);
+// The target the pair loops run on now.
+std::string chosen_simd_target();
+
+}  // namespace forcelab
