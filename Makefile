@@ -21,9 +21,11 @@ test: build
 # The first python3 that can draw figures (matplotlib); without one the report says what to install.
 PYTHON ?= $(shell for p in python3 /usr/bin/python3; do $$p -c 'import matplotlib' 2>/dev/null && echo $$p && exit; done; echo python3)
 
-# The comparison report, reports/latest/index.html (FULL=1: 1,048,576 particles and the larger sweep too).
+# The comparison report, reports/latest/index.html (FULL=1: 1,048,576 particles and the larger sweep too;
+# SIMD=NAME: every run on that SIMD target, as forcelab --simd NAME).
 compare: build
-	@$(PYTHON) reports/report.py --build $(BUILD) --out reports/latest --size $(if $(FULL),full,default)
+	@$(PYTHON) reports/report.py --build $(BUILD) --out reports/latest --size $(if $(FULL),full,default) \
+		$(if $(SIMD),--simd $(SIMD))
 
 format:
 	@clang-format -i $$(git ls-files '*.h' '*.cpp')

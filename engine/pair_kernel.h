@@ -21,9 +21,10 @@
 // operator() returns i's terms of one pair, out[o], from the offset p.dx = x_j - x_i (and dy, dz), its
 // square p.r2 and the inputs of both particles, p.i[q] and p.j[q]. It is written once, for any V: the
 // engine calls it with SIMD vectors of pairs (one lane a pair) and with float for one pair at a time. In it,
-// V supports + - * / (with V or float on either side), and Sqrt, Max and Min. No branch on a value: a term
-// that holds only in part of the range is written with Max or Min, and the engine drops every lane whose
-// pair is outside the cutoff, so a kernel need not be zero there, only finite.
+// V supports + - * / (with V or float on either side), Sqrt, Max, Min and MulAdd(a, b, c) = a b + c rounded
+// once (a fused multiply-add on every target: use it where the kernel multiplies and adds). No branch on a
+// value: a term that holds only in part of the range is written with Max or Min, and the engine drops every
+// lane whose pair is outside the cutoff, so a kernel need not be zero there, only finite.
 #include <array>
 #include <cstdint>
 
@@ -54,9 +55,6 @@ namespace engine {
 // same operations in the same order on every target (README "SIMD").
 constexpr std::uint32_t kBlock = 16;
 static_assert(kBlock <= ParticleSet::kSlack);
-// The most particles of a cell that share a block's loads (measured for sph: 4 runs its passes 1.14 to
-// 1.25x faster than 2; 8 no faster than 4).
-constexpr int kHomes = 4;
 
 // Calls f.template operator()<b...>() with the runtime flags as template arguments: a term that a scene
 // switches off is another instantiation of the kernel, not a branch per pair.

@@ -11,8 +11,9 @@
 // threads write one particle at once and adds every particle's terms in one order for any thread count.
 // The same kernel runs on every target with the same operations in the same order, so every target gives
 // the same bits: a logical block of engine::kBlock lanes whatever the vector width, sums in those lanes
-// added by one fixed tree, no fused multiply-add (the build's -ffp-contract=off; Highway's MulAdd is not
-// used), and masks that select rather than multiply.
+// added by one fixed tree, masks that select rather than multiply, and a multiply-add fused only where the
+// code says MulAdd, which every target rounds once (the build's -ffp-contract=off keeps the compiler from
+// fusing anything else).
 
 // Per-target include guard (Highway's pattern): the body is compiled once for each target.
 #if defined(FORCELAB_ENGINE_PAIR_LOOP_INL_H_) == defined(HWY_TARGET_TOGGLE)
@@ -46,26 +47,26 @@ template <class D>
 struct Lanes {
   hn::Vec<D> v;
   Lanes() = default;
-  Lanes(hn::Vec<D> x) : v(x) {}                       // NOLINT: a vector is Lanes
+  Lanes(hn::Vec<D> x) : v(x) {}                    // NOLINT: a vector is Lanes
   explicit Lanes(float c) : v(hn::Set(D(), c)) {}  // a constant in every lane
 };
 
-#define FORCELAB_LANES_OPERATOR(op, Op)                                                         \
-  template <class D>                                                                          \
-  HWY_INLINE Lanes<D> operator op(Lanes<D> a, Lanes<D> b) {                                   \
-    return hn::Op(a.v, b.v);                                                                  \
-  }                                                                                           \
-  template <class D>                                                                          \
-  HWY_INLINE Lanes<D> operator op(Lanes<D> a, float b) {                                      \
-    return hn::Op(a.v, hn::Set(D(), b));                                                      \
-  }                                                                                           \
-  template <class D>                                                                          \
-  HWY_INLINE Lanes<D> operator op(float a, Lanes<D> b) {                                      \
-    return hn::Op(hn::Set(D(), a), b.v);                                                      \
-  }                                                                                           \
-  template <class D, class B>                                                                 \
-  HWY_INLINE Lanes<D>& operator op##=(Lanes<D>& a, B b) {                                     \
-    return a = a op b;                                                                        \
+#define FORCELAB_LANES_OPERATOR(op, Op)                     \
+  template <class D>                                        \
+  HWY_INLINE Lanes<D> operator op(Lanes<D> a, Lanes<D> b) { \
+    return hn::Op(a.v, b.v);                                \
+  }                                                         \
+  template <class D>                                        \
+  HWY_INLINE Lanes<D> operator op(Lanes<D> a, float b) {    \
+    return hn::Op(a.v, hn::Set(D(), b));                    \
+  }                                                         \
+  template <class D>                                        \
+  HWY_INLINE Lanes<D> operator op(float a, Lanes<D> b) {    \
+    return hn::Op(hn::Set(D(), a), b.v);                    \
+  }                                                         \
+  template <class D, class B>                               \
+  HWY_INLINE Lanes<D>& operator op##=(Lanes<D>& a, B b) {   \
+    return a = a op b;                                      \
   }
 FORCELAB_LANES_OPERATOR(+, Add)
 FORCELAB_LANES_OPERATOR(-, Sub)
@@ -90,10 +91,38 @@ HWY_INLINE Lanes<D> Min(Lanes<D> a, B b) {
   return hn::Min(a.v, Lanes<D>(b).v);
 }
 
+// a * b + c, rounded once on every target: the target's fused multiply-add where it has one, else lane by
+// lane with std::fma, which is correctly rounded too (in hardware where the CPU has it, else in software).
+// So a kernel may fuse where it likes and every target still gives the same bits.
+template <class D, class B, class C>
+HWY_INLINE Lanes<D> MulAdd(Lanes<D> a, B b, C c) {
+#if HWY_NATIVE_FMA
+  return hn::MulAdd(a.v, Lanes<D>(b).v, Lanes<D>(c).v);
+#else
+  const D d;
+  constexpr std::size_t N = hn::MaxLanes(D());
+  HWY_ALIGN float x[N], y[N], z[N];
+  hn::Store(a.v, d, x), hn::Store(Lanes<D>(b).v, d, y), hn::Store(Lanes<D>(c).v, d, z);
+  for (std::size_t l = 0; l < N; ++l) x[l] = std::fma(x[l], y[l], z[l]);
+  return hn::Load(d, x);
+#endif
+}
+template <class D, class C>
+HWY_INLINE Lanes<D> MulAdd(float a, Lanes<D> b, C c) {
+  return MulAdd(b, a, c);
+}
+
 // The same for one pair at a time (V = float) and for a double-precision reference (V = double).
 template <class T, class = std::enable_if_t<std::is_floating_point_v<T>>>
 HWY_INLINE T Sqrt(T a) {
   return std::sqrt(a);
+}
+template <
+    class A, class B, class C,
+    class = std::enable_if_t<std::is_arithmetic_v<A> && std::is_arithmetic_v<B> && std::is_arithmetic_v<C>>>
+HWY_INLINE std::common_type_t<A, B, C> MulAdd(A a, B b, C c) {
+  using T = std::common_type_t<A, B, C>;
+  return std::fma(T(a), T(b), T(c));
 }
 template <class A, class B, class = std::enable_if_t<std::is_arithmetic_v<A> && std::is_arithmetic_v<B>>>
 HWY_INLINE std::common_type_t<A, B> Max(A a, B b) {
@@ -109,12 +138,25 @@ HWY_INLINE std::common_type_t<A, B> Min(A a, B b) {
 namespace engine {
 
 using forcelab::engine::kBlock;
-using forcelab::engine::kHomes;
+// The most particles of a cell that share a block's loads, a choice of speed only: no result depends on it
+// (measured for sph with AVX-512: its passes 1.14 to 1.25x faster with 4 than with 2; 8 no faster than 4;
+// with AVX2, 2 and 4 alike).
+constexpr int kHomes = 4;
 using forcelab::engine::with_flags;
 
 // Whether the kernel skips pairs closer than its min_r2.
 template <class Kernel>
-constexpr bool kHasMinR2 = requires(const Kernel& k) { k.min_r2; };
+constexpr bool kHasMinR2 = requires(const Kernel& k) {
+  k.min_r2;
+};
+
+// Whether the kernel's terms are exactly 0 for r^2 >= cutoff2 (kZeroBeyondCutoff), so that a block whose
+// lanes are all candidates needs no mask by distance.
+template <class Kernel>
+constexpr bool kZeroBeyondCutoff = requires {
+  Kernel::kZeroBeyondCutoff;
+}
+&&Kernel::kZeroBeyondCutoff;
 
 // Whether the pair at r2 interacts: within the cutoff, and not closer than min_r2 where the kernel has one.
 template <class Kernel>
@@ -160,46 +202,64 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
   const hn::RebindToSigned<D> di;
   constexpr std::uint32_t N = std::uint32_t(hn::MaxLanes(D()));
   const auto cutoff2 = hn::Set(d, kernel.cutoff2);
-  for (std::uint32_t j0 = begin; j0 < end; j0 += kBlock) {
-    const std::uint32_t lanes = end - j0;
-    for (std::uint32_t l0 = 0; l0 < kBlock && l0 < lanes; l0 += N) {
-      // Vectors wholly past the range add only zeros to the homes' sums, which change none of them.
-      const std::size_t j = std::size_t(j0) + l0;
-      const auto in_range = hn::FirstN(d, lanes - l0);
-      const Lanes<D> jx = hn::LoadU(d, c.x + j), jy = hn::LoadU(d, c.y + j), jz = hn::LoadU(d, c.z + j);
-      std::array<Lanes<D>, kIn> jin;
-      for (int q = 0; q < kIn; ++q) jin[std::size_t(q)] = hn::LoadU(d, c.in[std::size_t(q)] + j);
-      hn::Vec<D> share[kOut];
-      for (int o = 0; o < kOut; ++o) share[o] = hn::Zero(d);
-      for (int k = 0; k < K; ++k) {
+  // The vector of lanes [l0, l0 + N) of the block at j0, which holds `lanes` candidates; kFull: all N lanes
+  // are candidates (no mask for the range, and a plain store).
+  auto vector_at = [&]<bool kFull>(std::uint32_t j0, std::uint32_t l0, std::uint32_t lanes) HWY_ATTR {
+    const std::size_t j = std::size_t(j0) + l0;
+    const auto in_range = kFull ? hn::FirstN(d, N) : hn::FirstN(d, lanes - l0);
+    const Lanes<D> jx = hn::LoadU(d, c.x + j), jy = hn::LoadU(d, c.y + j), jz = hn::LoadU(d, c.z + j);
+    std::array<Lanes<D>, kIn> jin;
+    for (int q = 0; q < kIn; ++q) jin[std::size_t(q)] = hn::LoadU(d, c.in[std::size_t(q)] + j);
+    // The candidates' sums, each home's share added in turn: so they see the same operations however many
+    // homes share the block.
+    hn::Vec<D> share[kOut];
+    for (int o = 0; o < kOut; ++o) share[o] = hn::LoadU(d, c.out[std::size_t(o)] + j);
+    for (int k = 0; k < K; ++k) {
+      Pair<Lanes<D>, kIn> p;
+      p.dx = jx - hx[k], p.dy = jy - hy[k], p.dz = jz - hz[k];
+      p.r2 = MulAdd(p.dz, p.dz, MulAdd(p.dy, p.dy, p.dx * p.dx));
+      p.i = hin[k];
+      p.j = jin;
+      std::array<Lanes<D>, kOut> out;
+      kernel(p, out);
+      // The lanes that are not pairs of this home within the cutoff are dropped: by the range's mask in a
+      // partial vector, by distance unless the kernel is 0 there, and in the homes' own row, where home
+      // a + k meets only the lanes past itself.
+      constexpr bool kByDistance = !kZeroBeyondCutoff<Kernel> || kHasMinR2<Kernel>;
+      const std::uint32_t home = a + std::uint32_t(k);
+      const bool own = kOwnRow && k > 0 && j0 <= home;
+      if (!kFull || kByDistance || own) {
         auto mask = in_range;
-        if constexpr (kOwnRow)
-          if (k > 0) {
-            const std::uint32_t home = a + std::uint32_t(k);
-            const std::int32_t first = j0 <= home ? std::int32_t(home + 1 - j0) : 0;
-            mask = hn::And(mask, hn::RebindMask(d, hn::Gt(hn::Iota(di, std::int32_t(l0)), hn::Set(di, first - 1))));
-          }
-        Pair<Lanes<D>, kIn> p;
-        p.dx = jx - hx[k], p.dy = jy - hy[k], p.dz = jz - hz[k];
-        p.r2 = p.dx * p.dx + p.dy * p.dy + p.dz * p.dz;
-        mask = hn::And(mask, hn::Lt(p.r2.v, cutoff2));
+        if constexpr (kByDistance) mask = hn::And(mask, hn::Lt(p.r2.v, cutoff2));
         if constexpr (kHasMinR2<Kernel>) mask = hn::And(mask, hn::Ge(p.r2.v, hn::Set(d, kernel.min_r2)));
-        p.i = hin[k];
-        p.j = jin;
-        std::array<Lanes<D>, kOut> out;
-        kernel(p, out);
-        for (int o = 0; o < kOut; ++o) {
-          const auto v = hn::IfThenElseZero(mask, out[std::size_t(o)].v);
-          auto& sum = acc[k][o][l0 / N];
-          sum = hn::Add(sum, v);
-          share[o] = Kernel::kShare[std::size_t(o)] > 0 ? hn::Add(share[o], v) : hn::Sub(share[o], v);
-        }
+        if (own)
+          mask = hn::And(mask, hn::RebindMask(d, hn::Gt(hn::Iota(di, std::int32_t(l0)),
+                                                        hn::Set(di, std::int32_t(home - j0)))));
+        for (auto& term : out) term.v = hn::IfThenElseZero(mask, term.v);
       }
       for (int o = 0; o < kOut; ++o) {
-        float* column = c.out[std::size_t(o)] + j;
-        hn::BlendedStore(hn::Add(hn::LoadU(d, column), share[o]), in_range, d, column);
+        const auto v = out[std::size_t(o)].v;
+        auto& sum = acc[k][o][l0 / N];
+        sum = hn::Add(sum, v);
+        share[o] = Kernel::kShare[std::size_t(o)] > 0 ? hn::Add(share[o], v) : hn::Sub(share[o], v);
       }
     }
+    for (int o = 0; o < kOut; ++o) {
+      float* column = c.out[std::size_t(o)] + j;
+      if constexpr (kFull)
+        hn::StoreU(share[o], d, column);
+      else
+        hn::BlendedStore(share[o], in_range, d, column);
+    }
+  };
+  for (std::uint32_t j0 = begin; j0 < end; j0 += kBlock) {
+    const std::uint32_t lanes = end - j0;
+    // Vectors wholly past the range would add only zeros to the homes' sums, which change none of them.
+    for (std::uint32_t l0 = 0; l0 < kBlock && l0 < lanes; l0 += N)
+      if (lanes - l0 >= N)
+        vector_at.template operator()<true>(j0, l0, lanes);
+      else
+        vector_at.template operator()<false>(j0, l0, lanes);
   }
 }
 
@@ -222,7 +282,8 @@ HWY_NOINLINE void block_homes(const Kernel& kernel, const PassColumns<Kernel::kI
       for (std::uint32_t s = 0; s < kVectors; ++s) acc[k][o][s] = hn::Zero(d);
   }
   block_range<K, true>(kernel, c, r.begin[0], r.end[0], a, hx, hy, hz, hin, acc);
-  for (int q = 1; q < r.count; ++q) block_range<K, false>(kernel, c, r.begin[q], r.end[q], a, hx, hy, hz, hin, acc);
+  for (int q = 1; q < r.count; ++q)
+    block_range<K, false>(kernel, c, r.begin[q], r.end[q], a, hx, hy, hz, hin, acc);
   for (int k = 0; k < K; ++k)
     for (int o = 0; o < kOut; ++o) {
       HWY_ALIGN float lanes[kBlock];
@@ -275,7 +336,8 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
 // candidate: its position loaded and r^2 compared; per pair met: the kernel once, in float.
 template <PairList::Source kFrom, class Kernel>
 void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
-                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n, const Finish& finish) {
+                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n,
+                 const Finish& finish) {
   constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
   constexpr bool kListing = kFrom == PairList::Source::kRangesListed;
   const float listed2 = list.reach() * list.reach();
@@ -295,7 +357,8 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
   };
   auto last = [&](std::uint32_t begin, std::uint32_t end) {
     for (int o = 0; o < kOut; ++o)
-      segment(c.out[std::size_t(o)], begin, end - begin) += segment(below[std::size_t(o)], begin, end - begin);
+      segment(c.out[std::size_t(o)], begin, end - begin) +=
+          segment(below[std::size_t(o)], begin, end - begin);
     finish(begin, end);
   };
   if constexpr (kListing) {
@@ -311,7 +374,7 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
     std::array<float, kOut> sum{};
     candidates([&](std::uint32_t j, std::vector<std::uint32_t>* listing, const std::array<float*, kOut>& to) {
       p.dx = c.x[j] - xi, p.dy = c.y[j] - yi, p.dz = c.z[j] - zi;
-      p.r2 = p.dx * p.dx + p.dy * p.dy + p.dz * p.dz;
+      p.r2 = MulAdd(p.dz, p.dz, MulAdd(p.dy, p.dy, p.dx * p.dx));
       if constexpr (kListing)
         if (p.r2 < listed2) listing->push_back(j);
       if (!interacts(kernel, p.r2)) return;
@@ -352,19 +415,20 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
         [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
           clear(z, begin, end, next_end);
           std::vector<std::uint32_t>* listing = kListing ? &list.layers[std::size_t(z)] : nullptr;
-          grid.for_each_cell_of_layer(z, [&](std::uint32_t cell, std::uint32_t cell_begin, std::uint32_t cell_end) {
-            for (std::uint32_t i = cell_begin; i < cell_end; ++i) {
-              std::size_t at = 0;
-              if constexpr (kListing) at = listing->size(), listing->push_back(0);
-              home(i, [&](auto&& candidate) {
-                grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
-                  const auto& to = jb < end ? c.out : below;  // a range lies wholly in one layer
-                  for (std::uint32_t j = jb; j < je; ++j) candidate(j, listing, to);
-                });
+          grid.for_each_cell_of_layer(
+              z, [&](std::uint32_t cell, std::uint32_t cell_begin, std::uint32_t cell_end) {
+                for (std::uint32_t i = cell_begin; i < cell_end; ++i) {
+                  std::size_t at = 0;
+                  if constexpr (kListing) at = listing->size(), listing->push_back(0);
+                  home(i, [&](auto&& candidate) {
+                    grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+                      const auto& to = jb < end ? c.out : below;  // a range lies wholly in one layer
+                      for (std::uint32_t j = jb; j < je; ++j) candidate(j, listing, to);
+                    });
+                  });
+                  if constexpr (kListing) (*listing)[at] = std::uint32_t(listing->size() - at - 1);
+                }
               });
-              if constexpr (kListing) (*listing)[at] = std::uint32_t(listing->size() - at - 1);
-            }
-          });
         },
         last);
   }
@@ -373,8 +437,9 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
 // listed_pass from the source the list chooses for this evaluation, and the list's record of it; returns
 // that source.
 template <class Kernel>
-PairList::Source listed_pass(const ParticleSet& p, const UniformGrid& grid, PairList& list, const Kernel& kernel,
-                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, const Finish& finish) {
+PairList::Source listed_pass(const ParticleSet& p, const UniformGrid& grid, PairList& list,
+                             const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
+                             const Finish& finish) {
   const PairList::Source source = list.source(p, grid);
   switch (source) {
     case PairList::Source::kList:

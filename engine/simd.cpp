@@ -6,7 +6,9 @@
 
 HWY_BEFORE_NAMESPACE();
 namespace forcelab::HWY_NAMESPACE {
-std::int64_t compiled_target() { return HWY_TARGET; }
+std::int64_t compiled_target() {
+  return HWY_TARGET;
+}
 }  // namespace forcelab::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -34,14 +36,21 @@ std::vector<std::int64_t> compiled_bits() {
 
 std::string target_name(std::int64_t bit) {
   switch (bit) {
-    case HWY_AVX3: return "avx512";
-    case HWY_AVX3_DL: return "avx512dl";
-    case HWY_AVX2: return "avx2";
-    case HWY_SSE4: return "sse4";
-    case HWY_SSSE3: return "ssse3";
-    case HWY_NEON: return "neon";
+    case HWY_AVX3:
+      return "avx512";
+    case HWY_AVX3_DL:
+      return "avx512dl";
+    case HWY_AVX2:
+      return "avx2";
+    case HWY_SSE4:
+      return "sse4";
+    case HWY_SSSE3:
+      return "ssse3";
+    case HWY_NEON:
+      return "neon";
     case HWY_EMU128:
-    case HWY_SCALAR: return "scalar";
+    case HWY_SCALAR:
+      return "scalar";
     default: {
       std::string name = hwy::TargetName(bit);
       std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -84,7 +93,9 @@ void choose_simd_target(std::string_view name) {
                                fmt::join(available_simd_targets(), ", ")));
 }
 
-std::string chosen_simd_target() { return target_name(HWY_DYNAMIC_DISPATCH(compiled_target)()); }
+std::string chosen_simd_target() {
+  return target_name(HWY_DYNAMIC_DISPATCH(compiled_target)());
+}
 
 }  // namespace forcelab
 #endif  // HWY_ONCE

@@ -16,10 +16,11 @@ namespace {
 struct DensityKernel {
   static constexpr int kInputs = 0, kOutputs = 1;
   static constexpr std::array<int, kOutputs> kShare = {+1};
+  static constexpr bool kZeroBeyondCutoff = true;
   float cutoff2;  // h^2
   template <class V>
   void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
-    const V d = cutoff2 - p.r2;
+    const V d = Max(cutoff2 - p.r2, 0.0f);
     out[0] = d * d * d;
   }
 };
@@ -30,18 +31,19 @@ template <bool kViscous>
 struct ForceKernel {
   static constexpr int kInputs = kViscous ? 5 : 1, kOutputs = 3;
   static constexpr std::array<int, kOutputs> kShare = {-1, -1, -1};
+  static constexpr bool kZeroBeyondCutoff = true;
   float cutoff2, h, r2_floor;
   float mu;  // c mu
   template <class V>
   void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
     const V rr = Sqrt(Max(p.r2, r2_floor));
     // (h - r): squared the spiky gradient's factor, alone the viscosity kernel's
-    const V fall = h - rr;
+    const V fall = Max(h - rr, 0.0f);
     const V s = (p.i[0] + p.j[0]) * (fall * fall) / rr;
     out[0] = -s * p.dx, out[1] = -s * p.dy, out[2] = -s * p.dz;  // along x_i - x_j
     if constexpr (kViscous) {
       const V w = mu * p.i[1] * fall * p.j[1];  // c mu (h - r)/(rho_i rho_j)
-      out[0] += w * (p.j[2] - p.i[2]), out[1] += w * (p.j[3] - p.i[3]), out[2] += w * (p.j[4] - p.i[4]);
+      for (int a = 0; a < 3; ++a) out[a] = MulAdd(w, p.j[2 + a] - p.i[2 + a], out[a]);
     }
   }
 };

@@ -26,12 +26,16 @@ struct ContactKernel {
     const V nx = p.dx * inv_d, ny = p.dy * inv_d, nz = p.dz * inv_d;
     const V rvx = p.j[0] - p.i[0], rvy = p.j[1] - p.i[1], rvz = p.j[2] - p.i[2];
     const V spring = -k * (d0 - d);
-    out[0] = spring * nx + c * rvx, out[1] = spring * ny + c * rvy, out[2] = spring * nz + c * rvz;
+    out[0] = MulAdd(c, rvx, spring * nx), out[1] = MulAdd(c, rvy, spring * ny),
+    out[2] = MulAdd(c, rvz, spring * nz);
     if constexpr (kShear) {
-      const V vn = rvx * nx + rvy * ny + rvz * nz;
-      out[0] += s * (rvx - vn * nx), out[1] += s * (rvy - vn * ny), out[2] += s * (rvz - vn * nz);
+      const V vn = MulAdd(rvz, nz, MulAdd(rvy, ny, rvx * nx));
+      out[0] = MulAdd(s, rvx - vn * nx, out[0]), out[1] = MulAdd(s, rvy - vn * ny, out[1]);
+      out[2] = MulAdd(s, rvz - vn * nz, out[2]);
     }
-    if constexpr (kAttraction) out[0] += alpha * p.dx, out[1] += alpha * p.dy, out[2] += alpha * p.dz;
+    if constexpr (kAttraction)
+      out[0] = MulAdd(alpha, p.dx, out[0]), out[1] = MulAdd(alpha, p.dy, out[1]),
+      out[2] = MulAdd(alpha, p.dz, out[2]);
   }
 };
 

@@ -86,7 +86,7 @@ def run(cmd, **kw):
 
 # ---------------------------------------------------------------- 1 machine
 
-def machine(build, root):
+def machine(build, root, forcelab):
     info = {"date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
     cpu = platform.processor() or "unknown"
     try:
@@ -118,6 +118,10 @@ def machine(build, root):
     except (OSError, StopIteration, IndexError, KeyError):
         pass
     info["compiler"], info["flags"] = compiler, flags
+    # The SIMD target the pair loops ran on, as forcelab itself reports it.
+    version = subprocess.run(forcelab + ["--version"], capture_output=True, text=True).stdout
+    chosen = [l.split(":", 1)[1].strip() for l in version.splitlines() if l.startswith("simd target chosen")]
+    info["simd"] = chosen[0] if chosen else "unknown"
     git = subprocess.run(["git", "-C", root, "describe", "--always", "--dirty"], capture_output=True, text=True)
     info["commit"] = git.stdout.strip() if git.returncode == 0 else "unknown (not a git checkout)"
     return info
@@ -125,10 +129,14 @@ def machine(build, root):
 
 # ---------------------------------------------------------------- 2 bench
 
-def bench(build, out, size):
+def bench_command(build, simd):
+    return [os.path.join(build, "bench", "forcelab_bench")] + (["--simd", simd] if simd else [])
+
+
+def bench(build, out, size, simd):
     counts = "|".join(str(n) for n in size["counts"])
     path = os.path.join(out, "bench.json")
-    run([os.path.join(build, "bench", "forcelab_bench"),
+    run(bench_command(build, simd) + [
          f"--benchmark_filter=^BM_Step/(sph|spring_mass)/particles:({counts})/threads:[12]/",
          f"--benchmark_repetitions={size['repetitions']}", "--benchmark_enable_random_interleaving=true",
          f"--benchmark_out={path}", "--benchmark_out_format=json"], stdout=subprocess.DEVNULL,
@@ -137,7 +145,7 @@ def bench(build, out, size):
     steps = {(m, n, t): r for (kind, m, n, t), r in rows.items() if kind == "BM_Step"}
     # Thread scaling in pairs (BM_Threads): its iterations make the statistics, one repetition is enough.
     path = os.path.join(out, "threads.json")
-    run([os.path.join(build, "bench", "forcelab_bench"),
+    run(bench_command(build, simd) + [
          f"--benchmark_filter=^BM_Threads/(sph|spring_mass)/particles:({counts})/",
          "--benchmark_repetitions=1",
          f"--benchmark_out={path}", "--benchmark_out_format=json"], stdout=subprocess.DEVNULL,
@@ -268,7 +276,7 @@ def bench_tables(steps, scaling):
 
 def sweep(forcelab, root, out, size):
     path, curves = os.path.join(out, "sweep.csv"), os.path.join(out, "sweep_curves.csv")
-    run([forcelab, "sweep", "--scenes", os.path.join(root, "scenes", "validation"), "--out", path,
+    run(forcelab + ["sweep", "--scenes", os.path.join(root, "scenes", "validation"), "--out", path,
          "--curves", curves] + size["sweep"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     groups = work_precision.load(path)
     with open(path, newline="") as f:
@@ -322,7 +330,7 @@ def front_figure(plt, root, rows, points, out):
 
 def stability(forcelab, root, out, size):
     folders = {m: os.path.join(out, f"stability_{m}") for m in MODELS}
-    procs = [subprocess.Popen([forcelab, "stability", "--model", m, "--threads", "1", "--out", folders[m],
+    procs = [subprocess.Popen(forcelab + ["stability", "--model", m, "--threads", "1", "--out", folders[m],
                                "--scenes", os.path.join(root, "scenes", "validation")] + size["stability"],
                               stdout=subprocess.DEVNULL) for m in MODELS]
     for p in procs:
@@ -393,7 +401,7 @@ def pictures(forcelab, root, out, size):
     for name, (scene, steps, extra) in scenes.items():
         for m in MODELS:
             folder = os.path.join(frames_dir, f"{name}_{m}")
-            run([forcelab, "run", scene, "--model", m, "--steps", str(steps), "--vtk", folder,
+            run(forcelab + ["run", scene, "--model", m, "--steps", str(steps), "--vtk", folder,
                  "--every", str(max(1, steps // 3))] + extra, stdout=subprocess.DEVNULL)
             pvd = ET.parse(os.path.join(folder, "run.pvd")).getroot()
             shots[(name, m)] = [(float(d.get("timestep")), os.path.join(folder, d.get("file")))
@@ -514,7 +522,7 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
     doc = Document("forcelab: model comparison report")
 
     doc.section("1. Machine and build", "machine")
-    doc.table(["", ""], [["CPU", info["cpu"]], ["OpenMP threads", info["threads"]],
+    doc.table(["", ""], [["CPU", info["cpu"]], ["SIMD target", info["simd"]], ["OpenMP threads", info["threads"]],
                          ["compiler", info["compiler"]], ["flags", f"`{info['flags']}`"],
                          ["forcelab version (git)", info["commit"]], ["date", info["date"]],
                          ["report size", f"{size_name} (`make compare FULL=1` for the full one)"]])
@@ -610,20 +618,21 @@ def main():
     ap.add_argument("--build", default="build/release", help="the build folder (forcelab and forcelab_bench)")
     ap.add_argument("--out", default="reports/latest", help="folder for the report, its figures and data")
     ap.add_argument("--size", choices=list(SIZES), default="default")
+    ap.add_argument("--simd", default="", help="SIMD target of every run (forcelab --simd; default: the best)")
     args = ap.parse_args()
     plt = pyplot()
     size = SIZES[args.size]
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    forcelab = os.path.join(args.build, "apps", "forcelab")
+    forcelab = [os.path.join(args.build, "apps", "forcelab")] + (["--simd", args.simd] if args.simd else [])
     os.makedirs(args.out, exist_ok=True)
     start = time.monotonic()
     stages = Stages(["machine", "bench", "sweep", "stability", "pictures", "report"])
 
     stages.next("CPU, compiler, flags, commit")
-    info = machine(args.build, root)
+    info = machine(args.build, root, forcelab)
     stages.next(f"seed scene at {', '.join(f'{n:,}' for n in size['counts'])} particles, 1 and 2 threads, "
                 f"{size['repetitions']} repetition(s)")
-    steps, scaling = bench(args.build, args.out, size)
+    steps, scaling = bench(args.build, args.out, size, args.simd)
     figs_bench = bench_figures(plt, steps, scaling, args.out)
     stages.next("work-precision sweep" + (" (" + " ".join(size["sweep"]) + ")" if size["sweep"] else ""))
     groups, rows, points = sweep(forcelab, root, args.out, size)

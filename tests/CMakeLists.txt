@@ -10,6 +10,7 @@ add_executable(forcelab_tests
   kernel_test.cpp
   model_invariants_test.cpp
   scene_test.cpp
+  simd_test.cpp
   skip_paths_test.cpp
   sph_test.cpp
   validation_test.cpp

@@ -49,7 +49,7 @@ def main():
     args = ap.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     done = subprocess.run([args.python, os.path.join(root, "reports", "report.py"), "--size", "tiny",
-                           "--build", args.build, "--out", args.out], capture_output=True, text=True)
+                           "--build", args.build, "--out", args.out, "--simd", "sse4"], capture_output=True, text=True)
     if done.returncode != 0:
         fail(f"the pipeline failed:\n{done.stderr}")
     for k, stage in enumerate(["machine", "bench", "sweep", "stability", "pictures", "report"], 1):
@@ -83,6 +83,8 @@ def main():
         if not os.path.isfile(os.path.join(args.out, name)) or os.path.getsize(os.path.join(args.out, name)) == 0:
             fail(f"{name} is missing or empty")
     text = " ".join(page.text)
+    if "SIMD target sse4" not in text:  # the target it was asked to run on, as forcelab reported it
+        fail("index.html does not name the SIMD target sse4 it ran on")
     for needle in ["compiler", "flags", "forcelab version (git)", "OpenMP threads", "per simulated second",
                    "Martin & Moyce"] + MODELS:
         if needle not in text:
