@@ -46,6 +46,9 @@ target_link_libraries(forcelab_lib PUBLIC Eigen3::Eigen fmt::fmt OpenMP::OpenMP_
 # float arithmetic gains nothing from it. SVE is left out because the kernels hold vectors in structs,
 # which SVE's sizeless types cannot be; NEON is compiled where the compiler targets Arm.
 target_compile_definitions(forcelab_lib PUBLIC "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SVE|HWY_SVE2|HWY_SVE_256|HWY_SVE2_128)")
+if(FORCELAB_NATIVE)  # the build machine's own target only
+  target_compile_definitions(forcelab_lib PUBLIC HWY_COMPILE_ONLY_STATIC)
+endif()
 
 add_subdirectory(core)
 add_subdirectory(grid)

@@ -11,7 +11,8 @@ namespace forcelab {
 
 // Names of the targets this build compiled, best first ("avx512", "avx2", "sse4", "scalar"; "neon" on Arm).
 std::vector<std::string> compiled_simd_targets();
-// The compiled targets this CPU supports, best first; the last is always "scalar".
+// The compiled targets this CPU supports, best first; the last is "scalar", except in a build for the build
+// machine's CPU alone (FORCELAB_NATIVE), which compiles only its best target.
 std::vector<std::string> available_simd_targets();
 // Makes the pair loops run on the named target from now on; "best" (or "") restores the default. Throws
 // InputError naming the available targets for a name that is unknown or that this CPU cannot run.

@@ -48,8 +48,14 @@ def main():
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    # Asked for a SIMD target by name (the best this CPU runs, as forcelab lists it), the report runs on it
+    # and names it.
+    version = subprocess.run([os.path.join(args.build, "apps", "forcelab"), "--version"], capture_output=True,
+                             text=True).stdout
+    simd = next(l for l in version.splitlines() if l.startswith("simd targets this CPU runs:")).split(":")[1]
+    simd = simd.split(",")[0].strip()
     done = subprocess.run([args.python, os.path.join(root, "reports", "report.py"), "--size", "tiny",
-                           "--build", args.build, "--out", args.out, "--simd", "sse4"], capture_output=True, text=True)
+                           "--build", args.build, "--out", args.out, "--simd", simd], capture_output=True, text=True)
     if done.returncode != 0:
         fail(f"the pipeline failed:\n{done.stderr}")
     for k, stage in enumerate(["machine", "bench", "sweep", "stability", "pictures", "report"], 1):
@@ -83,8 +89,8 @@ def main():
         if not os.path.isfile(os.path.join(args.out, name)) or os.path.getsize(os.path.join(args.out, name)) == 0:
             fail(f"{name} is missing or empty")
     text = " ".join(page.text)
-    if "SIMD target sse4" not in text:  # the target it was asked to run on, as forcelab reported it
-        fail("index.html does not name the SIMD target sse4 it ran on")
+    if f"SIMD target {simd}" not in text:  # the target it was asked to run on, as forcelab reported it
+        fail(f"index.html does not name the SIMD target {simd} it ran on")
     for needle in ["compiler", "flags", "forcelab version (git)", "OpenMP threads", "per simulated second",
                    "Martin & Moyce"] + MODELS:
         if needle not in text:

@@ -27,8 +27,9 @@ TEST_CASE("every SIMD target gives byte-identical dumps: dam break, 40 steps, ev
           "[simd][cli]") {
   const std::vector<std::string> targets = available_simd_targets();
   INFO("targets: " << targets.size());
-  REQUIRE(targets.back() == "scalar");
-#if defined(__x86_64__)
+  REQUIRE(!targets.empty());
+#if defined(__x86_64__) && !defined(HWY_COMPILE_ONLY_STATIC)
+  CHECK(targets.back() == "scalar");
   CHECK(targets.size() >= 2);  // every x86-64 CPU of the last 15 years runs SSE4 at least
 #endif
   const Registry reg = builtin_registry();
@@ -39,7 +40,7 @@ TEST_CASE("every SIMD target gives byte-identical dumps: dam break, 40 steps, ev
       // state: that too must be the same on every target, and stop at the same step.
       std::string reference, reference_err;
       int reference_code = -1;
-      for (auto t = targets.rbegin(); t != targets.rend(); ++t) {  // scalar first
+      for (auto t = targets.rbegin(); t != targets.rend(); ++t) {  // scalar (the last) first
         INFO("model " << model.name << ", integrator " << integrator.name << ", target " << *t);
         const std::string dump =
             test::temp_file("simd_" + model.name + "_" + integrator.name + "_" + *t + ".csv", "");
