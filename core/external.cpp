@@ -1,21 +1,31 @@
-#include "core/external.h"
+// External accelerations, compiled once per SIMD target (Highway) like the pair loops: they run inside the
+// models' passes, on each range as it is finished, where the vector width counts.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "core/external.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
 
 #include <algorithm>
 
-#include "core/columns.h"
+#include "core/external.h"
 
-namespace forcelab {
+HWY_BEFORE_NAMESPACE();
+namespace forcelab::HWY_NAMESPACE {
 
 // One pass over the particles, a chunk per thread. Gravity adds only its non-zero components. A wall does
 // work only where a particle has crossed it: each block of particles is tested against the box along an
 // axis first (a vectorised compare of one column), and only a block with a particle outside is walked one
 // particle at a time.
-void add_external(ParticleSet& p, const External& e, std::size_t begin, std::size_t end) {
+void AddExternal(ParticleSet& p, const External& e, std::size_t begin, std::size_t end) {
   constexpr std::size_t kBlock = 256;
   const auto x = p.position(), v = p.velocity(), a = p.acceleration();
   const float kw = e.wall_stiffness, cw = e.wall_damping;
   for (int k = 0; k < 3; ++k) {
-    if (e.gravity[k] != 0.0f) segment(a[k], begin, end - begin) += e.gravity[k];
+    if (e.gravity[k] != 0.0f) {
+      const float g = e.gravity[k];
+      float* ak = a[k];
+      for (std::size_t i = begin; i < end; ++i) ak[i] += g;
+    }
     if (!e.walls) continue;
     const float lo = e.box_min[k], hi = e.box_max[k];
     const float *xk = x[k], *vk = v[k];
@@ -34,6 +44,20 @@ void add_external(ParticleSet& p, const External& e, std::size_t begin, std::siz
       }
     }
   }
+}
+
+}  // namespace forcelab::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+#include "core/columns.h"
+
+namespace forcelab {
+
+HWY_EXPORT(AddExternal);
+
+void add_external(ParticleSet& p, const External& e, std::size_t begin, std::size_t end) {
+  HWY_DYNAMIC_DISPATCH(AddExternal)(p, e, begin, end);
 }
 
 void add_external(ParticleSet& p, const External& e) {
@@ -58,3 +82,4 @@ double external_potential_energy(const ParticleSet& p, const External& e, double
 }
 
 }  // namespace forcelab
+#endif  // HWY_ONCE

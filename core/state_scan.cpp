@@ -1,3 +1,10 @@
+// The guard's scan runs inside the models' passes, on each range as it is finished: compiled once per SIMD
+// target (Highway), as the pair loops are. Its maxima and its count are the same in any order.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "core/state_scan.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
 #include "core/state_scan.h"
 
 #include <algorithm>
@@ -9,8 +16,8 @@
 
 #include "core/columns.h"
 
-namespace forcelab {
-
+HWY_BEFORE_NAMESPACE();
+namespace forcelab::HWY_NAMESPACE {
 namespace {
 
 // 0 for a finite position and speed, NaN otherwise: x - x is 0 for a finite x and NaN for NaN or an
@@ -39,8 +46,30 @@ ScanPart scan_columns(const ParticleSet& p, std::size_t begin, std::size_t end) 
 
 // One vectorised pass over the range's columns: the largest |v|^2 (and |a|^2 with the acceleration), and
 // the count of particles that fail the finiteness test.
-ScanPart scan_part(const ParticleSet& p, bool with_acceleration, std::size_t begin, std::size_t end) {
+ScanPart ScanPartOf(const ParticleSet& p, bool with_acceleration, std::size_t begin, std::size_t end) {
   return with_acceleration ? scan_columns<true>(p, begin, end) : scan_columns<false>(p, begin, end);
+}
+
+}  // namespace forcelab::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace forcelab {
+
+HWY_EXPORT(ScanPartOf);
+
+namespace {
+
+// 0 for a finite position and speed, NaN otherwise: x - x is 0 for a finite x and NaN for NaN or an
+// infinity. Plain arithmetic, so the scan's loop vectorises.
+inline float finiteness(float x, float y, float z, float v2) {
+  return (x - x) + (y - y) + (z - z) + (v2 - v2);
+}
+
+}  // namespace
+
+ScanPart scan_part(const ParticleSet& p, bool with_acceleration, std::size_t begin, std::size_t end) {
+  return HWY_DYNAMIC_DISPATCH(ScanPartOf)(p, with_acceleration, begin, end);
 }
 
 // The common case, a healthy state, needs nothing more than the parts; only a state that fails the
@@ -95,3 +124,4 @@ std::size_t most_accelerated(const ParticleSet& p) {
 }
 
 }  // namespace forcelab
+#endif  // HWY_ONCE

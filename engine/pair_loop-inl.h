@@ -356,9 +356,11 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
     }
   };
   auto last = [&](std::uint32_t begin, std::uint32_t end) {
-    for (int o = 0; o < kOut; ++o)
-      segment(c.out[std::size_t(o)], begin, end - begin) +=
-          segment(below[std::size_t(o)], begin, end - begin);
+    for (int o = 0; o < kOut; ++o) {
+      float* __restrict out = c.out[std::size_t(o)];
+      const float* __restrict from_below = below[std::size_t(o)];
+      for (std::uint32_t i = begin; i < end; ++i) out[i] += from_below[i];
+    }
     finish(begin, end);
   };
   if constexpr (kListing) {
