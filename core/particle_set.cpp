@@ -1,3 +1,10 @@
+// The reorder's gathers, compiled once per SIMD target (Highway), as the pair loops are: the grid reorders
+// every column at each build. Copies only, so the same bits on every target.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "core/particle_set.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
 #include "core/particle_set.h"
 
 #include <numeric>
@@ -6,7 +13,51 @@
 
 #include "core/columns.h"
 
+HWY_BEFORE_NAMESPACE();
+namespace forcelab::HWY_NAMESPACE {
+namespace {
+
+// dst[k] = src[order[k]] for k in [begin, end). Where 16 successive entries of order are successive
+// indices, as nearly all are after a grid build that moved few particles to another cell, one vector
+// copy does the 16 loads.
+template <class T>
+void gather(T* dst, const T* src, const std::uint32_t* order, std::size_t begin, std::size_t end) {
+  constexpr std::size_t kRun = 16;
+  std::size_t k = begin;
+  for (; k + kRun <= end; k += kRun) {
+    const std::uint32_t base = order[k];
+    int run = 1;
+#pragma omp simd reduction(& : run)
+    for (std::size_t l = 0; l < kRun; ++l) run &= order[k + l] == base + l;
+    if (run) {
+#pragma omp simd
+      for (std::size_t l = 0; l < kRun; ++l) dst[k + l] = src[base + l];
+    } else {
+      for (std::size_t l = 0; l < kRun; ++l) dst[k + l] = src[order[k + l]];
+    }
+  }
+  for (; k < end; ++k) dst[k] = src[order[k]];
+}
+
+}  // namespace
+
+void GatherFloats(float* dst, const float* src, const std::uint32_t* order, std::size_t begin,
+                  std::size_t end) {
+  gather(dst, src, order, begin, end);
+}
+void GatherIds(std::uint32_t* dst, const std::uint32_t* src, const std::uint32_t* order, std::size_t begin,
+               std::size_t end) {
+  gather(dst, src, order, begin, end);
+}
+
+}  // namespace forcelab::HWY_NAMESPACE
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
 namespace forcelab {
+
+HWY_EXPORT(GatherFloats);
+HWY_EXPORT(GatherIds);
 
 ParticleSet::ParticleSet(std::size_t n)
     : x(n + kSlack),
@@ -45,30 +96,6 @@ void ParticleSet::reorder_state(std::span<const std::uint32_t> order) {
   permute(order, false);
 }
 
-namespace {
-// dst[k] = src[order[k]] for k in [begin, end). Where 16 successive entries of order are successive
-// indices, as nearly all are after a grid build that moved few particles to another cell, one vector
-// copy does the 16 loads.
-template <class T>
-void gather(T* dst, const T* src, const std::uint32_t* order, std::size_t begin, std::size_t end) {
-  constexpr std::size_t kRun = 16;
-  std::size_t k = begin;
-  for (; k + kRun <= end; k += kRun) {
-    const std::uint32_t base = order[k];
-    int run = 1;
-#pragma omp simd reduction(& : run)
-    for (std::size_t l = 0; l < kRun; ++l) run &= order[k + l] == base + l;
-    if (run) {
-#pragma omp simd
-      for (std::size_t l = 0; l < kRun; ++l) dst[k + l] = src[base + l];
-    } else {
-      for (std::size_t l = 0; l < kRun; ++l) dst[k + l] = src[order[k + l]];
-    }
-  }
-  for (; k < end; ++k) dst[k] = src[order[k]];
-}
-}  // namespace
-
 // One parallel region: column j is gathered into the buffer that column j - 1 had (the scratch for the
 // first), which is free once every thread is done with column j - 1, so the columns cost a barrier each
 // and one spare column of memory. The swaps after it hand each column its new buffer.
@@ -86,12 +113,12 @@ void ParticleSet::permute(std::span<const std::uint32_t> order, bool derived_too
 #pragma omp parallel
   {
     const auto [begin, end] = chunk(n, omp_get_thread_num(), omp_get_num_threads());
-    gather(scratch_id_.data(), id.data(), order.data(), begin, end);
+    HWY_DYNAMIC_DISPATCH(GatherIds)(scratch_id_.data(), id.data(), order.data(), begin, end);
     for (std::size_t j = 0; j < columns.size(); ++j) {
       if (j > 0) {
 #pragma omp barrier
       }
-      gather(into[j], columns[j]->data(), order.data(), begin, end);
+      HWY_DYNAMIC_DISPATCH(GatherFloats)(into[j], columns[j]->data(), order.data(), begin, end);
     }
   }
   for (auto* c : columns) c->swap(scratch_);
@@ -105,3 +132,4 @@ std::vector<std::uint32_t> ParticleSet::index_by_id() const {
 }
 
 }  // namespace forcelab
+#endif  // HWY_ONCE

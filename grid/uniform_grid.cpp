@@ -1,3 +1,11 @@
+// The grid's hot loops (the build's counting sort and the check of how far the particles moved) compiled
+// once per SIMD target (Highway), as the pair loops are; integer work and comparisons, so the same cells on
+// every target.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "grid/uniform_grid.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+#include <hwy/highway.h>
+
 #include "grid/uniform_grid.h"
 
 #include <algorithm>
@@ -10,62 +18,14 @@
 #include "core/columns.h"
 #include "core/error.h"
 
+HWY_BEFORE_NAMESPACE();
 namespace forcelab {
-
-namespace {
-// 2^28 cells is 1 GiB of offsets: far beyond any sensible domain-to-radius ratio.
-constexpr double kMaxCells = 268435456.0;
-
-}  // namespace
-
-UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin, int split_x)
-    : box_min_(box_min),
-      box_max_(box_max),
-      cell_size_(radius + skin),
-      reach_(cell_size_ * (1.0f + 1e-4f)),
-      skin_(skin),
-      split_x_(split_x) {
-  if (!(radius > 0.0f) || !std::isfinite(cell_size_) || !(skin >= 0.0f) || split_x < 1)
-    throw InputError(fmt::format(
-        "grid: radius must be positive, the skin non-negative and split_x at least 1, got {}, {} and {}",
-        radius, skin, split_x));
-  for (int a = 0; a < 3; ++a)
-    if (!(double(box_max[a]) - double(box_min[a]) > 0.0) || !std::isfinite(box_max[a] - box_min[a]))
-      throw InputError(fmt::format("domain: max must exceed min on every axis (axis {}: {} .. {})", "xyz"[a],
-                                   box_min[a], box_max[a]));
-  // The grid never covers more than the domain, so this bounds every later fit.
-  double cells = 1.0;
-  for (int a = 0; a < 3; ++a) {
-    cells *= std::max(
-        1.0, std::floor((double(box_max[a]) - double(box_min[a])) / cell_size_ * (a == 0 ? split_x : 1)));
-    if (cells > kMaxCells)
-      throw InputError(fmt::format("domain: {:g} m wide on axis {} needs too many grid cells of {:g} m",
-                                   double(box_max[a]) - double(box_min[a]), "xyz"[a], cell_size_));
-  }
-  fit(box_min, box_max);
-}
-
-void UniformGrid::fit(const Vec3f& lo, const Vec3f& hi) {
-  std::size_t cells = 1;
-  for (int a = 0; a < 3; ++a) {
-    const double extent = std::max(double(hi[a]) - double(lo[a]), double(cell_size_));
-    // floor: the cell edge extent/n is never below the requested size (except on an axis narrower than one
-    // cell, where the single cell holds everything). The 1e-4 margin covers coord()'s float rounding, whose
-    // absolute error in cells grows with the coordinate: ~6e-8 n, below the margin for n < 1600 cells.
-    const double edge = a == 0 ? double(cell_size_) / split_x_ : double(cell_size_);
-    const double n = std::max(1.0, std::floor(extent / (edge * (1.0 + 1e-4))));
-    min_[a] = lo[a];
-    n_[a] = static_cast<int>(n);
-    inv_[a] = static_cast<float>(n / extent);
-    cells *= std::size_t(n);
-  }
-  cell_start_.resize(cells + 1);
-}
 
 // In blocks, stopping at the first block that finds a particle moved too far: a scene in motion pays for a
 // few blocks, not a pass.
-bool UniformGrid::moved_too_far(const ParticleSet& p, std::size_t begin, std::size_t end) const {
-  if (builds_ == 0 || particle_cell_.size() != p.size()) return true;
+template <>
+bool UniformGrid::moved_too_far_for<HWY_TARGET>(const ParticleSet& p, std::size_t begin,
+                                                std::size_t end) const {
   constexpr std::size_t kBlock = 4096;
   const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const std::uint32_t* binned = particle_cell_.data();
@@ -90,23 +50,6 @@ bool UniformGrid::moved_too_far(const ParticleSet& p, std::size_t begin, std::si
   return false;
 }
 
-bool UniformGrid::update(ParticleSet& p) {
-  std::atomic<bool> moved{false};
-  for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
-    if (moved_too_far(p, b, b + m)) moved.store(true, std::memory_order_relaxed);
-  });
-  return update(p, moved.load());
-}
-
-bool UniformGrid::update(ParticleSet& p, bool moved) {
-  const bool stale = moved || builds_ == 0 || particle_cell_.size() != p.size();
-  if (stale)
-    build(p);
-  else
-    just_built_ = false;
-  return stale;
-}
-
 // A parallel counting sort that is stable in memory order, so its result does not depend on the thread
 // count: thread t histograms its chunk of particles, the offsets of (cell c, thread t) are the prefix sum
 // over c-major, t-minor order, and each thread scatters its chunk from its own offsets.
@@ -115,7 +58,8 @@ bool UniformGrid::update(ParticleSet& p, bool moved) {
 // in the previous build's cell order, so a thread's cells hold mostly its own particles, and each thread
 // clears, sums and sorts the entries that its own histogram and scatter wrote, in its own cache. The split
 // changes which thread does what, never the result.
-void UniformGrid::build(ParticleSet& p) {
+template <>
+void UniformGrid::build_for<HWY_TARGET>(ParticleSet& p) {
   // Cover only the particles' bounding box (within the domain): cells where no particle is cost memory and
   // time in every pass over the cells. Min and max are exact, so the fit is the same for any thread count.
   Vec3f lo = box_max_, hi = box_min_;
@@ -227,6 +171,100 @@ void UniformGrid::build(ParticleSet& p) {
       std::copy_n(p.z.data() + b, m, built_z_.data() + b);
     });
   }
+}
+
+namespace HWY_NAMESPACE {
+bool GridMovedTooFar(const UniformGrid& g, const ParticleSet& p, std::size_t begin, std::size_t end) {
+  return g.moved_too_far_for<HWY_TARGET>(p, begin, end);
+}
+void GridBuild(UniformGrid& g, ParticleSet& p) {
+  g.build_for<HWY_TARGET>(p);
+}
+}  // namespace HWY_NAMESPACE
+
+}  // namespace forcelab
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace forcelab {
+
+HWY_EXPORT(GridMovedTooFar);
+HWY_EXPORT(GridBuild);
+
+namespace {
+// 2^28 cells is 1 GiB of offsets: far beyond any sensible domain-to-radius ratio.
+constexpr double kMaxCells = 268435456.0;
+
+}  // namespace
+
+UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin, int split_x)
+    : box_min_(box_min),
+      box_max_(box_max),
+      cell_size_(radius + skin),
+      reach_(cell_size_ * (1.0f + 1e-4f)),
+      skin_(skin),
+      split_x_(split_x) {
+  if (!(radius > 0.0f) || !std::isfinite(cell_size_) || !(skin >= 0.0f) || split_x < 1)
+    throw InputError(fmt::format(
+        "grid: radius must be positive, the skin non-negative and split_x at least 1, got {}, {} and {}",
+        radius, skin, split_x));
+  for (int a = 0; a < 3; ++a)
+    if (!(double(box_max[a]) - double(box_min[a]) > 0.0) || !std::isfinite(box_max[a] - box_min[a]))
+      throw InputError(fmt::format("domain: max must exceed min on every axis (axis {}: {} .. {})", "xyz"[a],
+                                   box_min[a], box_max[a]));
+  // The grid never covers more than the domain, so this bounds every later fit.
+  double cells = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    cells *= std::max(
+        1.0, std::floor((double(box_max[a]) - double(box_min[a])) / cell_size_ * (a == 0 ? split_x : 1)));
+    if (cells > kMaxCells)
+      throw InputError(fmt::format("domain: {:g} m wide on axis {} needs too many grid cells of {:g} m",
+                                   double(box_max[a]) - double(box_min[a]), "xyz"[a], cell_size_));
+  }
+  fit(box_min, box_max);
+}
+
+void UniformGrid::fit(const Vec3f& lo, const Vec3f& hi) {
+  std::size_t cells = 1;
+  for (int a = 0; a < 3; ++a) {
+    const double extent = std::max(double(hi[a]) - double(lo[a]), double(cell_size_));
+    // floor: the cell edge extent/n is never below the requested size (except on an axis narrower than one
+    // cell, where the single cell holds everything). The 1e-4 margin covers coord()'s float rounding, whose
+    // absolute error in cells grows with the coordinate: ~6e-8 n, below the margin for n < 1600 cells.
+    const double edge = a == 0 ? double(cell_size_) / split_x_ : double(cell_size_);
+    const double n = std::max(1.0, std::floor(extent / (edge * (1.0 + 1e-4))));
+    min_[a] = lo[a];
+    n_[a] = static_cast<int>(n);
+    inv_[a] = static_cast<float>(n / extent);
+    cells *= std::size_t(n);
+  }
+  cell_start_.resize(cells + 1);
+}
+
+bool UniformGrid::moved_too_far(const ParticleSet& p, std::size_t begin, std::size_t end) const {
+  if (builds_ == 0 || particle_cell_.size() != p.size()) return true;
+  return HWY_DYNAMIC_DISPATCH(GridMovedTooFar)(*this, p, begin, end);
+}
+
+bool UniformGrid::update(ParticleSet& p) {
+  std::atomic<bool> moved{false};
+  for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
+    if (moved_too_far(p, b, b + m)) moved.store(true, std::memory_order_relaxed);
+  });
+  return update(p, moved.load());
+}
+
+bool UniformGrid::update(ParticleSet& p, bool moved) {
+  const bool stale = moved || builds_ == 0 || particle_cell_.size() != p.size();
+  if (stale)
+    build(p);
+  else
+    just_built_ = false;
+  return stale;
+}
+
+void UniformGrid::build(ParticleSet& p) {
+  HWY_DYNAMIC_DISPATCH(GridBuild)(*this, p);
   ++builds_;
   just_built_ = true;
   static std::atomic<std::uint64_t> generations{0};
@@ -234,3 +272,4 @@ void UniformGrid::build(ParticleSet& p) {
 }
 
 }  // namespace forcelab
+#endif  // HWY_ONCE

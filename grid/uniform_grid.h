@@ -52,6 +52,12 @@ class UniformGrid {
   // True before the first build. Reads only, on the calling thread: for a loop that has just moved these
   // particles (an integrator's drift just before an evaluation, Simulation) to check them in its own pass.
   bool moved_too_far(const ParticleSet& p, std::size_t begin, std::size_t end) const;
+  // build() and moved_too_far() as compiled for one SIMD target (uniform_grid.cpp), which they call for the
+  // chosen one; not for other callers.
+  template <std::int64_t kTarget>
+  void build_for(ParticleSet& p);
+  template <std::int64_t kTarget>
+  bool moved_too_far_for(const ParticleSet& p, std::size_t begin, std::size_t end) const;
   long builds() const { return builds_; }
   // Different for every build of every grid (0 before the first): what a model that keeps something of
   // the cells between evaluations compares to know they are the same cells, holding the same particles.
