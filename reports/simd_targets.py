@@ -60,12 +60,21 @@ def main():
              f"{args.repetitions} rounds with every build and target in turn: median (min to max).", "",
              "| target | baseline ms | sph ms | spring_mass ms | baseline ÷ sph, paired | sph ÷ spring_mass, paired |",
              "|---|---|---|---|---|---|"]
+    def spread(values):
+        return f"{statistics.median(values):.3g} ({min(values):.3g} to {max(values):.3g})"
+
     for name, rows in results.items():
-        cells = []
-        for k in COUNTERS:
-            values = [r[k] for r in rows]
-            cells.append(f"{statistics.median(values):.3g} ({min(values):.3g} to {max(values):.3g})")
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+        lines.append(f"| {name} | " + " | ".join(spread([r[k] for r in rows]) for k in COUNTERS) + " |")
+    if args.before:
+        # Each target against the other build within a round (minutes apart, not paired within a run).
+        lines += ["", f"Against {args.before_name}, round by round: median (min to max) of the ratios.", "",
+                  "| target | sph ÷ its sph | spring_mass ÷ its spring_mass |", "|---|---|---|"]
+        before = results[args.before_name]
+        for name, rows in results.items():
+            if name == args.before_name:
+                continue
+            ratios = [spread([r[k] / b[k] for r, b in zip(rows, before)]) for k in ("ms_sph", "ms_spring_mass")]
+            lines.append(f"| {name} | " + " | ".join(ratios) + " |")
     with open(os.path.join(args.out, "simd_targets.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     print("\n".join(lines))
