@@ -12,6 +12,8 @@
 //     // j's share of output o is kShare[o] times i's: -1 for an equal-and-opposite term (a force), +1 for
 //     // a symmetric one (a density sum)
 //     static constexpr std::array<int, kOutputs> kShare = {-1, -1, -1};
+//     // optional: the terms are exactly 0 for r^2 >= cutoff2, so a full block needs no distance mask
+//     static constexpr bool kZeroBeyondCutoff = true;
 //     float cutoff2;                        // the pairs with r^2 < cutoff2 interact
 //     float min_r2;                         // optional: and r^2 >= min_r2 (skips coincident pairs)
 //     template <class V>

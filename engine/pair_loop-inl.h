@@ -139,8 +139,8 @@ namespace engine {
 
 using forcelab::engine::kBlock;
 // The most particles of a cell that share a block's loads, a choice of speed only: no result depends on it
-// (measured for sph with AVX-512: its passes 1.14 to 1.25x faster with 4 than with 2; 8 no faster than 4;
-// with AVX2, 2 and 4 alike).
+// (measured for sph: with AVX-512 its passes 1.14 to 1.25x faster with 4 than with 2, 8 no faster than 4;
+// with AVX2 the step 1.05x faster with 4 than with 2).
 constexpr int kHomes = 4;
 using forcelab::engine::with_flags;
 
@@ -153,10 +153,12 @@ constexpr bool kHasMinR2 = requires(const Kernel& k) {
 // Whether the kernel's terms are exactly 0 for r^2 >= cutoff2 (kZeroBeyondCutoff), so that a block whose
 // lanes are all candidates needs no mask by distance.
 template <class Kernel>
-constexpr bool kZeroBeyondCutoff = requires {
-  Kernel::kZeroBeyondCutoff;
+constexpr bool zero_beyond_cutoff() {
+  if constexpr (requires { Kernel::kZeroBeyondCutoff; })
+    return Kernel::kZeroBeyondCutoff;
+  else
+    return false;
 }
-&&Kernel::kZeroBeyondCutoff;
 
 // Whether the pair at r2 interacts: within the cutoff, and not closer than min_r2 where the kernel has one.
 template <class Kernel>
@@ -225,7 +227,7 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
       // The lanes that are not pairs of this home within the cutoff are dropped: by the range's mask in a
       // partial vector, by distance unless the kernel is 0 there, and in the homes' own row, where home
       // a + k meets only the lanes past itself.
-      constexpr bool kByDistance = !kZeroBeyondCutoff<Kernel> || kHasMinR2<Kernel>;
+      constexpr bool kByDistance = !zero_beyond_cutoff<Kernel>() || kHasMinR2<Kernel>;
       const std::uint32_t home = a + std::uint32_t(k);
       const bool own = kOwnRow && k > 0 && j0 <= home;
       if (!kFull || kByDistance || own) {
