@@ -330,6 +330,45 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
   if (finish) finish_in_chunks(n, *finish);
 }
 
+// One home particle i of a listed pass: its position and inputs, its sums, and each pair it meets, whose
+// share goes to the columns `to` (the out columns for a j of i's layer, the sums from below for one of the
+// next) and, when listing, j to the list if within its reach.
+template <class Kernel, bool kListing>
+struct ListedHome {
+  static constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
+  const Kernel& kernel;
+  const PassColumns<kIn, kOut>& c;
+  const float listed2, xi, yi, zi;
+  Pair<float, kIn> p;
+  std::array<float, kOut> sum{};
+
+  HWY_INLINE ListedHome(const Kernel& k, const PassColumns<kIn, kOut>& columns, float reach2, std::uint32_t i)
+      : kernel(k), c(columns), listed2(reach2), xi(c.x[i]), yi(c.y[i]), zi(c.z[i]) {
+    for (int q = 0; q < kIn; ++q) p.i[std::size_t(q)] = c.in[std::size_t(q)][i];
+  }
+  HWY_INLINE void meet(std::uint32_t j, const std::array<float*, kOut>& to,
+                       std::vector<std::uint32_t>* listing) {
+    p.dx = c.x[j] - xi, p.dy = c.y[j] - yi, p.dz = c.z[j] - zi;
+    p.r2 = MulAdd(p.dz, p.dz, MulAdd(p.dy, p.dy, p.dx * p.dx));
+    if constexpr (kListing)
+      if (p.r2 < listed2) listing->push_back(j);
+    if (!interacts(kernel, p.r2)) return;
+    for (int q = 0; q < kIn; ++q) p.j[std::size_t(q)] = c.in[std::size_t(q)][j];
+    std::array<float, kOut> out;
+    kernel(p, out);
+    for (int o = 0; o < kOut; ++o) {
+      sum[std::size_t(o)] += out[std::size_t(o)];
+      if (Kernel::kShare[std::size_t(o)] > 0)  // a constant: the branch folds away
+        to[std::size_t(o)][j] += out[std::size_t(o)];
+      else
+        to[std::size_t(o)][j] -= out[std::size_t(o)];
+    }
+  }
+  HWY_INLINE void add_to(std::uint32_t i) const {
+    for (int o = 0; o < kOut; ++o) c.out[std::size_t(o)][i] += sum[std::size_t(o)];
+  }
+};
+
 // The same pairs as block_pass, met one at a time from the source `list` chose, for a kernel that few
 // candidates meet. The visit of a layer of cells adds its pairs within the layer to the out columns and
 // those with the next layer to that layer's own sums (list.below), which the layer's last step adds in;
@@ -340,7 +379,7 @@ template <PairList::Source kFrom, class Kernel>
 void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
                  const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n,
                  const Finish& finish) {
-  constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
+  constexpr int kOut = Kernel::kOutputs;
   constexpr bool kListing = kFrom == PairList::Source::kRangesListed;
   const float listed2 = list.reach() * list.reach();
   list.below.resize(std::size_t(kOut));
@@ -369,32 +408,6 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
     list.layers.resize(std::size_t(grid.dims()[2]));
     for (auto& layer : list.layers) layer.clear();
   }
-  // The pairs of particle i with the candidates that `candidates` calls the given function on, each with the
-  // columns that receive j's share: out for a j of i's layer, below for one of the next.
-  auto home = [&](std::uint32_t i, auto&& candidates) {
-    Pair<float, kIn> p;
-    const float xi = c.x[i], yi = c.y[i], zi = c.z[i];
-    for (int q = 0; q < kIn; ++q) p.i[std::size_t(q)] = c.in[std::size_t(q)][i];
-    std::array<float, kOut> sum{};
-    candidates([&](std::uint32_t j, std::vector<std::uint32_t>* listing, const std::array<float*, kOut>& to) {
-      p.dx = c.x[j] - xi, p.dy = c.y[j] - yi, p.dz = c.z[j] - zi;
-      p.r2 = MulAdd(p.dz, p.dz, MulAdd(p.dy, p.dy, p.dx * p.dx));
-      if constexpr (kListing)
-        if (p.r2 < listed2) listing->push_back(j);
-      if (!interacts(kernel, p.r2)) return;
-      for (int q = 0; q < kIn; ++q) p.j[std::size_t(q)] = c.in[std::size_t(q)][j];
-      std::array<float, kOut> out;
-      kernel(p, out);
-      for (int o = 0; o < kOut; ++o) {
-        sum[std::size_t(o)] += out[std::size_t(o)];
-        if (Kernel::kShare[std::size_t(o)] > 0)  // a constant: the branch folds away
-          to[std::size_t(o)][j] += out[std::size_t(o)];
-        else
-          to[std::size_t(o)][j] -= out[std::size_t(o)];
-      }
-    });
-    for (int o = 0; o < kOut; ++o) c.out[std::size_t(o)][i] += sum[std::size_t(o)];
-  };
   if constexpr (kFrom == PairList::Source::kList) {
     // The list holds the particles in the order the cells would visit them, each one's candidates in
     // increasing order (its forward ranges'), those of its own layer first.
@@ -404,11 +417,11 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
           clear(z, begin, end, next_end);
           const std::uint32_t* at = list.layers[std::size_t(z)].data();
           for (std::uint32_t i = begin; i < end; ++i) {
-            home(i, [&](auto&& candidate) {
-              std::uint32_t m = 1;
-              for (; m <= at[0] && at[m] < end; ++m) candidate(at[m], nullptr, c.out);
-              for (; m <= at[0]; ++m) candidate(at[m], nullptr, below);
-            });
+            ListedHome<Kernel, false> home(kernel, c, listed2, i);
+            std::uint32_t m = 1;
+            for (; m <= at[0] && at[m] < end; ++m) home.meet(at[m], c.out, nullptr);
+            for (; m <= at[0]; ++m) home.meet(at[m], below, nullptr);
+            home.add_to(i);
             at += 1 + at[0];
           }
         },
@@ -424,12 +437,12 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
                 for (std::uint32_t i = cell_begin; i < cell_end; ++i) {
                   std::size_t at = 0;
                   if constexpr (kListing) at = listing->size(), listing->push_back(0);
-                  home(i, [&](auto&& candidate) {
-                    grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
-                      const auto& to = jb < end ? c.out : below;  // a range lies wholly in one layer
-                      for (std::uint32_t j = jb; j < je; ++j) candidate(j, listing, to);
-                    });
+                  ListedHome<Kernel, kListing> home(kernel, c, listed2, i);
+                  grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+                    const auto& to = jb < end ? c.out : below;  // a range lies wholly in one layer
+                    for (std::uint32_t j = jb; j < je; ++j) home.meet(j, to, listing);
                   });
+                  home.add_to(i);
                   if constexpr (kListing) (*listing)[at] = std::uint32_t(listing->size() - at - 1);
                 }
               });
