@@ -42,7 +42,7 @@ inline void finish_in_chunks(std::size_t n, const Finish& finish) {
 }
 
 // Sets [begin, end) of each column to 0, on the calling thread (a pair loop clears the layers it is about
-// to write, UniformGrid::for_each_layer's `first`).
+// to write, LayerSchedule::for_each_layer's `first`).
 template <class... Columns>
 void zero_range(std::size_t begin, std::size_t end, Columns*... columns) {
   (std::fill(columns + begin, columns + end, 0.0f), ...);

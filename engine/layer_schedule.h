@@ -46,7 +46,7 @@ class LayerSchedule {
   // the sums), last(begin, end) once no visit writes to them any more (to finish them): each particle is
   // in one range of each, passed by the thread that visits the layers around it, in its cache. A visit
   // that reads only its forward ranges reads no particle of a range passed to last after that call either
-  // (a visit that loads past its ranges, as sph's blocks do, may).
+  // (a visit that loads past its ranges, as block_pass's blocks do, may).
   template <class Visit, class First = NoRange, class Last = NoRange>
   void for_each_cell_in_layers(const UniformGrid& grid, Visit&& visit, First&& first = {}, Last&& last = {}) {
     for_each_layer(

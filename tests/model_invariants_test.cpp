@@ -97,7 +97,7 @@ TEST_CASE("every model's results follow the particles when they are permuted in 
 
 TEST_CASE("every model and integrator gives bitwise identical results for 1, 2 and 3 threads",
           "[models][invariants]") {
-  // Three threads split the pair loops' layers unevenly (UniformGrid::for_each_cell_in_layers).
+  // Three threads split the pair loops' layers unevenly (LayerSchedule::for_each_cell_in_layers).
   const Registry reg = builtin_registry();
   for (const auto& entry : reg.models())
     for (const auto& integrator : reg.integrators()) {
