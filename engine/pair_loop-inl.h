@@ -220,6 +220,9 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
       Pair<Lanes<D>, kIn> p;
       p.dx = jx - hx[k], p.dy = jy - hy[k], p.dz = jz - hz[k];
       p.r2 = MulAdd(p.dz, p.dz, MulAdd(p.dy, p.dy, p.dx * p.dx));
+      // A vector with no pair of this home within the cutoff would add only zeros, which change no sum.
+      const auto within = hn::Lt(p.r2.v, cutoff2);
+      if (hn::AllFalse(d, within)) continue;
       p.i = hin[k];
       p.j = jin;
       std::array<Lanes<D>, kOut> out;
@@ -232,7 +235,7 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
       const bool own = kOwnRow && k > 0 && j0 <= home;
       if (!kFull || kByDistance || own) {
         auto mask = in_range;
-        if constexpr (kByDistance) mask = hn::And(mask, hn::Lt(p.r2.v, cutoff2));
+        if constexpr (kByDistance) mask = hn::And(mask, within);
         if constexpr (kHasMinR2<Kernel>) mask = hn::And(mask, hn::Ge(p.r2.v, hn::Set(d, kernel.min_r2)));
         if (own)
           mask = hn::And(mask, hn::RebindMask(d, hn::Gt(hn::Iota(di, std::int32_t(l0)),
