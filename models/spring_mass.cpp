@@ -30,8 +30,9 @@ struct ContactKernel {
     out[2] = MulAdd(c, rvz, spring * nz);
     if constexpr (kShear) {
       const V vn = MulAdd(rvz, nz, MulAdd(rvy, ny, rvx * nx));
-      out[0] = MulAdd(s, rvx - vn * nx, out[0]), out[1] = MulAdd(s, rvy - vn * ny, out[1]);
-      out[2] = MulAdd(s, rvz - vn * nz, out[2]);
+      // the tangential relative velocity v_rel - (v_rel . n) n, each component one fused multiply-add
+      out[0] = MulAdd(s, MulAdd(-vn, nx, rvx), out[0]), out[1] = MulAdd(s, MulAdd(-vn, ny, rvy), out[1]);
+      out[2] = MulAdd(s, MulAdd(-vn, nz, rvz), out[2]);
     }
     if constexpr (kAttraction)
       out[0] = MulAdd(alpha, p.dx, out[0]), out[1] = MulAdd(alpha, p.dy, out[1]),
