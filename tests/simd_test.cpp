@@ -23,7 +23,7 @@ std::string file_text(const std::string& path) {
 
 }  // namespace
 
-TEST_CASE("every SIMD target gives byte-identical dumps: dam break, 40 steps, every model and integrator",
+TEST_CASE("simd: every target gives byte-identical dumps: dam break, 40 steps, every model and integrator",
           "[simd][cli]") {
   const std::vector<std::string> targets = available_simd_targets();
   INFO("targets: " << targets.size());
@@ -63,7 +63,7 @@ TEST_CASE("every SIMD target gives byte-identical dumps: dam break, 40 steps, ev
     }
 }
 
-TEST_CASE("cli: --simd takes only a target this build and CPU run, --version names them", "[simd][cli]") {
+TEST_CASE("simd: --simd takes only a target this build and CPU run, --version names them", "[simd][cli]") {
   const auto bad = test::run_forcelab("--simd avx1024 list");
   CHECK(bad.exit_code == 2);
   CHECK(std::count(bad.err.begin(), bad.err.end(), '\n') == 1);
@@ -86,7 +86,7 @@ TEST_CASE("cli: --simd takes only a target this build and CPU run, --version nam
   CHECK(none.err.find("run") != std::string::npos);
 }
 
-TEST_CASE("choose_simd_target switches the pair loops' target and back", "[simd]") {
+TEST_CASE("simd: choose_simd_target switches the pair loops' target and back", "[simd]") {
   for (const auto& t : available_simd_targets()) {
     choose_simd_target(t);
     CHECK(chosen_simd_target() == t);
