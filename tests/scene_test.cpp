@@ -151,5 +151,5 @@ TEST_CASE("a scene without grid.skin gets its model's skin, one with it keeps it
     CHECK(skin_of(entry.name, {"grid.skin=0.25"}) == Approx(0.25));
     CHECK(skin_of(entry.name, {"grid.skin=0"}) == 0.0f);
   }
-  CHECK(skin_of("spring_mass", {}) > 0.0f);  // its contact list's margin (README, Models)
+  CHECK(skin_of("spring_mass", {}) > 0.0f);  // its contact list's margin (docs/design-notes.md)
 }

@@ -64,7 +64,8 @@ TEST_CASE("hydrostatic column: pressure follows the equation of state's exponent
   // Measured at 1.5 s: pressure 0.039, density 0.010 (the same at half the dt; 0.041 at 2 s and 0.044 at
   // 4 s: the column has settled). The pressure bound is the 5% the profile is to be matched to
   // below the top two layers; a sign or scale error in gravity or the equation of state gives errors of
-  // order 1, and the seed's coarser spacing 0.057 (README). The density bound is twice the measured.
+  // order 1, and the seed's coarser spacing 0.057 (docs/validation.md). The density bound is twice the
+  // measured.
   const CaseResult r = run_case("hydrostatic");
   CHECK(r.metrics[0] < 0.05);
   CHECK(r.metrics[1] < 0.02);

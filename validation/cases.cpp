@@ -156,9 +156,9 @@ Fields final_fields(Simulation& sim) {
 // itself, half a layer above its top layer: z_s = z_top + s/2, with s = (M / rho_rest)^(1/3) and z_top the
 // mean height of the interior particles within s/2 of the highest. (The mass over the floor would place it
 // too high: with no wall particles, the particles next to the walls read low densities and pack closer, so
-// the interior column holds less than its share; README.) Compared at the end over the interior below the
-// top two layers: more than h from the floor and the side walls, whose neighbourhoods are cut off, and
-// deeper than 2 s. Metrics: pressure RMS error over the exact pressure at the floor, and mean relative
+// the interior column holds less than its share; docs/validation.md.) Compared at the end over the interior
+// below the top two layers: more than h from the floor and the side walls, whose neighbourhoods are cut off,
+// and deeper than 2 s. Metrics: pressure RMS error over the exact pressure at the floor, and mean relative
 // density error.
 CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
   require_model(scene, "sph", "hydrostatic");
