@@ -1,8 +1,10 @@
 #pragma once
 // ForceModel: the interface every force model implements. It is called once per evaluation (a virtual call
 // per step or stage, never per pair); the pair loop lives inside compute() as an inlined template.
+#include <array>
 #include <optional>
 #include <string_view>
+#include <vector>
 
 #include "core/finish.h"
 #include "core/particle_set.h"
@@ -44,6 +46,10 @@ class ForceModel {
   virtual std::optional<double> potential_energy(const ParticleSet&, const UniformGrid&) const {
     return std::nullopt;
   }
+  // For `forcelab check`: the model's accelerations evaluated from the same pair terms over every pair, in
+  // double precision with no grid and no SIMD (engine::reference_pass), in memory order; empty for a model
+  // that offers none.
+  virtual std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet&) const { return {}; }
   // The same for a state: one pass to find its extremes.
   double max_stable_dt(const ParticleSet& p) const {
     return stable_dt(scan_state(p, stable_dt_needs_acceleration()).bounds);

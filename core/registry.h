@@ -6,8 +6,10 @@
 #include <string>
 #include <vector>
 
+#include "core/error.h"
 #include "core/force_model.h"
 #include "core/integrator.h"
+#include "core/model_testing.h"
 #include "core/parameters.h"
 
 namespace forcelab {
@@ -20,13 +22,25 @@ struct RegistryEntry {
   std::function<std::unique_ptr<Product>(const ParamValues&)> make;
 };
 
-using ModelEntry = RegistryEntry<ForceModel>;
+// A model's entry also says how the tools test it (core/model_testing.h).
+struct ModelEntry : RegistryEntry<ForceModel> {
+  ModelTesting testing;
+};
+
+// The entry of a model class with a kName, a static parameters() and a constructor from ParamValues.
+template <class Model>
+ModelEntry model_entry(std::string description, ModelTesting testing) {
+  return {{std::string(Model::kName), std::move(description), Model::parameters(),
+           [](const ParamValues& v) { return std::make_unique<Model>(v); }},
+          std::move(testing)};
+}
 using IntegratorEntry = RegistryEntry<Integrator>;
 
 class Registry {
  public:
-  void add(ModelEntry entry) { models_.push_back(std::move(entry)); }
-  void add(IntegratorEntry entry) { integrators_.push_back(std::move(entry)); }
+  // Throws InputError if the name is taken.
+  void add(ModelEntry entry) { add_to(models_, "model", std::move(entry)); }
+  void add(IntegratorEntry entry) { add_to(integrators_, "integrator", std::move(entry)); }
 
   const std::vector<ModelEntry>& models() const { return models_; }
   const std::vector<IntegratorEntry>& integrators() const { return integrators_; }
@@ -34,6 +48,12 @@ class Registry {
   const IntegratorEntry* find_integrator(std::string_view name) const { return find(integrators_, name); }
 
  private:
+  template <class Entry>
+  static void add_to(std::vector<Entry>& entries, const char* kind, Entry entry) {
+    if (find(entries, entry.name))
+      throw InputError(std::string(kind) + " '" + entry.name + "' is already registered");
+    entries.push_back(std::move(entry));
+  }
   template <class Entry>
   static const Entry* find(const std::vector<Entry>& entries, std::string_view name) {
     for (const auto& e : entries)

@@ -28,7 +28,9 @@
 // value: a term that holds only in part of the range is written with Max or Min, and the engine drops every
 // lane whose pair is outside the cutoff, so a kernel need not be zero there, only finite.
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "core/particle_set.h"
 
@@ -48,6 +50,40 @@ struct PassColumns {
   const float *x, *y, *z;
   std::array<const float*, kInputs> in;
   std::array<float*, kOutputs> out;
+};
+
+// The same in double precision, for a pass's reference (engine::reference_pass).
+template <int kInputs, int kOutputs>
+struct ReferenceColumns {
+  const double *x, *y, *z;
+  std::array<const double*, kInputs> in;
+  std::array<double*, kOutputs> out;
+};
+
+// A state in double precision for a model's reference evaluation (ForceModel::reference_accelerations):
+// the positions and velocities widened, and accelerations to fill.
+struct ReferenceState {
+  std::vector<double> x, y, z, vx, vy, vz, ax, ay, az;
+  explicit ReferenceState(const ParticleSet& p)
+      : x(wide(p.x, p.size())),
+        y(wide(p.y, p.size())),
+        z(wide(p.z, p.size())),
+        vx(wide(p.vx, p.size())),
+        vy(wide(p.vy, p.size())),
+        vz(wide(p.vz, p.size())),
+        ax(p.size()),
+        ay(p.size()),
+        az(p.size()) {}
+  std::vector<std::array<double, 3>> accelerations() const {
+    std::vector<std::array<double, 3>> a(ax.size());
+    for (std::size_t i = 0; i < a.size(); ++i) a[i] = {ax[i], ay[i], az[i]};
+    return a;
+  }
+
+ private:
+  static std::vector<double> wide(const std::vector<float>& v, std::size_t n) {
+    return std::vector<double>(v.begin(), v.begin() + std::ptrdiff_t(n));
+  }
 };
 
 namespace engine {

@@ -476,6 +476,28 @@ PairList::Source listed_pass(const ParticleSet& p, const UniformGrid& grid, Pair
   return source;
 }
 
+// The reference of a pass (for `forcelab check`): the same kernel on every pair i < j of the n particles
+// within its range, in double precision, one pair at a time, no grid and no blocks. Sets the sums.
+template <class Kernel>
+void reference_pass(const Kernel& kernel, const ReferenceColumns<Kernel::kInputs, Kernel::kOutputs>& c,
+                    std::size_t n) {
+  constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
+  for (int o = 0; o < kOut; ++o) std::fill(c.out[o], c.out[o] + n, 0.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      Pair<double, kIn> p;
+      p.dx = c.x[j] - c.x[i], p.dy = c.y[j] - c.y[i], p.dz = c.z[j] - c.z[i];
+      p.r2 = p.dx * p.dx + p.dy * p.dy + p.dz * p.dz;
+      if (!(p.r2 < double(kernel.cutoff2))) continue;
+      if constexpr (kHasMinR2<Kernel>)
+        if (p.r2 < double(kernel.min_r2)) continue;
+      for (int q = 0; q < kIn; ++q) p.i[q] = c.in[q][i], p.j[q] = c.in[q][j];
+      std::array<double, kOut> t;
+      kernel(p, t);
+      for (int o = 0; o < kOut; ++o) c.out[o][i] += t[o], c.out[o][j] += Kernel::kShare[o] * t[o];
+    }
+}
+
 }  // namespace engine
 }  // namespace forcelab::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();

@@ -83,6 +83,35 @@ void SphForcePass(const UniformGrid& grid, LayerSchedule& schedule, const SphPas
                        &finish);
 }
 
+// Both passes' kernels over every pair in double precision, with each particle's density, pressure and
+// pass 2's inputs in double between them (d: the passes' constants, Sph::constants).
+void SphReference(const SphPassData& d, ReferenceState& s) {
+  const std::size_t n = s.x.size();
+  std::vector<double> sum(n), term(n), inv(n);
+  const double h2 = double(d.h) * d.h;
+  engine::reference_pass(DensityKernel{d.h * d.h},
+                         ReferenceColumns<0, 1>{s.x.data(), s.y.data(), s.z.data(), {}, {sum.data()}}, n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double rho = std::max(1.0, double(d.density_scale) * (sum[i] + h2 * h2 * h2));
+    const double p = double(d.rest_pressure) + double(d.gas_stiffness) * (rho - double(d.rest_density));
+    term[i] = double(d.pressure_scale) * p / (rho * rho), inv[i] = 1.0 / rho;
+  }
+  const float h = d.h, floor = (1e-6f * h) * (1e-6f * h);
+  const std::array<double*, 3> a = {s.ax.data(), s.ay.data(), s.az.data()};
+  if (d.mu > 0.0f)
+    engine::reference_pass(
+        ForceKernel<true>{h * h, h, floor, d.mu},
+        ReferenceColumns<5, 3>{s.x.data(),
+                               s.y.data(),
+                               s.z.data(),
+                               {term.data(), inv.data(), s.vx.data(), s.vy.data(), s.vz.data()},
+                               a},
+        n);
+  else
+    engine::reference_pass(ForceKernel<false>{h * h, h, floor, 0.0f},
+                           ReferenceColumns<1, 3>{s.x.data(), s.y.data(), s.z.data(), {term.data()}, a}, n);
+}
+
 }  // namespace forcelab::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -97,6 +126,56 @@ namespace forcelab {
 
 HWY_EXPORT(SphDensityPass);
 HWY_EXPORT(SphForcePass);
+HWY_EXPORT(SphReference);
+
+ModelTesting Sph::testing() {
+  ModelTesting t;
+  // 512 particles of the seed's water (Table 6.2) at its rest spacing, in zero gravity with no walls.
+  t.scene = R"(
+[simulation]
+dt = 0.0005
+steps = 100
+[domain]
+min = [-0.05, -0.05, -0.05]
+max = [0.05, 0.05, 0.05]
+gravity = [0, 0, 0]
+[walls]
+enabled = false
+[[block]]
+min = [-0.014614, -0.014614, -0.014614]
+count = [8, 8, 8]
+spacing = 0.0036535
+)";
+  t.stiffness = "gas_stiffness";
+  t.stability_stiffnesses = {1.5, 6.0, 24.0};
+  t.lengths = {"kernel_length"};
+  // The resting block for 0.2 s; the prediction is the CFL step at rest, 0.4 h / sqrt(k_gas).
+  t.stability_scene = "resting_block";
+  t.stability_duration = [](const ParamValues&) { return 0.2; };
+  t.theory = [](const ParamValues& v, const std::string&, double) -> StabilityTheory {
+    return {0.4 * param(v, "kernel_length") / std::sqrt(param(v, "gas_stiffness")), "CFL 0.4 h / c"};
+  };
+  t.sweep = [](bool full) {
+    const auto fluid = full ? std::vector<std::string>{"symplectic_euler", "leapfrog", "rk4"}
+                            : std::vector<std::string>{"leapfrog"};
+    const auto spacings = full ? std::vector<double>{1.0, 0.5, 0.35} : std::vector<double>{1.0, 0.5};
+    std::vector<SweepRun> runs;
+    auto add = [&](std::vector<SweepRun> more) {
+      for (auto& r : more) runs.push_back(std::move(r));
+    };
+    add(sweep_runs("hydrostatic", "sph", fluid, {1, 0.5},
+                   full ? std::vector<double>{1.0, 0.7} : std::vector<double>{1.0},
+                   {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
+    add(sweep_runs("dam_break", "sph", fluid, {1, 0.5, 0.25}, spacings,
+                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0}}}));
+    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, {1.0},
+                   {{"gas_stiffness", {1.5}}, {"viscosity", {0.02, 0.5}}}));
+    add(sweep_runs("resting_block", "sph", fluid, {1, 0.5}, {1.0}, {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
+    return runs;
+  };
+  t.skips = {"sph.viscosity=0", "walls.enabled=false", "domain.gravity=[0,0,0]", "grid.skin=0.1"};
+  return t;
+}
 
 std::vector<ParamSpec> Sph::parameters() {
   constexpr double inf = std::numeric_limits<double>::infinity();
@@ -125,31 +204,26 @@ void Sph::attach(ParticleSet& p) {
   pressure_ = p.add_column("pressure", true);
 }
 
+SphPassData Sph::constants() const {
+  SphPassData d{};
+  d.h = h_;
+  d.density_scale = float(mass_ * kernels::poly6_coefficient(h_));
+  d.pressure_scale = float(mass_ * kernels::spiky_gradient_coefficient(h_));
+  d.rest_pressure = rest_pressure_, d.gas_stiffness = gas_stiffness_, d.rest_density = rest_density_;
+  d.mu = float(mass_ * kernels::viscosity_laplacian_coefficient(h_)) * viscosity_;
+  return d;
+}
+
 void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) {
   const std::size_t n = p.size();
   pressure_term_.resize(n + ParticleSet::kSlack);
   inv_density_.resize(n + ParticleSet::kSlack);
-  const SphPassData d{p.x.data(),
-                      p.y.data(),
-                      p.z.data(),
-                      p.vx.data(),
-                      p.vy.data(),
-                      p.vz.data(),
-                      p.column(density_).data(),
-                      p.column(pressure_).data(),
-                      p.ax.data(),
-                      p.ay.data(),
-                      p.az.data(),
-                      pressure_term_.data(),
-                      inv_density_.data(),
-                      n,
-                      h_,
-                      float(mass_ * kernels::poly6_coefficient(h_)),
-                      float(mass_ * kernels::spiky_gradient_coefficient(h_)),
-                      rest_pressure_,
-                      gas_stiffness_,
-                      rest_density_,
-                      float(mass_ * kernels::viscosity_laplacian_coefficient(h_)) * viscosity_};
+  SphPassData d = constants();
+  d.x = p.x.data(), d.y = p.y.data(), d.z = p.z.data(), d.vx = p.vx.data(), d.vy = p.vy.data(),
+  d.vz = p.vz.data();
+  d.density = p.column(density_).data(), d.pressure = p.column(pressure_).data();
+  d.ax = p.ax.data(), d.ay = p.ay.data(), d.az = p.az.data();
+  d.pressure_term = pressure_term_.data(), d.inv_density = inv_density_.data(), d.n = n;
   {
     ScopedTimer t(profile, "sph.density");
     HWY_DYNAMIC_DISPATCH(SphDensityPass)(grid, schedule_, d);
@@ -157,6 +231,12 @@ void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, con
   // Viscosity 0 is another instantiation of the kernel, chosen once per evaluation.
   ScopedTimer t(profile, "sph.force");
   HWY_DYNAMIC_DISPATCH(SphForcePass)(grid, schedule_, d, finish);
+}
+
+std::vector<std::array<double, 3>> Sph::reference_accelerations(const ParticleSet& p) const {
+  ReferenceState s(p);
+  HWY_DYNAMIC_DISPATCH(SphReference)(constants(), s);
+  return s.accelerations();
 }
 
 // Three explicit limits (Monaghan 1992; Mueller et al. 2003), the smallest wins:

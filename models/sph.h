@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "core/force_model.h"
+#include "core/model_testing.h"
 #include "core/parameters.h"
 #include "engine/layer_schedule.h"
 
@@ -30,6 +31,7 @@ class Sph final : public ForceModel {
  public:
   static constexpr std::string_view kName = "sph";
   static std::vector<ParamSpec> parameters();
+  static ModelTesting testing();
 
   explicit Sph(const ParamValues& values);
 
@@ -40,8 +42,12 @@ class Sph final : public ForceModel {
   void attach(ParticleSet& p) override;
   void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) override;
   double stable_dt(const StateBounds& b) const override;
+  std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p) const override;
 
  private:
+  // The passes' constants (their columns unset).
+  SphPassData constants() const;
+
   float mass_, rest_density_, rest_pressure_, gas_stiffness_, h_, viscosity_;
   std::size_t density_ = ParticleSet::npos, pressure_ = ParticleSet::npos;
   // Written by pass 1 for pass 2, in the particles' order (4 bytes per particle each, plus the slack).

@@ -60,6 +60,16 @@ PairList::Source SpringMassPass(ParticleSet& p, const UniformGrid& grid, PairLis
   return source;
 }
 
+void SpringMassReference(const ReferenceColumns<3, 3>& columns, std::size_t n, const SpringMassConstants& m) {
+  const float d02 = m.d0 * m.d0, min_r2 = (1e-6f * m.d0) * (1e-6f * m.d0);
+  engine::with_flags(
+      [&]<bool kShear, bool kAttraction>() {
+        engine::reference_pass(ContactKernel<kShear, kAttraction>{d02, min_r2, m.d0, m.k, m.c, m.s, m.alpha},
+                               columns, n);
+      },
+      m.s > 0.0f, m.alpha > 0.0f);
+}
+
 }  // namespace forcelab::HWY_NAMESPACE
 HWY_AFTER_NAMESPACE();
 
@@ -68,10 +78,76 @@ HWY_AFTER_NAMESPACE();
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numbers>
+
+#include <fmt/core.h>
+
+#include "engine/pair_sum.h"
 
 namespace forcelab {
 
 HWY_EXPORT(SpringMassPass);
+HWY_EXPORT(SpringMassReference);
+
+ModelTesting SpringMass::testing() {
+  ModelTesting t;
+  // 512 touching particles at rest, 0.95 d0 apart (every bond of the lattice a contact), in a closed box.
+  t.scene = R"(
+[simulation]
+dt = 0.0001
+steps = 100
+[domain]
+min = [0, 0, 0]
+max = [0.05, 0.05, 0.05]
+gravity = [0, 0, -9.81]
+[[block]]
+min = [0.01, 0.01, 0.0]
+count = [8, 8, 8]
+spacing = 0.0034708
+)";
+  t.stiffness = "stiffness";
+  t.stability_stiffnesses = {25.0, 50.0, 100.0};
+  t.lengths = {"particle_radius"};
+  // The oscillator (validation/stability.h): d* = d0 / 2 = 1 mm with cohesion = k; the particles at
+  // -/+ (d* + A) / 2 with A = d0 / 100 = 0.02 mm, so the pair stays in contact however a scheme distorts its
+  // orbit. w = sqrt(2 (k + alpha) / M).
+  t.stability_scene = "oscillator";
+  t.stability_overrides = [](double k) {
+    return std::vector<std::string>{fmt::format("spring_mass.attraction={:.9g}", k),
+                                    "block.0.min=[-0.00101,-0.0005,-0.0005]",
+                                    "block.1.min=[0.00001,-0.0005,-0.0005]"};
+  };
+  auto omega = [](const ParamValues& v) {
+    return std::sqrt(2.0 * (param(v, "stiffness") + param(v, "attraction")) / param(v, "particle_mass"));
+  };
+  t.stability_duration = [omega](const ParamValues& v) { return 20.0 * 2.0 * std::numbers::pi / omega(v); };
+  t.theory = [omega](const ParamValues& v, const std::string& integrator,
+                     double duration) -> StabilityTheory {
+    const double w = omega(v);
+    if (integrator == "rk4") return {2.0 * std::numbers::sqrt2 / w, "2.83/w"};
+    if (integrator == "explicit_euler")  // energy grows by exp(w^2 dt t): the bound is passed over 3/4 of t
+      return {std::log(kGrowthBound) / (w * w * 0.75 * duration),
+              "none: energy grows as exp(w^2 dt t); the growth bound is passed at ln 1.5 / (0.75 w^2 t)"};
+    return {2.0 / w, "2/w"};
+  };
+  t.sweep = [](bool full) {
+    const std::vector<std::string> all = {"explicit_euler", "symplectic_euler", "leapfrog", "rk4"};
+    const auto fluid = full ? std::vector<std::string>{"symplectic_euler", "leapfrog", "rk4"}
+                            : std::vector<std::string>{"leapfrog"};
+    const auto spacings = full ? std::vector<double>{1.0, 0.5, 0.35} : std::vector<double>{1.0, 0.5};
+    // The pair cases cost milliseconds: every integrator over two decades of dt.
+    auto runs =
+        sweep_runs("spring_pair", "spring_mass", all, {100, 30, 10, 3, 1}, {1.0}, {{"damping", {0.0, 0.02}}});
+    for (auto& r : sweep_runs("oscillator", "spring_mass", all, {8, 4, 2, 1, 0.5, 0.25}, {1.0}, {}))
+      runs.push_back(std::move(r));
+    for (auto& r : sweep_runs("dam_break", "spring_mass", fluid, {1, 0.5, 0.25}, spacings,
+                              {{"stiffness", {50.0, 200.0, 800.0}}}))
+      runs.push_back(std::move(r));
+    return runs;
+  };
+  t.skips = {"spring_mass.shear=0", "grid.skin=0"};
+  return t;
+}
 
 std::vector<ParamSpec> SpringMass::parameters() {
   constexpr double inf = std::numeric_limits<double>::infinity();
@@ -101,42 +177,37 @@ SpringMass::SpringMass(const ParamValues& v)
 // 1.3 particles and its forward ranges about 18 candidates, few of them in contact (2.9 on the seed scene at
 // rest): walking the ranges costs more than the contacts, which the list saves. The profile times the
 // passes over the list (spring_mass.contact) apart from those over the ranges (spring_mass.ranges).
+SpringMassConstants SpringMass::constants() const {
+  const float inv_m = 1.0f / mass_;
+  return {2.0f * radius_, stiffness_ * inv_m, damping_ * inv_m, shear_ * inv_m, attraction_ * inv_m};
+}
+
 void SpringMass::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) {
   const auto start = std::chrono::steady_clock::now();
-  const float inv_m = 1.0f / mass_;
-  const SpringMassConstants m{2.0f * radius_, stiffness_ * inv_m, damping_ * inv_m, shear_ * inv_m,
-                              attraction_ * inv_m};
+  const SpringMassConstants m = constants();
   const PairList::Source from = HWY_DYNAMIC_DISPATCH(SpringMassPass)(p, grid, contacts_, m, finish);
   profile.add(from == PairList::Source::kList ? "spring_mass.contact" : "spring_mass.ranges",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
 }
 
+std::vector<std::array<double, 3>> SpringMass::reference_accelerations(const ParticleSet& p) const {
+  ReferenceState s(p);
+  HWY_DYNAMIC_DISPATCH(SpringMassReference)
+  ({s.x.data(),
+    s.y.data(),
+    s.z.data(),
+    {s.vx.data(), s.vy.data(), s.vz.data()},
+    {s.ax.data(), s.ay.data(), s.az.data()}},
+   p.size(), constants());
+  return s.accelerations();
+}
+
 std::optional<double> SpringMass::potential_energy(const ParticleSet& p, const UniformGrid& grid) const {
   const double d0 = 2.0 * double(radius_), d02 = d0 * d0, k = stiffness_, alpha = attraction_;
-  const float d02f = float(d02);
-  // Each pair's energy goes to the earlier particle; the per-particle sums are then added in memory order,
-  // so the total is the same for any thread count.
-  std::vector<double> e(p.size(), 0.0);
-  LayerSchedule schedule;
-  schedule.for_each_cell_in_layers(grid, [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
-    for (std::uint32_t i = begin; i < end; ++i) {
-      const float xi = p.x[i], yi = p.y[i], zi = p.z[i];
-      double sum = 0.0;
-      grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
-        for (std::uint32_t j = jb; j < je; ++j) {
-          const float dx = p.x[j] - xi, dy = p.y[j] - yi, dz = p.z[j] - zi;
-          const float r2 = dx * dx + dy * dy + dz * dz;
-          if (r2 >= d02f) continue;
-          const double d = std::sqrt(double(r2));
-          sum += 0.5 * k * (d0 - d) * (d0 - d) + 0.5 * alpha * (double(r2) - d02);
-        }
-      });
-      e[i] = sum;
-    }
+  return sum_over_pairs(p, grid, float(d02), [&](double r2) {
+    const double d = std::sqrt(r2);
+    return 0.5 * k * (d0 - d) * (d0 - d) + 0.5 * alpha * (r2 - d02);
   });
-  double total = 0.0;
-  for (double v : e) total += v;
-  return total;
 }
 
 // Three limits, the smallest wins:

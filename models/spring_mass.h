@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "core/force_model.h"
+#include "core/model_testing.h"
 #include "core/parameters.h"
 #include "engine/pair_list.h"
 
@@ -24,6 +25,7 @@ class SpringMass final : public ForceModel {
  public:
   static constexpr std::string_view kName = "spring_mass";
   static std::vector<ParamSpec> parameters();
+  static ModelTesting testing();
 
   explicit SpringMass(const ParamValues& values);
 
@@ -40,11 +42,14 @@ class SpringMass final : public ForceModel {
   // Sum over pairs in contact of U(d) = k (d0 - d)^2 / 2 + alpha (d^2 - d0^2) / 2, whose force is the
   // spring and the cohesion, and which is 0 at d0 as it is beyond; the dashpots only dissipate.
   std::optional<double> potential_energy(const ParticleSet& p, const UniformGrid& grid) const override;
+  std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p) const override;
 
  private:
   // How much farther than d0 the contact list reaches (a fraction of d0): the list holds until a particle
   // has moved half of it. Larger lists last longer and cost more per step.
   static constexpr float kListMargin = 0.1f;
+
+  SpringMassConstants constants() const;
 
   float mass_, radius_, stiffness_, damping_, shear_, attraction_;
   // The contact list, reaching kListMargin d0 beyond d0.

@@ -1,5 +1,12 @@
 include(Catch)
 
+# Plug-ins for the loader's tests: a model that must fail `forcelab check`, and three libraries it must
+# refuse (no entry point, another ABI, a name forcelab has).
+foreach(plugin broken_spring no_entry other_abi clash)
+  add_library(test_plugin_${plugin} MODULE plugins/${plugin}.cpp)
+  target_link_libraries(test_plugin_${plugin} PRIVATE forcelab_lib forcelab_flags)
+endforeach()
+
 add_executable(forcelab_tests
   main.cpp
   helpers.cpp
@@ -8,7 +15,8 @@ add_executable(forcelab_tests
   grid_test.cpp
   integrator_test.cpp
   kernel_test.cpp
-  model_invariants_test.cpp
+  conformance_test.cpp
+  plugin_test.cpp
   scene_test.cpp
   simd_test.cpp
   skip_paths_test.cpp
@@ -18,9 +26,16 @@ add_executable(forcelab_tests
 target_link_libraries(forcelab_tests PRIVATE forcelab_lib Catch2::Catch2 forcelab_flags)
 target_include_directories(forcelab_tests PRIVATE ${PROJECT_SOURCE_DIR}/bench)
 target_compile_definitions(forcelab_tests PRIVATE FORCELAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                                  FORCELAB_EXE="$<TARGET_FILE:forcelab>")
-add_dependencies(forcelab_tests forcelab)
+                                                  FORCELAB_EXE="$<TARGET_FILE:forcelab>"
+                                                  FORCELAB_TEST_PLUGIN="$<TARGET_FILE:test_plugin_broken_spring>")
+add_dependencies(forcelab_tests forcelab test_plugin_broken_spring test_plugin_no_entry test_plugin_other_abi
+                 test_plugin_clash)
 catch_discover_tests(forcelab_tests)
+
+# The package and a plug-in built outside the tree: the Lennard-Jones example against an installed forcelab.
+add_test(NAME plugin_example COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plugin_example.sh ${PROJECT_BINARY_DIR}
+                                     ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/plugin_example)
+set_tests_properties(plugin_example PROPERTIES PASS_REGULAR_EXPRESSION "lennard_jones: 10 of 10 checks passed")
 
 # The work-precision summary reads the committed sweep and writes its tables (figures where matplotlib is).
 find_package(Python3 COMPONENTS Interpreter)
@@ -61,7 +76,8 @@ if(CLANG_FORMAT)
        ${PROJECT_SOURCE_DIR}/engine/*.h ${PROJECT_SOURCE_DIR}/grid/*.cpp
        ${PROJECT_SOURCE_DIR}/grid/*.h ${PROJECT_SOURCE_DIR}/integrators/*.cpp ${PROJECT_SOURCE_DIR}/integrators/*.h
        ${PROJECT_SOURCE_DIR}/models/*.cpp ${PROJECT_SOURCE_DIR}/models/*.h ${PROJECT_SOURCE_DIR}/tests/*.cpp
-       ${PROJECT_SOURCE_DIR}/tests/*.h ${PROJECT_SOURCE_DIR}/validation/*.cpp
+       ${PROJECT_SOURCE_DIR}/tests/*.h ${PROJECT_SOURCE_DIR}/tests/plugins/*.cpp
+       ${PROJECT_SOURCE_DIR}/examples/*.cpp ${PROJECT_SOURCE_DIR}/validation/*.cpp
        ${PROJECT_SOURCE_DIR}/validation/*.h)
   add_test(NAME clang_format COMMAND ${CLANG_FORMAT} --dry-run -Werror ${FORMATTED_SOURCES})
 endif()

@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <limits>
-#include <numbers>
 
 #include <fmt/core.h>
 
@@ -20,26 +19,41 @@ struct StabilityScene {
   double duration;  // s
 };
 
+const ModelEntry& entry_of(const std::string& model, const Registry& registry) {
+  const ModelEntry* entry = registry.find_model(model);
+  if (!entry) throw InputError(fmt::format("stability: no model '{}'", model));
+  return *entry;
+}
+
+// The model's stability scene at this stiffness (ModelTesting), without its duration.
+Scene stability_scene_only(const ModelEntry& entry, const std::string& integrator, double stiffness,
+                           const std::string& scenes_dir, const Registry& registry) {
+  const ModelTesting& t = entry.testing;
+  std::vector<std::string> o = {"simulation.model=\"" + entry.name + "\"",
+                                "simulation.integrator=\"" + integrator + "\""};
+  if (!t.stiffness.empty()) o.push_back(fmt::format("{}.{}={:.9g}", entry.name, t.stiffness, stiffness));
+  if (t.stability_overrides)
+    for (auto& extra : t.stability_overrides(stiffness)) o.push_back(std::move(extra));
+  if (t.stability_scene.empty()) return parse_scene(t.scene, entry.name + " test scene", o, registry);
+  return load_scene(scenes_dir + "/" + t.stability_scene + ".toml", o, registry);
+}
+
+// The theory's critical dt, or the model's own stable step of the scene's first state.
+StabilityTheory theory_of(const ModelEntry& entry, const Scene& scene, const std::string& integrator,
+                          double duration, const Registry& registry) {
+  if (entry.testing.theory) return entry.testing.theory(scene.model_parameters, integrator, duration);
+  Simulation sim = make_simulation(scene, registry, make_particles(scene));
+  return {sim.stable_dt(), "the model's stable_dt"};
+}
+
 StabilityScene stability_scene(const std::string& model, const std::string& integrator, double stiffness,
                                const std::string& scenes_dir, const Registry& registry) {
-  const std::string k = fmt::format("{:.9g}", stiffness);
-  const std::vector<std::string> common = {"simulation.integrator=\"" + integrator + "\""};
-  if (model == "spring_mass") {
-    // d* = d0 / 2 = 1 mm with k = alpha; particles at -/+ (d* + A) / 2 with A = d0 / 100 = 0.02 mm
-    std::vector<std::string> o = common;
-    for (const char* s : {"spring_mass.stiffness=", "spring_mass.attraction="}) o.push_back(s + k);
-    o.push_back("block.0.min=[-0.00101,-0.0005,-0.0005]");
-    o.push_back("block.1.min=[0.00001,-0.0005,-0.0005]");
-    Scene scene = load_scene(scenes_dir + "/oscillator.toml", o, registry);
-    const double w = std::sqrt(2.0 * 2.0 * stiffness / param(scene.model_parameters, "particle_mass"));
-    return {std::move(scene), 20.0 * 2.0 * std::numbers::pi / w};
-  }
-  if (model == "sph") {
-    std::vector<std::string> o = common;
-    o.push_back("sph.gas_stiffness=" + k);
-    return {load_scene(scenes_dir + "/resting_block.toml", o, registry), 0.2};
-  }
-  throw InputError(fmt::format("no stability scene for model '{}'", model));
+  const ModelEntry& entry = entry_of(model, registry);
+  Scene scene = stability_scene_only(entry, integrator, stiffness, scenes_dir, registry);
+  const double duration = entry.testing.stability_duration
+                              ? entry.testing.stability_duration(scene.model_parameters)
+                              : 400.0 * theory_of(entry, scene, "leapfrog", 0.0, registry).dt;
+  return {std::move(scene), duration};
 }
 
 }  // namespace
@@ -56,10 +70,11 @@ const char* outcome_name(Outcome o) {
   return "?";
 }
 
-std::vector<double> stability_stiffnesses(const std::string& model) {
-  if (model == "spring_mass") return {25.0, 50.0, 100.0};
-  if (model == "sph") return {1.5, 6.0, 24.0};
-  return {};
+std::vector<double> stability_stiffnesses(const std::string& model, const Registry& registry) {
+  const ModelEntry& entry = entry_of(model, registry);
+  if (!entry.testing.stability_stiffnesses.empty()) return entry.testing.stability_stiffnesses;
+  if (entry.testing.stiffness.empty()) return {0.0};
+  return {param(defaults_of(entry.parameters), entry.testing.stiffness)};
 }
 
 namespace {
@@ -114,23 +129,8 @@ double reference_energy(const std::string& model, double stiffness, const std::s
 CriticalDt predicted_critical(const std::string& model, const std::string& integrator, double stiffness,
                               const std::string& scenes_dir, const Registry& registry) {
   const StabilityScene s = stability_scene(model, integrator, stiffness, scenes_dir, registry);
-  CriticalDt c{model, integrator, stiffness, 0.0, 0.0, 0.0, ""};
-  if (model == "spring_mass") {
-    const double w = std::sqrt(2.0 * 2.0 * stiffness / param(s.scene.model_parameters, "particle_mass"));
-    if (integrator == "rk4")
-      c.predicted = 2.0 * std::numbers::sqrt2 / w, c.theory = "2.83/w";
-    else if (integrator == "explicit_euler")  // energy grows by exp(w^2 dt t): the bound is passed at
-      c.predicted = std::log(kGrowthBound) / (w * w * 0.75 * s.duration),  // 3/4 of the run
-          c.theory =
-              "none: energy grows as exp(w^2 dt t); the growth bound is passed at ln 1.5 / (0.75 w^2 t)";
-    else
-      c.predicted = 2.0 / w, c.theory = "2/w";
-  } else {
-    const double h = param(s.scene.model_parameters, "kernel_length");
-    c.predicted = 0.4 * h / std::sqrt(param(s.scene.model_parameters, "gas_stiffness"));
-    c.theory = "CFL 0.4 h / c";
-  }
-  return c;
+  const StabilityTheory t = theory_of(entry_of(model, registry), s.scene, integrator, s.duration, registry);
+  return {model, integrator, stiffness, 0.0, 0.0, t.dt, t.text};
 }
 
 CriticalDt find_critical(const std::string& model, const std::string& integrator, double stiffness,

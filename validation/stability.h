@@ -10,22 +10,17 @@
 //   stable  neither.
 // The critical dt is the boundary between stable and unstable runs, found by bisection in log dt.
 //
-// Scenes and theory:
-//   spring_mass  scenes/validation/oscillator.toml at amplitude d0/100 (so the pair stays in contact
-//                however the scheme distorts its orbit), stiffness = cohesion = k, for 20 periods.
-//                w = sqrt(2 (k + alpha) / M): symplectic Euler and leapfrog are stable up to 2/w, RK4 up
-//                to 2 sqrt(2)/w, explicit Euler at no dt: its energy grows by exp(w^2 dt t) over t, so the
-//                growth bound is passed at dt = ln(kGrowthBound) / (0.75 w^2 t), which is its prediction;
-//   sph          scenes/validation/resting_block.toml with gas stiffness k, for 0.2 s. The prediction is
-//                the model's CFL step at rest, 0.4 h / sqrt(k_gas).
+// Each model says which scene, stiffnesses, duration and theory its map uses (ModelTesting); by default
+// its own test scene, its stiffness parameter's default, 400 predicted steps, and as the prediction its own
+// stable_dt of the scene's first state. spring_mass maps the pair oscillator against the theory of a
+// linear spring (2/w for the symplectic schemes, 2.83/w for RK4; explicit Euler's energy grows at every dt,
+// so its prediction is where the growth bound is passed); sph the resting block against the CFL step.
 #include <string>
 #include <vector>
 
 #include "core/registry.h"
 
 namespace forcelab {
-
-constexpr double kGrowthBound = 1.5, kEscapeBound = 100.0;
 
 enum class Outcome { stable, growth, blowup };
 const char* outcome_name(Outcome o);
@@ -67,7 +62,7 @@ CriticalDt find_critical(const std::string& model, const std::string& integrator
                          double reference_energy, const std::string& scenes_dir, const Registry& registry,
                          std::vector<StabilityPoint>& map);
 
-// The stiffnesses each model is mapped over.
-std::vector<double> stability_stiffnesses(const std::string& model);
+// The stiffnesses a model is mapped over (its stiffness parameter's values; {0} for a model without one).
+std::vector<double> stability_stiffnesses(const std::string& model, const Registry& registry);
 
 }  // namespace forcelab

@@ -10,48 +10,26 @@
 
 namespace forcelab {
 
-namespace {
-
-// Every combination of the given values, around the scene's own setting.
-void product(std::vector<SweepRun>& out, const std::string& case_name, const std::string& model,
-             const std::vector<std::string>& integrators, const std::vector<double>& dts,
-             const std::vector<double>& spacings, const std::vector<std::optional<double>>& stiffnesses,
-             const std::vector<std::optional<double>>& viscosities = {std::nullopt},
-             const std::vector<std::optional<double>>& dampings = {std::nullopt}) {
-  for (const auto& integrator : integrators)
-    for (double spacing : spacings)
-      for (const auto& k : stiffnesses)
-        for (const auto& mu : viscosities)
-          for (const auto& c : dampings)
-            for (double dt : dts) out.push_back({case_name, model, integrator, dt, spacing, k, mu, c});
+std::vector<SweepRun> default_sweep(const Registry& registry, bool full) {
+  std::vector<SweepRun> runs;
+  for (const auto& m : registry.models())
+    if (m.testing.sweep)
+      for (auto& r : m.testing.sweep(full)) runs.push_back(std::move(r));
+  return runs;
 }
 
-}  // namespace
-
-std::vector<SweepRun> default_sweep(bool full) {
-  const std::vector<std::string> all = {"explicit_euler", "symplectic_euler", "leapfrog", "rk4"};
-  const std::vector<std::string> fluid = full
-                                             ? std::vector<std::string>{"symplectic_euler", "leapfrog", "rk4"}
-                                             : std::vector<std::string>{"leapfrog"};
-  const std::vector<double> spacings =
-      full ? std::vector<double>{1.0, 0.5, 0.35} : std::vector<double>{1.0, 0.5};
-  std::vector<SweepRun> runs;
-  // The pair cases cost milliseconds: every integrator over two decades of dt.
-  product(runs, "spring_pair", "spring_mass", all, {100, 30, 10, 3, 1}, {1.0}, {std::nullopt}, {std::nullopt},
-          {0.0, 0.02});
-  product(runs, "oscillator", "spring_mass", all, {8, 4, 2, 1, 0.5, 0.25}, {1.0}, {std::nullopt});
-  product(runs, "hydrostatic", "sph", fluid, {1, 0.5},
-          full ? std::vector<double>{1.0, 0.7} : std::vector<double>{1.0}, {1.5, 6.0, 24.0});
-  product(runs, "dam_break", "sph", fluid, {1, 0.5, 0.25}, spacings, {1.5, 6.0, 24.0, 96.0});
-  product(runs, "dam_break", "sph", {"leapfrog"}, {1}, {1.0}, {1.5}, {0.02, 0.5});
-  product(runs, "dam_break", "spring_mass", fluid, {1, 0.5, 0.25}, spacings, {50.0, 200.0, 800.0});
-  product(runs, "resting_block", "sph", fluid, {1, 0.5}, {1.0}, {1.5, 6.0, 24.0});
-  return runs;
+std::vector<std::string> models_without_cases(const Registry& registry) {
+  std::vector<std::string> names;
+  for (const auto& m : registry.models())
+    if (!m.testing.sweep || m.testing.sweep(false).empty()) names.push_back(m.name);
+  return names;
 }
 
 SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const Registry& registry,
                        const std::vector<std::string>& extra) {
   if (!find_case(run.case_name)) throw InputError(fmt::format("no validation case '{}'", run.case_name));
+  const ModelEntry* model = registry.find_model(run.model);
+  if (!model) throw InputError(fmt::format("sweep: no model '{}'", run.model));
   const std::string path = scenes_dir + "/" + run.case_name + ".toml";
   std::vector<std::string> overrides = extra;
   overrides.push_back("simulation.model=\"" + run.model + "\"");
@@ -65,24 +43,21 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
     for (std::size_t b = 0; b < base.blocks.size(); ++b)
       set(fmt::format("block.{}.spacing", b), base.blocks[b].spacing * f);
     set(run.model + ".particle_mass", param(base.model_parameters, "particle_mass") * f * f * f);
-    if (run.model == "sph") set("sph.kernel_length", param(base.model_parameters, "kernel_length") * f);
-    if (run.model == "spring_mass")
-      set("spring_mass.particle_radius", param(base.model_parameters, "particle_radius") * f);
+    for (const auto& length : model->testing.lengths)
+      set(run.model + "." + length, param(base.model_parameters, length) * f);
   }
   const double dt = base.dt * run.dt_factor * f;
   if (dt != base.dt) {
     set("simulation.dt", dt);
     overrides.push_back(fmt::format("simulation.steps={}", std::lround(double(base.steps) * base.dt / dt)));
   }
-  if (run.stiffness) set(run.model + (run.model == "sph" ? ".gas_stiffness" : ".stiffness"), *run.stiffness);
-  if (run.viscosity) set(run.model + ".viscosity", *run.viscosity);
-  if (run.damping) set(run.model + ".damping", *run.damping);
+  for (const auto& [name, value] : run.parameters) set(run.model + "." + name, value);
   Scene scene = load_scene(path, overrides, registry);
   bool own = base.integrator == load_scene(path, extra, registry).integrator && scene.dt == base.dt &&
              scene.model_parameters == base.model_parameters;
   for (std::size_t b = 0; b < base.blocks.size(); ++b)
     own = own && scene.blocks[b].spacing == base.blocks[b].spacing;
-  return {std::move(scene), own};
+  return {std::move(scene), own, model->testing.stiffness};
 }
 
 SweepWriter::SweepWriter(const std::string& path, const std::string& curves_path)
@@ -112,7 +87,7 @@ void SweepWriter::write(const SweepScene& run, const std::string& case_name, con
   const char* status = !result.failure.empty() ? "unstable" : measured ? "ok" : "unmeasured";
   fmt::print(file_.get(), "{},{},{},{:.9g},{},{:.9g},{},{},{},{},{:.6g},{},{}", c.name, scene.model,
              scene.integrator, scene.dt, result.steps, scene.blocks.empty() ? 0.0 : scene.blocks[0].spacing,
-             value(scene.model == "sph" ? "gas_stiffness" : "stiffness"), value("viscosity"),
+             run.stiffness.empty() ? std::string() : value(run.stiffness.c_str()), value("viscosity"),
              value("damping"), result.particles, result.wall_seconds, status, run.own_setting ? 1 : 0);
   for (const auto& m : metrics_) {
     std::string cell;

@@ -8,11 +8,9 @@
 //            of the scene;
 //   dt       the scene's dt times dt_factor times spacing_factor (the stable step shrinks with the spacing),
 //            with the number of steps chosen to keep the scene's simulated time;
-//   stiffness, viscosity, damping  the model's gas_stiffness or stiffness, sph's viscosity, spring_mass's
-//            damping, where given.
+//   parameters  any of the model's parameters, set.
+// The model says which of its parameters are lengths (ModelTesting::lengths) and which is its stiffness.
 #include <cstdio>
-#include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,20 +20,18 @@
 
 namespace forcelab {
 
-struct SweepRun {
-  std::string case_name, model, integrator;
-  double dt_factor = 1.0, spacing_factor = 1.0;
-  std::optional<double> stiffness, viscosity, damping;
-};
+// The sweep: every registered model's runs (ModelTesting::sweep), default or `full`, in registry order.
+std::vector<SweepRun> default_sweep(const Registry& registry, bool full);
 
-// The default sweep (a few minutes on two cores), or with `full` a finer and larger one.
-std::vector<SweepRun> default_sweep(bool full);
+// The registered models that have no validation case.
+std::vector<std::string> models_without_cases(const Registry& registry);
 
 // The scene of a run: the case's scene under scenes_dir with the run's settings as overrides.
 struct SweepScene {
   Scene scene;
-  bool own_setting;  // the scene file's setting unchanged but for the model: the seed's, where it uses
-                     // Table 6.2
+  bool own_setting;       // the scene file's setting unchanged but for the model: the seed's, where it uses
+                          // Table 6.2
+  std::string stiffness;  // the model's stiffness parameter (ModelTesting::stiffness), for the CSV
 };
 // `extra` overrides (KEY=VALUE, as for forcelab run --set) are applied first, for every run.
 SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const Registry& registry,

@@ -1,6 +1,7 @@
 #pragma once
 // Validation cases: a scene in scenes/validation/, the error metrics it is judged by and the reference each
-// is measured against (an analytic solution or published data; see the README's "Validation"). A case runs
+// is measured against (an analytic solution or published data; see the README's "Validation"). A model
+// names the cases it runs, with its settings (ModelTesting::sweep). A case runs
 // its scene, with any overrides, to the end and returns its metrics and what the run cost; the sweep
 // (validation/sweep.h) runs every case over dt, resolution, stiffness, viscosity, integrator and model.
 #include <array>
@@ -27,7 +28,6 @@ struct CaseResult {
 struct ValidationCase {
   std::string name;  // also the scene's file name: scenes/validation/<name>.toml
   std::string description;
-  std::vector<std::string> models;   // the models it applies to
   std::vector<std::string> metrics;  // relative errors (dimensionless); the first is the headline
   std::function<CaseResult(const Scene&, const Registry&)> run;
 };

@@ -1,0 +1,439 @@
+// forcelab's command line (apps/cli.h).
+//   forcelab [--simd NAME] [--plugin PATH.so]... [--version] COMMAND ...
+//   forcelab list
+//   forcelab check MODEL
+//   forcelab run SCENE.toml [--model NAME] [--integrator NAME] [--steps N] [--dt S] [--threads N]
+//                [--set KEY=VALUE]... [--init FILE.csv] [--diagnostics FILE.csv] [--dump FILE.csv]
+//                [--timing FILE.csv] [--vtk DIR [--every K]]
+//   forcelab sweep [--case NAME]... [--model NAME]... [--full] [--own] [--set KEY=VALUE]...
+//                  [--out FILE.csv] [--curves FILE.csv] [--scenes DIR] [--threads N]
+//   forcelab stability [--model NAME]... [--integrator NAME]... [--stiffness K]... [--own] [--out DIR]
+//                      [--scenes DIR] [--threads N]
+// Exit codes: 0 success, 1 a failed check, 2 bad input (one line on stderr naming file, key and value), 3
+// numerical failure.
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <fmt/core.h>
+#include <fmt/ranges.h>
+#include <omp.h>
+#include <CLI/CLI.hpp>
+
+#include "apps/cli.h"
+#include "core/csv_io.h"
+#include "core/diagnostics.h"
+#include "core/error.h"
+#include "core/plugin.h"
+#include "core/registry.h"
+#include "core/scene.h"
+#include "core/vtk_io.h"
+#include "engine/simd.h"
+#include "validation/conformance.h"
+#include "validation/stability.h"
+#include "validation/sweep.h"
+
+namespace forcelab {
+
+const char* version() {
+  return FORCELAB_VERSION;
+}
+
+namespace {
+
+struct RunOptions {
+  std::string scene;
+  std::string model, integrator, steps, dt;
+  int threads = 0;
+  std::vector<std::string> sets;
+  std::string init, diagnostics, dump, timing, vtk;
+  long every = 1;
+};
+
+template <class Entry>
+void list_entries(const char* kind, const std::vector<Entry>& entries) {
+  for (const auto& e : entries) {
+    fmt::print("{} {}: {}\n", kind, e.name, e.description);
+    for (const auto& p : e.parameters)
+      fmt::print("  {:<16} default {:<10g} {:<9} range {:<12} {}\n", p.name, p.default_value, p.unit,
+                 p.range_text(), p.description);
+  }
+}
+
+void list(const Registry& registry) {
+  for (const auto& m : registry.models()) {
+    list_entries("model", std::vector<ModelEntry>{m});
+    const ModelTesting& t = m.testing;
+    std::vector<std::string> cases;
+    if (t.sweep)
+      for (const auto& r : t.sweep(false))
+        if (std::find(cases.begin(), cases.end(), r.case_name) == cases.end()) cases.push_back(r.case_name);
+    fmt::print("  stability map: {} {}; validation cases: {}\n", t.stiffness.empty() ? "-" : t.stiffness,
+               fmt::join(stability_stiffnesses(m.name, registry), ", "),
+               cases.empty() ? "none" : fmt::format("{}", fmt::join(cases, ", ")));
+  }
+  fmt::print("\n");
+  list_entries("integrator", registry.integrators());
+}
+
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+// Shows progress on a terminal, at most ten times a second.
+class Progress {
+ public:
+  explicit Progress(long total) : total_(total), enabled_(isatty(STDERR_FILENO) && total > 0) {}
+  void update(long done, double seconds) {
+    if (!enabled_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (done < total_ && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const int width = 30, filled = int(width * done / total_);
+    fmt::print(stderr, "\r[{}{}] {:3d}% step {}/{}  {:.2f} ms/step", std::string(filled, '#'),
+               std::string(width - filled, '.'), int(100 * done / total_), done, total_,
+               1e3 * seconds / double(done));
+    if (done == total_) fmt::print(stderr, "\n");
+  }
+
+ private:
+  long total_;
+  bool enabled_;
+  std::chrono::steady_clock::time_point last_{};
+};
+
+void summarise(const Simulation& sim, double seconds, const std::string& timing_path) {
+  const long steps = sim.steps_done();
+  const double per = steps > 0 ? 1e3 / double(steps) : 0.0;
+  fmt::print(
+      "{} steps of {} particles, model {}, integrator {}, {} threads, simd {}: {:.3f} ms/step ({:.3f} s)\n",
+      steps, sim.particles().size(), sim.model().name(), sim.integrator().name(), omp_get_max_threads(),
+      chosen_simd_target(), seconds * per, seconds);
+  if (sim.model().interaction_radius() > 0.0f)
+    fmt::print("  grid rebuilds: {} (skin {:g} of the interaction radius)\n", sim.grid().builds(),
+               sim.grid().skin() / sim.model().interaction_radius());
+  // Peak resident memory of the whole process (setup included), as the kernel accounts it.
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const double peak = double(usage.ru_maxrss) * 1024.0;
+  fmt::print("  peak memory {:.1f} MiB ({:.0f} bytes per particle)\n", peak / (1024.0 * 1024.0),
+             peak / double(std::max<std::size_t>(1, sim.particles().size())));
+  double phased = 0.0;
+  for (const auto& ph : sim.profile().phases()) {
+    fmt::print("  {:<22} {:9.3f} ms/step  {:5.1f}%\n", ph.name, ph.seconds * per,
+               seconds > 0 ? 100.0 * ph.seconds / seconds : 0.0);
+    phased += ph.seconds;
+  }
+  if (!timing_path.empty()) {
+    const OutputFile f = open_output(timing_path);
+    fmt::print(f.get(), "model,integrator,particles,steps,phase,seconds,ms_per_step\n");
+    auto row = [&](const std::string& phase, double s) {
+      fmt::print(f.get(), "{},{},{},{},{},{:.9g},{:.9g}\n", sim.model().name(), sim.integrator().name(),
+                 sim.particles().size(), steps, phase, s, s * per);
+    };
+    for (const auto& ph : sim.profile().phases()) row(ph.name, ph.seconds);
+    row("other", seconds - phased);
+    row("total", seconds);
+  }
+}
+
+int run(const RunOptions& o, const Registry& registry) {
+  std::vector<std::string> overrides = o.sets;
+  if (!o.model.empty()) overrides.push_back("simulation.model=" + quoted(o.model));
+  if (!o.integrator.empty()) overrides.push_back("simulation.integrator=" + quoted(o.integrator));
+  if (!o.steps.empty()) overrides.push_back("simulation.steps=" + o.steps);
+  if (!o.dt.empty()) overrides.push_back("simulation.dt=" + o.dt);
+  const Scene scene = load_scene(o.scene, overrides, registry);
+  ParticleSet particles = o.init.empty() ? make_particles(scene) : read_particles_csv(o.init);
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+
+  Simulation sim = make_simulation(scene, registry, std::move(particles));
+  Progress progress(scene.steps);
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  std::optional<DiagnosticsWriter> diagnostics;
+  std::optional<VtkWriter> vtk;
+  if (!o.vtk.empty()) vtk.emplace(o.vtk);
+  if (!o.diagnostics.empty()) diagnostics.emplace(o.diagnostics);
+  if (diagnostics || vtk) sim.evaluate();  // densities for step 0; the first step reuses this evaluation
+  if (diagnostics) diagnostics->write(0, 0.0, 0.0, measure(sim.particles(), sim.model().particle_mass()));
+  if (vtk) vtk->write(sim.particles(), 0.0);
+  if (!o.dump.empty()) sim.keep_last_good(true);
+  try {
+    for (long s = 1; s <= scene.steps; ++s) {
+      const double dt = next_dt(scene, sim);
+      sim.step(dt);
+      if (diagnostics)
+        diagnostics->write(s, sim.time(), dt, measure(sim.particles(), sim.model().particle_mass()));
+      if (vtk && s % o.every == 0) vtk->write(sim.particles(), sim.time());
+      progress.update(s, elapsed());
+    }
+  } catch (const NumericalError&) {
+    // The failed state is never written: --dump gets the last good one, as it was before the step.
+    if (!o.dump.empty() && sim.last_good()) write_state_csv(o.dump, *sim.last_good());
+    throw;
+  }
+  summarise(sim, elapsed(), o.timing);
+  if (!o.dump.empty()) {
+    sim.evaluate();  // a, density and pressure at the final state
+    write_state_csv(o.dump, sim.particles());
+  }
+  return 0;
+}
+
+struct SweepOptions {
+  std::vector<std::string> cases, models, sets;
+  bool full = false, own = false;
+  std::string out = "sweep.csv", scenes = "scenes/validation", curves;
+  int threads = 0;
+};
+
+// Runs the work-precision sweep, a progress line per run on stderr, a CSV row per run as it finishes.
+int sweep(const SweepOptions& o, const Registry& registry) {
+  for (const auto& name : o.cases)
+    if (!find_case(name)) {
+      std::vector<std::string> names;
+      for (const auto& c : validation_cases()) names.push_back(c.name);
+      throw InputError(fmt::format("--case {}: no such validation case (did you mean '{}'?)", name,
+                                   nearest_name(name, names)));
+    }
+  for (const auto& name : o.models)
+    if (!registry.find_model(name)) {
+      std::vector<std::string> names;
+      for (const auto& m : registry.models()) names.push_back(m.name);
+      throw InputError(
+          fmt::format("--model {}: no such model (did you mean '{}'?)", name, nearest_name(name, names)));
+    }
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+  std::vector<SweepRun> runs;
+  for (const auto& r : default_sweep(registry, o.full))
+    if ((o.cases.empty() || std::find(o.cases.begin(), o.cases.end(), r.case_name) != o.cases.end()) &&
+        (o.models.empty() || std::find(o.models.begin(), o.models.end(), r.model) != o.models.end()))
+      runs.push_back(r);
+  for (const auto& name : models_without_cases(registry))
+    if (o.models.empty() || std::find(o.models.begin(), o.models.end(), name) != o.models.end())
+      fmt::print(
+          "model {}: no validation case (its speed: forcelab_bench; its stability: forcelab stability)\n",
+          name);
+  SweepWriter writer(o.out, o.curves);
+  const auto start = std::chrono::steady_clock::now();
+  std::size_t done = 0;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const SweepScene s = sweep_scene(runs[k], o.scenes, registry, o.sets);
+    if (o.own && !s.own_setting) continue;
+    const CaseResult r = find_case(runs[k].case_name)->run(s.scene, registry);
+    writer.write(s, runs[k].case_name, r);
+    ++done;
+    fmt::print(stderr, "[{}/{}] {} {} {} dt {:.3g} s, {} particles: {:.2f} s{}\n", k + 1, runs.size(),
+               runs[k].case_name, s.scene.model, s.scene.integrator, s.scene.dt, r.particles, r.wall_seconds,
+               r.failure.empty() ? "" : " (stopped: " + r.failure + ")");
+  }
+  fmt::print("{} runs in {:.1f} s: {}\n", done,
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), o.out);
+  return 0;
+}
+
+struct StabilityOptions {
+  std::vector<std::string> models, integrators;
+  std::vector<double> stiffnesses;
+  bool own = false;
+  std::string out = ".", scenes = "scenes/validation";
+  int threads = 0;
+};
+
+// Maps every model x integrator pair over dt (log spaced around the prediction) and stiffness, finds each
+// critical dt by bisection, and writes both as CSV (validation/stability.h).
+int stability(const StabilityOptions& o, const Registry& registry) {
+  // An empty filter lets everything through.
+  auto wanted = [](const auto& filter, const auto& value) {
+    return filter.empty() || std::find(filter.begin(), filter.end(), value) != filter.end();
+  };
+  if (o.threads > 0) omp_set_num_threads(o.threads);
+  create_output_folder(o.out);
+  auto map_file = open_output(o.out + "/stability_map.csv");
+  auto critical_file = open_output(o.out + "/stability_critical.csv");
+  fmt::print(map_file.get(), "model,integrator,stiffness,dt,outcome,energy_ratio,late_growth\n");
+  fmt::print(critical_file.get(),
+             "model,integrator,stiffness,measured_dt,predicted_dt,measured_over_predicted,"
+             "lowest_dt_tried,theory\n");
+  fmt::print("{:<12} {:<17} {:>9} {:>12} {:>12} {:>9}  theory\n", "model", "integrator", "stiffness",
+             "measured s", "predicted s", "ratio");
+  for (const auto& name : o.models)
+    if (!registry.find_model(name)) throw InputError(fmt::format("--model {}: no such model", name));
+  for (const auto& entry : registry.models()) {
+    const std::string& model = entry.name;
+    if (!wanted(o.models, model)) continue;
+    // --own: the model's stiffness at its default only.
+    std::vector<double> stiffnesses = stability_stiffnesses(model, registry);
+    if (o.own) {
+      const auto defaults = defaults_of(entry.parameters);
+      const double own = entry.testing.stiffness.empty() ? 0.0 : param(defaults, entry.testing.stiffness);
+      stiffnesses = {own};
+    }
+    // The reference run depends on the stiffness alone: one per stiffness, not per integrator.
+    std::map<double, double> references;
+    for (double k : stiffnesses)
+      if (wanted(o.stiffnesses, k)) references[k] = reference_energy(model, k, o.scenes, registry);
+    for (const auto& integrator : registry.integrators()) {
+      if (!wanted(o.integrators, integrator.name)) continue;
+      for (const auto& [k, reference] : references) {
+        std::vector<StabilityPoint> map;
+        const CriticalDt c = find_critical(model, integrator.name, k, reference, o.scenes, registry, map);
+        const double scale = c.predicted;
+        for (int e = -3; e <= 3; ++e) {
+          const double dt = scale * std::ldexp(1.0, e);  // exact, as the bisection's first tries are
+          if (std::none_of(map.begin(), map.end(), [&](const StabilityPoint& p) { return p.dt == dt; }))
+            map.push_back(stability_run(model, integrator.name, k, dt, reference, o.scenes, registry));
+        }
+        for (const auto& p : map)
+          fmt::print(map_file.get(), "{},{},{:g},{:.6g},{},{:.6g},{:.6g}\n", p.model, p.integrator,
+                     p.stiffness, p.dt, outcome_name(p.outcome), p.energy_ratio, p.late_growth);
+        const double ratio = c.measured / c.predicted;
+        fmt::print(critical_file.get(), "{},{},{:g},{:.6g},{:.6g},{:.4g},{:.6g},{}\n", c.model, c.integrator,
+                   c.stiffness, c.measured, c.predicted, ratio, c.lowest, c.theory);
+        fmt::print("{:<12} {:<17} {:>9g} {:>12.4g} {:>12.4g} {:>9.3f}  {}\n", c.model, c.integrator,
+                   c.stiffness, c.measured, c.predicted, ratio, c.theory);
+        std::fflush(stdout);
+      }
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
+int cli_main(int argc, char** argv, Registry registry) {
+  CLI::App app{"forcelab: compare particle force models on one particle system, grid and integrator set"};
+  app.require_subcommand(0, 1);
+  std::string simd;
+  std::vector<std::string> plugins;
+  bool show_version = false;
+  app.add_option("--simd", simd,
+                 fmt::format("SIMD target of the pair loops (default: the best this CPU runs; available: {})",
+                             fmt::join(available_simd_targets(), ", ")));
+  app.add_option("--plugin", plugins,
+                 "load models (and integrators) from this shared library (repeatable; also FORCELAB_PLUGINS, "
+                 "paths separated by ':')");
+  app.add_flag("--version", show_version, "print the version, the compiled SIMD targets and the chosen one");
+  CLI::App* list_cmd = app.add_subcommand("list", "print every model and integrator with its parameters");
+  CLI::App* check_cmd = app.add_subcommand(
+      "check", "run the conformance suite on a model: one line per check, exit 1 if one fails");
+  std::string check_model;
+  check_cmd->add_option("model", check_model, "the model to check")->required();
+  CLI::App* run_cmd = app.add_subcommand("run", "run a scene");
+  RunOptions o;
+  run_cmd->add_option("scene", o.scene, "scene file (TOML)")->required();
+  run_cmd->add_option("--model", o.model, "force model (overrides simulation.model)");
+  run_cmd->add_option("--integrator", o.integrator, "integrator (overrides simulation.integrator)");
+  run_cmd->add_option("--steps", o.steps, "number of steps (overrides simulation.steps)");
+  run_cmd->add_option("--dt", o.dt, "time step in s (overrides simulation.dt)");
+  run_cmd->add_option("--threads", o.threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+  run_cmd->add_option("--set", o.sets, "override a scene key: KEY=VALUE, VALUE in TOML (repeatable)");
+  run_cmd->add_option("--init", o.init,
+                      "initial particles from CSV (x,y,z[,vx,vy,vz]) instead of the blocks");
+  run_cmd->add_option("--diagnostics", o.diagnostics, "write one CSV row of observables per step");
+  run_cmd->add_option("--dump", o.dump, "write the final state as CSV, one row per particle in id order");
+  run_cmd->add_option("--timing", o.timing, "write the phase timings as CSV");
+  run_cmd->add_option("--vtk", o.vtk, "write VTK frames (DIR/frame_NNNNN.vtp) and their index DIR/run.pvd");
+  run_cmd->add_option("--every", o.every, "with --vtk: a frame every K steps (default 1; frame 0 always)")
+      ->check(CLI::PositiveNumber);
+
+  CLI::App* sweep_cmd = app.add_subcommand(
+      "sweep", "run the validation cases over dt, resolution, stiffness, ...: one CSV row per run");
+  SweepOptions so;
+  sweep_cmd->add_option("--case", so.cases, "only this validation case (repeatable)");
+  sweep_cmd->add_option("--model", so.models, "only runs of this model (repeatable)");
+  sweep_cmd->add_flag("--full", so.full, "the larger sweep (finer resolutions, more integrators)");
+  sweep_cmd->add_flag("--own", so.own,
+                      "only each case's own setting (its scene unchanged but for the model)");
+  sweep_cmd->add_option("--set", so.sets,
+                        "override a key of every scene: KEY=VALUE, VALUE in TOML (repeatable)");
+  sweep_cmd->add_option("--out", so.out, "CSV to write (default sweep.csv)");
+  sweep_cmd->add_option("--curves", so.curves,
+                        "also write each run's measured curve (the dam-break front Z(T)) to this CSV");
+  sweep_cmd->add_option("--scenes", so.scenes, "folder of the validation scenes (default scenes/validation)");
+  sweep_cmd->add_option("--threads", so.threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+
+  CLI::App* stability_cmd =
+      app.add_subcommand("stability", "measure each model x integrator's critical dt against theory");
+  StabilityOptions sto;
+  stability_cmd->add_option("--model", sto.models, "only this model (repeatable)");
+  stability_cmd->add_option("--integrator", sto.integrators, "only this integrator (repeatable)");
+  stability_cmd->add_option(
+      "--stiffness", sto.stiffnesses,
+      "only this stiffness of the map (repeatable; each model's values: forcelab list)");
+  stability_cmd->add_flag("--own", sto.own, "only each model's own stiffness (its parameter's default)");
+  stability_cmd->add_option("--out", sto.out, "folder for stability_map.csv and stability_critical.csv");
+  stability_cmd->add_option("--scenes", sto.scenes,
+                            "folder of the validation scenes (default scenes/validation)");
+  stability_cmd->add_option("--threads", sto.threads, "OpenMP threads (default: all cores)")
+      ->check(CLI::PositiveNumber);
+
+  const std::string first = argc > 1 ? argv[1] : "";
+  const std::vector<std::string> commands = {"list", "check", "run", "sweep", "stability"};
+  if (!first.empty() && first[0] != '-' &&
+      std::find(commands.begin(), commands.end(), first) == commands.end()) {
+    fmt::print(stderr, "forcelab: unknown command '{}' (did you mean '{}'?)\n", first,
+               nearest_name(first, commands));
+    return 2;
+  }
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    fmt::print(stderr, "forcelab: {}\n", e.what());
+    return 2;
+  }
+  try {
+    choose_simd_target(simd);
+    load_plugins(plugins, registry);
+    if (show_version) {
+      fmt::print(
+          "forcelab {}\nsimd targets compiled: {}\nsimd targets this CPU runs: {}\nsimd target chosen: {}\n",
+          version(), fmt::join(compiled_simd_targets(), ", "), fmt::join(available_simd_targets(), ", "),
+          chosen_simd_target());
+      return 0;
+    }
+    if (app.get_subcommands().empty()) {
+      fmt::print(stderr, "{}", app.help());
+      return 2;
+    }
+    if (*list_cmd) list(registry);
+    if (*check_cmd) return check_model_conforms(check_model, registry) ? 0 : 1;
+    if (*run_cmd) return run(o, registry);
+    if (*sweep_cmd) return sweep(so, registry);
+    if (*stability_cmd) return stability(sto, registry);
+    return 0;
+  } catch (const InputError& e) {
+    fmt::print(stderr, "forcelab: {}\n", e.what());
+    return 2;
+  } catch (const NumericalError& e) {
+    fmt::print(stderr, "forcelab: {}\n", e.what());
+    return 3;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "forcelab: out of memory\n");
+    return 2;
+  }
+}
+
+}  // namespace forcelab

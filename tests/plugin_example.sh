@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The Lennard-Jones example (examples/lennard_jones) built outside the tree against an installed forcelab:
+# installs this build to a fresh prefix, configures and builds the example with only find_package(forcelab),
+# then runs `forcelab check` on it, a short run of its scene, and the example's own tests.
+#   plugin_example.sh BUILD_DIR SOURCE_DIR WORK_DIR
+set -euo pipefail
+build=$1 source=$2 work=$3
+rm -rf "$work"
+mkdir -p "$work"
+cmake --install "$build" --prefix "$work/prefix" >/dev/null
+cmake -S "$source/examples/lennard_jones" -B "$work/lj" -G Ninja -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_PREFIX_PATH="$work/prefix" >/dev/null
+cmake --build "$work/lj" >/dev/null
+plugin="$work/lj/liblennard_jones.so"
+"$work/prefix/bin/forcelab" --plugin "$plugin" list | grep '^model lennard_jones:'
+"$work/prefix/bin/forcelab" --plugin "$plugin" check lennard_jones
+"$work/prefix/bin/forcelab" --plugin "$plugin" run "$source/examples/lennard_jones/lennard_jones.toml" \
+  --steps 50 --dump "$work/final.csv"
+(cd "$work/lj" && ctest --output-on-failure)
