@@ -331,43 +331,42 @@ CheckResult energy_gradient(const Fixture& f) {
 }
 
 // The largest kinetic energy of leapfrog on the test scene as it is (gravity and walls included) for
-// `duration`, each step `safety` times the model's stable step (or a fixed dt where safety is 0); throws
-// NumericalError where the run blows up.
-double largest_kinetic_energy(const Fixture& f, double duration, double safety, double fixed_dt) {
+// `duration` at a fixed dt; throws NumericalError where the run blows up.
+double largest_kinetic_energy(const Fixture& f, double duration, double dt) {
   Scene scene = f.scene;
   scene.integrator = "leapfrog";
   Simulation sim = make_simulation(scene, f.registry, make_particles(scene));
   sim.set_guard_factor(std::numeric_limits<double>::infinity());
   double largest = 0.0;
-  const long most = 100000;
-  for (long k = 0; sim.time() < duration && k < most; ++k) {
-    sim.step(safety > 0.0 ? safety * sim.stable_dt() : fixed_dt);
+  for (long k = 0; k < std::lround(duration / dt); ++k) {
+    sim.step(dt);
     largest = std::max(largest, measure(sim.particles(), sim.model().particle_mass()).kinetic_energy);
   }
   return largest;
 }
 
 CheckResult stable_dt_honest(const Fixture& f) {
-  // For 200 of the first state's estimated steps; against a run at an eighth of that step.
+  // At a fixed dt of 0.9 times the estimate for the scene's first state, for 200 such steps; against a run
+  // at an eighth of that step. A fixed dt, so that no term of the estimate that shrinks as the run heats
+  // up (a speed limit) can hide an estimate too long for the model's stiffness.
   Scene scene = f.scene;
   Simulation probe = make_simulation(scene, f.registry, make_particles(scene));
   const double dt0 = probe.stable_dt(), duration = 200.0 * dt0;
   double reference = 0.0;
   try {
-    reference = largest_kinetic_energy(f, duration, 0.0, dt0 / 8.0);
+    reference = largest_kinetic_energy(f, duration, dt0 / 8.0);
   } catch (const NumericalError& e) {
     return result("stable_dt honest", false,
                   fmt::format("leapfrog at 1/8 of stable_dt blew up: {}", e.what()));
   }
   try {
-    const double at = largest_kinetic_energy(f, duration, 0.9, 0.0);
+    const double at = largest_kinetic_energy(f, duration, 0.9 * dt0);
     // Unstable leapfrog grows exponentially: past kEscapeBound times the reference's energy within the run.
     const bool ok = at <= kEscapeBound * std::max(reference, std::numeric_limits<double>::min());
-    return result(
-        "stable_dt honest", ok,
-        fmt::format("leapfrog at 0.9 x stable_dt for {:.3g} s (200 estimated steps): largest kinetic "
-                    "energy {:.3g} of a run at 1/8 of the step (bound {:g})",
-                    duration, reference > 0.0 ? at / reference : 0.0, kEscapeBound));
+    return result("stable_dt honest", ok,
+                  fmt::format("leapfrog at 0.9 x stable_dt ({:.3g} s) for 200 steps: largest kinetic energy "
+                              "{:.3g} of a run at 1/8 of the step (bound {:g})",
+                              0.9 * dt0, reference > 0.0 ? at / reference : 0.0, kEscapeBound));
   } catch (const NumericalError& e) {
     return result("stable_dt honest", false,
                   fmt::format("leapfrog at 0.9 x stable_dt blew up: {}", e.what()));

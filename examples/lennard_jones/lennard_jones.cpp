@@ -69,7 +69,7 @@ class LennardJones final : public ForceModel {
     return {
         {"particle_mass", 0.00005, "kg", 0.0, inf, true, "mass M of every particle"},
         {"sigma", 0.0032548, "m", 0.0, inf, true, "length sigma (lattice spacing 2^(1/6) sigma = 3.65 mm)"},
-        {"epsilon", 1e-5, "J", 0.0, inf, true, "well depth eps (stiffness 57.1 eps/sigma^2 at the minimum)"},
+        {"epsilon", 1e-5, "J", 0.0, inf, true, "well depth eps"},
         {"cutoff", 2.5, "sigma", 1.2, inf, false, "cutoff radius r_c in sigmas"}};
   }
   explicit LennardJones(const ParamValues& v)
@@ -98,11 +98,10 @@ class LennardJones final : public ForceModel {
     const double shift = u(rc_ * rc_);
     return sum_over_pairs(p, grid, float(rc_ * rc_), [&](double r2) { return u(r2) - shift; });
   }
-  // Close packing at the potential's minimum: 4 times the bond stiffness 57.1 eps / sigma^2 on a particle
-  // (as spring_mass's springs), twice for compression; and no particle moving more than sigma / 20 a step.
+  // Gershgorin: omega^2 <= 2 sum_j k_j / M over at most 12 neighbours, each no closer than 0.9 of the
+  // minimum 2^(1/6) sigma, where U'' = 386 eps / sigma^2; and no particle moving more than sigma / 20 a step.
   double stable_dt(const StateBounds& b) const override {
-    const double k = 2.0 * 4.0 * 57.1 * eps_ / (sigma_ * sigma_);
-    const double dt = 2.0 / std::sqrt(2.0 * k / mass_);
+    const double dt = 2.0 / std::sqrt(2.0 * 12.0 * 386.0 * eps_ / (sigma_ * sigma_) / mass_);
     return b.max_speed > 0.0 ? std::min(dt, 0.05 * sigma_ / b.max_speed) : dt;
   }
   bool stable_dt_needs_acceleration() const override { return false; }
@@ -116,7 +115,8 @@ class LennardJones final : public ForceModel {
   LayerSchedule schedule_;
 };
 
-// The check's test scene: 512 particles on the potential's minimum in a closed box, under gravity.
+// The test scene (forcelab check, the stability map): 512 particles near the potential's minimum, jittered
+// by 5% of the spacing, free in zero gravity.
 constexpr const char* kTestScene = R"(
 [simulation]
 dt = 0.0001
@@ -124,13 +124,15 @@ steps = 100
 [domain]
 min = [0, 0, 0]
 max = [0.06, 0.06, 0.06]
-gravity = [0, 0, -9.81]
+gravity = [0, 0, 0]
+[walls]
+enabled = false
 [[block]]
-min = [0.015, 0.015, 0.0]
+min = [0.015, 0.015, 0.015]
 count = [8, 8, 8]
 spacing = 0.0036535
+jitter = 0.05
 )";
-
 }  // namespace lennard_jones
 
 FORCELAB_PLUGIN(registry) {
