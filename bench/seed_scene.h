@@ -33,13 +33,19 @@ inline std::array<int, 3> block_shape(long n) {
   }
 }
 
+// The models the benchmarks run: forcelab's, and the plug-ins of FORCELAB_PLUGINS and --plugin (added by
+// main before the benchmarks are registered).
+inline Registry& registry() {
+  static Registry r = builtin_registry();
+  return r;
+}
+
 inline Scene seed_scene(const std::string& model, long n, std::vector<std::string> overrides = {}) {
   const auto s = block_shape(n);
   overrides.push_back("simulation.model=\"" + model + "\"");
   overrides.push_back("block.0.count=[" + std::to_string(s[0]) + "," + std::to_string(s[1]) + "," +
                       std::to_string(s[2]) + "]");
-  return load_scene(std::string(FORCELAB_SOURCE_DIR) + "/scenes/seed_water.toml", overrides,
-                    builtin_registry());
+  return load_scene(std::string(FORCELAB_SOURCE_DIR) + "/scenes/seed_water.toml", overrides, registry());
 }
 
 }  // namespace forcelab::bench

@@ -28,6 +28,7 @@
 #include "baseline_sph.h"
 #include "core/columns.h"
 #include "core/diagnostics.h"
+#include "core/plugin.h"
 #include "engine/pair_kernel.h"
 #include "engine/simd.h"
 #include "seed_scene.h"
@@ -39,34 +40,41 @@ namespace {
 
 constexpr double kDt = 0.0005;  // Table 6.2
 
+// The step every benchmark takes: the seed's, or a model's own stable step of the scene's first state
+// where that is shorter (the seed's 0.5 ms is within the stable steps of sph and spring_mass).
+double step_dt(Simulation& sim) {
+  return std::min(kDt, sim.stable_dt());
+}
+
 struct Work {
   double pairs = 0, candidates = 0;  // per pass
 };
 
-// Neighbour pairs ({i, j}, r < radius, each once) and the candidate pairs one pass examines as the grid
-// holds them. Both models search each particle's forward ranges: sph in 16-lane blocks shared by two
-// particles of a cell (a block's padded lanes count once per particle), spring_mass one candidate at a time.
-Work count_work(const Simulation& sim, bool blocks) {
+// Neighbour pairs ({i, j}, r < radius, each once) and the candidate pairs a pass over the grid examines:
+// each particle's forward ranges, one candidate at a time (a block pass also loads the lanes that pad a
+// range to its 16-lane blocks, which are not counted; a listed pass on its list examines fewer).
+Work count_work(const Simulation& sim) {
   const ParticleSet& p = sim.particles();
   const UniformGrid& g = sim.grid();
   const float r = sim.model().interaction_radius(), r2 = r * r;
-  constexpr std::uint32_t L = engine::kBlock;
   Work w;
   for (std::uint32_t i = 0; i < p.size(); ++i)
     g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) { w.pairs += j > i; });
   for (std::uint32_t c = 0; c < std::uint32_t(g.cell_count()); ++c)
-    for (std::uint32_t a = g.first(c); a < g.end(c); a += blocks ? 2 : 1) {
-      const double k = blocks && a + 1 < g.end(c) ? 2.0 : 1.0;
-      g.for_each_forward_range(c, a + 1, [&](std::uint32_t b, std::uint32_t e) {
-        w.candidates += k * double(blocks ? (e - b + L - 1) / L * L : e - b);
-      });
-    }
+    for (std::uint32_t a = g.first(c); a < g.end(c); ++a)
+      g.for_each_forward_range(c, a + 1, [&](std::uint32_t b, std::uint32_t e) { w.candidates += e - b; });
   return w;
 }
 
+// passes: over the pairs per step; 0 counts the model's phases called per timed step.
 void report(benchmark::State& state, const Simulation& sim, const Profile& before, double passes,
             const Work& w, double stable_dt) {
   const double steps = double(state.iterations());
+  if (passes == 0.0) {
+    const std::string prefix = std::string(sim.model().name()) + ".";
+    for (const auto& ph : sim.profile().phases())
+      if (ph.name.starts_with(prefix)) passes += double(ph.calls - before.calls(ph.name)) / steps;
+  }
   const double n = double(sim.particles().size());
   state.counters["particles/s"] = benchmark::Counter(n * steps, benchmark::Counter::kIsRate);
   state.counters["pairs/s"] = benchmark::Counter(w.pairs * passes * steps, benchmark::Counter::kIsRate);
@@ -80,8 +88,9 @@ void report(benchmark::State& state, const Simulation& sim, const Profile& befor
   }
   // Of 13: the first build, 2 warm-up and 10 timed steps (the baseline sorts on its own and builds none).
   if (sim.model().interaction_radius() > 0.0f) state.counters["grid_builds"] = double(sim.grid().builds());
-  for (const auto& ph : sim.profile().phases())  // spring_mass's passes over the grid's ranges, not its list
-    if (ph.name == "spring_mass.ranges") state.counters["range_passes"] = double(ph.calls);
+  for (const auto& ph : sim.profile().phases())  // how often each of the model's passes ran, of 13
+    if (ph.name.starts_with(std::string(sim.model().name()) + "."))
+      state.counters[ph.name + "_calls"] = double(ph.calls);
   if (stable_dt > 0.0) {
     state.counters["stable_dt_ms"] = 1e3 * stable_dt;
     state.counters["sim_s_cost_ms"] = 1e3 * total / steps / stable_dt;
@@ -91,13 +100,13 @@ void report(benchmark::State& state, const Simulation& sim, const Profile& befor
 void BM_Step(benchmark::State& state, const std::string& model) {
   omp_set_num_threads(int(state.range(1)));
   const Scene scene = seed_scene(model, state.range(0));
-  Simulation sim = make_simulation(scene, builtin_registry(), make_particles(scene));
-  for (int s = 0; s < 2; ++s) sim.step(kDt);  // warm-up: the first evaluation and every allocation
+  Simulation sim = make_simulation(scene, registry(), make_particles(scene));
+  const double dt = step_dt(sim);
+  for (int s = 0; s < 2; ++s) sim.step(dt);  // warm-up: the first evaluation and every allocation
   const Profile before = sim.profile();
-  for (auto _ : state) sim.step(kDt);
+  for (auto _ : state) sim.step(dt);
   const double stable_dt = sim.model().max_stable_dt(sim.particles());
-  const bool sph = model == "sph";
-  report(state, sim, before, sph ? 2.0 : 1.0, count_work(sim, sph), stable_dt);
+  report(state, sim, before, 0.0, count_work(sim), stable_dt);
 }
 
 // The seed scene run by the straightforward Algorithm 12 (bench/baseline_sph.h).
@@ -105,15 +114,16 @@ Simulation baseline_simulation(const Scene& scene) {
   const External e = external_of(scene);
   return Simulation(make_particles(scene),
                     std::make_unique<BaselineSph>(scene.model_parameters, e.box_min, e.box_max),
-                    builtin_registry().find_integrator("leapfrog")->make({}), e);
+                    registry().find_integrator("leapfrog")->make({}), e);
 }
 
 // Seconds per step of steps 3 to 12 of a fresh simulation, on the benchmark's own clock (the paired
 // benchmarks time several runs per iteration).
 double time_steps(Simulation& sim) {
-  for (int s = 0; s < 2; ++s) sim.step(kDt);
+  const double dt = step_dt(sim);
+  for (int s = 0; s < 2; ++s) sim.step(dt);
   const auto start = std::chrono::steady_clock::now();
-  for (int s = 0; s < 10; ++s) sim.step(kDt);
+  for (int s = 0; s < 10; ++s) sim.step(dt);
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() / 10.0;
 }
 
@@ -164,7 +174,7 @@ double median(std::vector<double> v) {
 
 // What makes a fresh simulation of a scene (which must outlive it).
 std::function<Simulation()> maker(const Scene& scene) {
-  return [&scene] { return make_simulation(scene, builtin_registry(), make_particles(scene)); };
+  return [&scene] { return make_simulation(scene, registry(), make_particles(scene)); };
 }
 
 // One run of a paired benchmark: a fresh simulation timed on a number of threads, thread t on cores[t].
@@ -242,25 +252,28 @@ void BM_Threads(benchmark::State& state, const std::string& model) {
 // time_in_pairs): what a step saves when the scene does not need a piece of work (for spring_mass's skin,
 // which its scene has by default, what the step loses without it). Counters: saving = 1 -
 // the median over the iterations of changed / full time; ms_full, ms_changed: the medians; grid_builds
-// (and range_passes for spring_mass) of the changed scene's run.
+// and <pass>_calls (how often each of the model's passes ran) of the changed scene's run.
 void BM_Skip(benchmark::State& state, const std::string& model, const std::string& override_text) {
   const Scene full = seed_scene(model, state.range(0)),
               changed = seed_scene(model, state.range(0), {override_text});
   const int threads = int(state.range(1));
   const std::vector<int> cores = two_cores();
-  double builds = 0.0, range_passes = -1.0;
+  double builds = 0.0;
+  std::vector<std::pair<std::string, double>> calls;
   const auto t = time_in_pairs(state, {{threads, cores, maker(full)}, {threads, cores, maker(changed)}},
                                [&](std::size_t run, const Simulation& sim) {
                                  if (run != 1) return;
                                  builds = double(sim.grid().builds());
+                                 calls.clear();
                                  for (const auto& ph : sim.profile().phases())
-                                   if (ph.name == "spring_mass.ranges") range_passes = double(ph.calls);
+                                   if (ph.name.starts_with(model + "."))
+                                     calls.emplace_back(ph.name + "_calls", double(ph.calls));
                                });
   state.counters["saving"] = 1.0 - median_ratio(t[1], t[0]);
   state.counters["ms_full"] = 1e3 * median(t[0]);
   state.counters["ms_changed"] = 1e3 * median(t[1]);
   state.counters["grid_builds"] = builds;
-  if (range_passes >= 0.0) state.counters["range_passes"] = range_passes;
+  for (const auto& [name, value] : calls) state.counters[name] = value;
 }
 
 // Each phase on its own, on the seed scene's particles after two steps, on a grid with the scene's skin:
@@ -271,14 +284,15 @@ void BM_Skip(benchmark::State& state, const std::string& model, const std::strin
 // integrator's own arithmetic, with an evaluation that only runs its updates: leapfrog's opening kick and
 // drift, and its closing kick),
 // "guard" (the run guard's pass over the state, scan_state), "energy" (the sums of the guard's energy check,
-// which runs every Simulation::kEnergyEvery steps; spring_mass only, sph has no potential energy).
+// which runs every Simulation::kEnergyEvery steps; for the models that have a potential energy).
 void BM_Phase(benchmark::State& state, const std::string& model, const std::string& phase) {
   omp_set_num_threads(int(state.range(1)));
   const Scene scene = seed_scene(model, state.range(0));
-  Simulation sim = make_simulation(scene, builtin_registry(), make_particles(scene));
-  for (int s = 0; s < 2; ++s) sim.step(kDt);
+  Simulation sim = make_simulation(scene, registry(), make_particles(scene));
+  const double dt = step_dt(sim);
+  for (int s = 0; s < 2; ++s) sim.step(dt);
   ParticleSet p = sim.particles();
-  const Registry reg = builtin_registry();
+  const Registry reg = registry();
   auto m = reg.find_model(model)->make(scene.model_parameters);
   auto integrator = reg.find_integrator("leapfrog")->make({});
   m->attach(p);
@@ -306,7 +320,7 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
     } else if (phase == "external")
       add_external(p, e);
     else
-      integrator->advance(p, float(kDt), nothing);
+      integrator->advance(p, float(dt), nothing);
   }
   state.counters["particles/s"] =
       benchmark::Counter(double(p.size()) * double(state.iterations()), benchmark::Counter::kIsRate);
@@ -316,30 +330,37 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
 
 void BM_BaselineStep(benchmark::State& state) {
   omp_set_num_threads(int(state.range(1)));
-  Simulation sim = baseline_simulation(seed_scene("sph", state.range(0)));
-  for (int s = 0; s < 2; ++s) sim.step(kDt);
+  Simulation sim = baseline_simulation(seed_scene(std::string(Sph::kName), state.range(0)));
+  const double dt = step_dt(sim);
+  for (int s = 0; s < 2; ++s) sim.step(dt);
   const Profile before = sim.profile();
-  for (auto _ : state) sim.step(kDt);
+  for (auto _ : state) sim.step(dt);
   report(state, sim, before, 2.0, Work{}, 0.0);
 }
 
 // The seed's comparison, measured in pairs (see time_in_pairs): each iteration times the same 10 steps
-// (3 to 12, from a fresh simulation) with the baseline, sph and spring_mass, one right after the other, on
-// the same cores (thread t pinned to core t; on 1 thread, the same core). Counters, medians over the
-// iterations: speedup = baseline time / sph time; sph_per_spring_mass = sph time / spring_mass time;
-// ms_baseline, ms_sph, ms_spring_mass.
+// (3 to 12, from a fresh simulation) with the baseline, the model it reimplements (sph) and every other
+// model, one right after the other, on the same cores (thread t pinned to core t; on 1 thread, the same
+// core). Counters, medians over the iterations: speedup = baseline time / sph time; sph_per_<model> = sph
+// time / that model's time; ms_baseline, ms_<model>.
 void BM_Versus(benchmark::State& state) {
-  const Scene sph = seed_scene("sph", state.range(0)), spring = seed_scene("spring_mass", state.range(0));
+  const std::string base(Sph::kName);
+  std::vector<std::string> models = {base};
+  for (const auto& m : registry().models())
+    if (m.name != base) models.push_back(m.name);
+  std::vector<Scene> scenes;
+  for (const auto& m : models) scenes.push_back(seed_scene(m, state.range(0)));
   const int threads = int(state.range(1));
   const std::vector<int> cores = two_cores();  // on 1 thread, the idle worker's core is the second
-  const auto t = time_in_pairs(state, {{threads, cores, [&] { return baseline_simulation(sph); }},
-                                       {threads, cores, maker(sph)},
-                                       {threads, cores, maker(spring)}});
+  std::vector<Run> runs = {{threads, cores, [&] { return baseline_simulation(scenes[0]); }}};
+  for (const auto& scene : scenes) runs.push_back({threads, cores, maker(scene)});
+  const auto t = time_in_pairs(state, runs);
   state.counters["speedup"] = median_ratio(t[0], t[1]);
-  state.counters["sph_per_spring_mass"] = median_ratio(t[1], t[2]);
   state.counters["ms_baseline"] = 1e3 * median(t[0]);
-  state.counters["ms_sph"] = 1e3 * median(t[1]);
-  state.counters["ms_spring_mass"] = 1e3 * median(t[2]);
+  for (std::size_t m = 0; m < models.size(); ++m) {
+    state.counters["ms_" + models[m]] = 1e3 * median(t[m + 1]);
+    if (m > 0) state.counters[base + "_per_" + models[m]] = median_ratio(t[1], t[m + 1]);
+  }
 }
 
 // Linearity in N, measured in pairs (see time_in_pairs): each iteration times the same 10 steps at 65,536
@@ -356,7 +377,7 @@ void BM_Linear(benchmark::State& state, const std::string& model) {
   const auto t = time_in_pairs(state, {{threads, cores, maker(small)}, {threads, cores, maker(large)}},
                                [&](std::size_t run, const Simulation& sim) {
                                  if (pairs[run] == 0.0)
-                                   pairs[run] = count_work(sim, false).pairs / double(sim.particles().size());
+                                   pairs[run] = count_work(sim).pairs / double(sim.particles().size());
                                });
   std::vector<double> ns_small, ns_large;
   for (double s : t[0]) ns_small.push_back(1e9 * s / 65536.0);
@@ -381,27 +402,30 @@ void configure(benchmark::internal::Benchmark* b) {
   for (long n : particle_counts()) b->Args({n, 1})->Args({n, 2});
 }
 
-}  // namespace
+// Whether the model has a potential energy (on its test scene).
+bool has_potential_energy(const ModelEntry& m) {
+  const Scene scene = parse_scene(m.testing.scene, m.name + " test scene",
+                                  {"simulation.model=\"" + m.name + "\""}, registry());
+  return make_simulation(scene, registry(), make_particles(scene)).energy().has_value();
+}
 
-int main(int argc, char** argv) {
-  for (const char* model : {"sph", "spring_mass"}) {
-    auto* b =
-        benchmark::RegisterBenchmark((std::string("BM_Step/") + model).c_str(), BM_Step, std::string(model));
-    configure(b);
-  }
-  configure(benchmark::RegisterBenchmark("BM_BaselineStep/sph", BM_BaselineStep));
+// The benchmarks of every registered model.
+void register_benchmarks() {
+  for (const auto& m : registry().models())
+    configure(benchmark::RegisterBenchmark(("BM_Step/" + m.name).c_str(), BM_Step, m.name));
+  configure(
+      benchmark::RegisterBenchmark(("BM_BaselineStep/" + std::string(Sph::kName)).c_str(), BM_BaselineStep));
   // More iterations per repetition where one takes milliseconds, fewer where it takes seconds.
-  for (const char* model : {"sph", "spring_mass"})
+  for (const auto& m : registry().models())
     for (long n : particle_counts())
-      benchmark::RegisterBenchmark((std::string("BM_Threads/") + model).c_str(), BM_Threads,
-                                   std::string(model))
+      benchmark::RegisterBenchmark(("BM_Threads/" + m.name).c_str(), BM_Threads, m.name)
           ->ArgNames({"particles"})
           ->Arg(n)
           ->Unit(benchmark::kMillisecond)
           ->UseManualTime()
           ->Iterations(std::clamp<long>(30 * 65536 / n, 3, 60));
-  for (const char* model : {"sph", "spring_mass"})
-    benchmark::RegisterBenchmark((std::string("BM_Linear/") + model).c_str(), BM_Linear, std::string(model))
+  for (const auto& m : registry().models())
+    benchmark::RegisterBenchmark(("BM_Linear/" + m.name).c_str(), BM_Linear, m.name)
         ->ArgNames({"threads"})
         ->Arg(1)
         ->Arg(2)
@@ -416,31 +440,34 @@ int main(int argc, char** argv) {
         ->Unit(benchmark::kMillisecond)
         ->UseManualTime()
         ->Iterations(std::clamp<long>(10 * 65536 / n, 3, 20));
-  for (const char* model : {"sph", "spring_mass"})
+  for (const auto& m : registry().models()) {
+    const bool energy = has_potential_energy(m);
     for (const char* phase : {"grid", "cell_check", "model", "external", "integrate", "guard", "energy"}) {
-      if (std::string_view(phase) == "energy" && std::string_view(model) == "sph") continue;
-      const std::string name = std::string("BM_Phase/") + model + "/" + phase;
-      auto* ph = benchmark::RegisterBenchmark(name.c_str(), BM_Phase, std::string(model), std::string(phase));
+      if (std::string_view(phase) == "energy" && !energy) continue;
+      const std::string name = "BM_Phase/" + m.name + "/" + phase;
+      auto* ph = benchmark::RegisterBenchmark(name.c_str(), BM_Phase, m.name, std::string(phase));
       ph->ArgNames({"particles", "threads"})->Unit(benchmark::kMillisecond)->UseRealTime();
       for (long n : particle_counts()) ph->Args({n, 1})->Args({n, 2});
     }
-  const std::pair<const char*, const char*> skips[] = {
-      {"sph", "sph.viscosity=0"},     {"spring_mass", "spring_mass.shear=0"},
-      {"sph", "walls.enabled=false"}, {"sph", "domain.gravity=[0,0,0]"},
-      {"sph", "grid.skin=0.1"},       {"spring_mass", "grid.skin=0"}};
-  for (const auto& [model, override_text] : skips) {
-    const std::string name = std::string("BM_Skip/") + model + "/" + override_text;
-    benchmark::RegisterBenchmark(name.c_str(), BM_Skip, std::string(model), std::string(override_text))
-        ->ArgNames({"particles", "threads"})
-        ->Unit(benchmark::kMillisecond)
-        ->UseManualTime()
-        ->Iterations(5)
-        ->Args({524288, 2});
   }
+  for (const auto& m : registry().models())
+    for (const auto& override_text : m.testing.skips)
+      benchmark::RegisterBenchmark(("BM_Skip/" + m.name + "/" + override_text).c_str(), BM_Skip, m.name,
+                                   override_text)
+          ->ArgNames({"particles", "threads"})
+          ->Unit(benchmark::kMillisecond)
+          ->UseManualTime()
+          ->Iterations(5)
+          ->Args({524288, 2});
+}
 
-  // --simd NAME (or --simd=NAME): the pair loops' SIMD target, as forcelab's own option; taken out of argv
-  // before Google Benchmark reads the rest.
+}  // namespace
+
+int main(int argc, char** argv) {
+  // --simd NAME and --plugin PATH (or --simd=NAME, --plugin=PATH), as forcelab's own options; taken out of
+  // argv before Google Benchmark reads the rest.
   int kept = 1;
+  std::vector<std::string> plugins;
   for (int a = 1; a < argc; ++a) {
     const std::string_view arg = argv[a];
     try {
@@ -448,6 +475,10 @@ int main(int argc, char** argv) {
         choose_simd_target(argv[++a]);
       else if (arg.starts_with("--simd="))
         choose_simd_target(arg.substr(7));
+      else if (arg == "--plugin" && a + 1 < argc)
+        plugins.emplace_back(argv[++a]);
+      else if (arg.starts_with("--plugin="))
+        plugins.emplace_back(arg.substr(9));
       else
         argv[kept++] = argv[a];
     } catch (const std::exception& e) {
@@ -456,6 +487,13 @@ int main(int argc, char** argv) {
     }
   }
   argc = kept;
+  try {
+    load_plugins(plugins, registry());
+    register_benchmarks();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "forcelab_bench: %s\n", e.what());
+    return 2;
+  }
   benchmark::AddCustomContext("cpu_model", cpu_name());
   benchmark::AddCustomContext("omp_max_threads", std::to_string(omp_get_max_threads()));
   benchmark::AddCustomContext("simd_target", chosen_simd_target());

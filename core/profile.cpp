@@ -18,4 +18,10 @@ double Profile::seconds(std::string_view phase) const {
   return 0.0;
 }
 
+long Profile::calls(std::string_view phase) const {
+  for (const auto& p : phases_)
+    if (p.name == phase) return p.calls;
+  return 0;
+}
+
 }  // namespace forcelab

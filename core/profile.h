@@ -19,6 +19,7 @@ class Profile {
   void add(std::string_view phase, double seconds);
   const std::vector<Phase>& phases() const { return phases_; }
   double seconds(std::string_view phase) const;  // 0 for a phase never timed
+  long calls(std::string_view phase) const;      // 0 for a phase never timed
 
  private:
   std::vector<Phase> phases_;  // in first-timed order

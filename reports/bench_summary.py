@@ -4,10 +4,11 @@
 For each benchmark: the fastest of its repetitions and their median. On a shared machine interference only
 adds time, so the fastest is the steadier figure and every ratio here is between fastest times; the median
 is shown beside it. The paired benchmarks (BM_Threads: thread scaling; BM_Versus: the baseline, sph and
-spring_mass; BM_Linear: 65,536 against 1,048,576 particles; BM_Skip: a scene without one piece of work
+every other model; BM_Linear: 65,536 against 1,048,576 particles; BM_Skip: a scene without one piece of work
 against the scene in full) time their runs one right after the other and give their ratios as counters;
 shown is each counter's median over the repetitions (for BM_Threads' speedup, weighed by each repetition's
-iterations with the cores alike: speedup()). All figures come from one run. Standard library only.
+iterations with the cores alike: speedup()). All figures come from one run. The models are those the JSON
+holds benchmarks of, in the order forcelab_bench registered them. Standard library only.
 Usage: bench_summary.py reports/results/<machine>/bench.json [more JSON files of the same machine]
 """
 import json
@@ -85,11 +86,32 @@ def speedup_text(found):
     return f"{value:.2f} ({100 * alike:.0f}%)" if value else "– (0%)"
 
 
+def models(rows):
+    """The models of the BM_Step rows, in the order the benchmarks were registered (their family index)."""
+    first = {}
+    for (kind, model, _, _), r in rows.items():
+        if kind == "BM_Step":
+            index = min(rep.get("family_index", 0) for rep in r.reps)
+            first[model] = min(index, first.get(model, index))
+    return sorted(first, key=lambda m: (first[m], m))
+
+
+def pass_calls(r):
+    """How often each of the model's passes ran: (pass, calls) from the <model>.<pass>_calls counters, or
+    from range_passes (the ranges pass of spring_mass) in JSON written before them."""
+    calls = [(k.split(".", 1)[1][:-len("_calls")], v) for k, v in r.counters.items()
+             if "." in k and k.endswith("_calls")]
+    if not calls and "range_passes" in r.counters:
+        calls = [("ranges", r["range_passes"])]
+    return calls
+
+
 def builds(r):
     """The run's grid builds (the first, 2 warm-up steps and 10 timed), or a dash for a run without them;
-    for spring_mass, its passes over the grid's ranges rather than its contact list in brackets."""
+    in brackets, how often each of the model's passes ran."""
     text = f"{int(r['grid_builds'])}" if "grid_builds" in r.counters else "–"
-    return text + (f" ({int(r['range_passes'])})" if "range_passes" in r.counters else "")
+    calls = pass_calls(r)
+    return text + (" (" + ", ".join(f"{p} {int(c)}" for p, c in calls) + ")" if calls else "")
 
 
 def main():
@@ -101,25 +123,36 @@ def main():
           f"within pairs of runs made one right after the other. Each run times steps 3 to 12 of the seed "
           f"scene.\n")
     counts = sorted({n for (kind, _, n, _) in rows if kind == "BM_Step"})
-    print("| particles | threads | sph | spring_mass | baseline sph | baseline ÷ sph, paired |"
-          " sph ÷ spring_mass, paired | sph grid share |"
-          " grid builds of 13: sph, spring_mass (its passes over the ranges) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    names = models(rows)
+    # The baseline reimplemented (BM_BaselineStep) and BM_Versus's ratios: <a>_per_<b> = a's time / b's.
+    baseline = next((m for (kind, m, _, _) in sorted(rows) if kind == "BM_BaselineStep"), None)
+    versus = [r for (kind, *_), r in rows.items() if kind == "BM_Versus"]
+    ratios = [(a, b) for a in names for b in names
+              if a != b and (a == baseline or any(f"{a}_per_{b}" in rep for r in versus for rep in r.reps))]
+    print("| particles | threads | " + " | ".join(names)
+          + (f" | baseline {baseline} | baseline ÷ {baseline}, paired" if baseline else "")
+          + "".join(f" | {a} ÷ {b}, paired" for a, b in ratios)
+          + " | grid share: " + ", ".join(names)
+          + " | grid builds of 13: " + ", ".join(names) + " (each pass's calls) |")
+    print("|---" * (4 + len(names) + (2 if baseline else 0) + len(ratios)) + "|")
     for n in counts:
         for t in (1, 2):
-            s, sp = rows.get(("BM_Step", "sph", n, t)), rows.get(("BM_Step", "spring_mass", n, t))
-            base, versus = rows.get(("BM_BaselineStep", "sph", n, t)), rows.get(("BM_Versus", "seed", n, t))
-            if not (s and sp):
+            steps = [rows.get(("BM_Step", m, n, t)) for m in names]
+            if not any(steps):
                 continue
-            b = base.text() if base else "–"
-            r = f"{versus.median_of('speedup'):.2f}" if versus else "–"
-            per = f"{versus.median_of('sph_per_spring_mass'):.2f}" if versus else "–"
-            print(f"| {n:,} | {t} | {s.text()} | {sp.text()} | {b} | {r} | {per} |"
-                  f" {100 * s['grid_ms'] / s.fastest:.1f}% | {builds(s)}, {builds(sp)} |")
+            base, pair = rows.get(("BM_BaselineStep", baseline, n, t)), rows.get(("BM_Versus", "seed", n, t))
+            cells = [s.text() if s else "–" for s in steps]
+            if baseline:
+                cells += [base.text() if base else "–", f"{pair.median_of('speedup'):.2f}" if pair else "–"]
+            cells += [f"{pair.median_of(f'{a}_per_{b}'):.2f}" if pair and f"{a}_per_{b}" in pair.counters else "–"
+                      for a, b in ratios]
+            cells.append(", ".join(f"{100 * s['grid_ms'] / s.fastest:.1f}%" if s else "–" for s in steps))
+            cells.append(", ".join(builds(s) if s else "–" for s in steps))
+            print(f"| {n:,} | {t} | " + " | ".join(cells) + " |")
     print("\n| model | particles | 1 thread ÷ 2 threads, paired (iterations with the cores alike) |"
           " ns per particle-step (2 threads, median) | stable dt (ms) | wall s per simulated s |")
     print("|---|---|---|---|---|---|")
-    for model in ("sph", "spring_mass"):
+    for model in names:
         for n in counts:
             two = rows.get(("BM_Step", model, n, 2))
             if not two:

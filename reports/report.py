@@ -3,17 +3,19 @@
 
 Stages, each with a progress line on stderr:
   1 machine     CPU, compiler, flags, threads, commit, date
-  2 bench       the seed scene's step for both models at several particle counts, 1 and 2 threads
+  2 bench       the seed scene's step for every model at several particle counts, 1 and 2 threads
                 (build/.../bench/forcelab_bench, Google Benchmark JSON): ms/step, phase split, thread scaling,
-                SPH / spring_mass, cost per simulated second at each model's stable dt
+                each model's step over the first model's, cost per simulated second at each model's stable dt
   3 sweep       the work-precision sweep (forcelab sweep) and the dam-break fronts it measured
   4 stability   the stability maps and critical dt (forcelab stability, one process per model)
-  5 pictures    side views of the dam break and of the seed scene, both models, at four times
-                (forcelab run --vtk)
+  5 pictures    side views of the dam break and of the seed scene, every model, at four times
+                (forcelab run --vtk; a model unstable at the scene's dt runs at its own stable step, --dt auto)
   6 report      index.html and report.md beside the figures and the raw data each was drawn from
 
---size picks how much is run: tiny (seconds: the pipeline's test), default (minutes) or full (adds
-1,048,576 particles and the larger sweep). Needs a python3 with matplotlib.
+The models are those `forcelab list` prints, in its order: the built-in ones and those of each --plugin
+(or of FORCELAB_PLUGINS, colon-separated, as forcelab itself reads it). --size picks how much is run: tiny
+(seconds: the pipeline's test), default (minutes) or full (adds 1,048,576 particles and the larger sweep).
+Needs a python3 with matplotlib.
 """
 import argparse
 import csv
@@ -24,6 +26,7 @@ import math
 import os
 import platform
 import re
+import shutil
 import subprocess
 import sys
 import time
@@ -33,15 +36,16 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_summary  # noqa: E402
 import work_precision  # noqa: E402
 
-MODELS = ["sph", "spring_mass"]
-COLOURS = {"sph": "tab:blue", "spring_mass": "tab:orange"}
+# The models, as `forcelab list` prints them and in its order (filled by main: list_models): for each, its
+# stiffness parameter (None without one), that parameter's unit and its validation cases.
+MODELS = {}
+COLOURS = {}  # each model's colour: matplotlib's colour cycle in the models' order
 INTEGRATORS = ["explicit_euler", "symplectic_euler", "leapfrog", "rk4"]
 
 # What each size runs. Block shapes for the pictures' seed scene are (x, y, z) particles at the seed spacing.
 SIZES = {
-    # tiny: each model's stability process keeps the one stiffness of the two that is its own.
-    "tiny": dict(counts=[16384], repetitions=1, sweep=["--own"],
-                 stability=["--integrator", "leapfrog", "--stiffness", "50", "--stiffness", "1.5"],
+    # tiny: each model's stability process runs its own stiffness only (its parameter's default).
+    "tiny": dict(counts=[16384], repetitions=1, sweep=["--own"], stability=["--integrator", "leapfrog", "--own"],
                  dam_steps=90, seed_steps=30, seed_block=(16, 8, 16)),
     "default": dict(counts=[16384, 65536, 262144, 524288], repetitions=3, sweep=[], stability=[],
                     dam_steps=800, seed_steps=1200, seed_block=(32, 16, 32)),
@@ -84,6 +88,42 @@ def run(cmd, **kw):
     subprocess.run(cmd, check=True, **kw)
 
 
+def list_models(forcelab):
+    """The models `forcelab list` prints, in its order: name -> stiffness (the parameter its stability map
+    varies, None without one), unit (that parameter's) and cases (its validation cases, empty without)."""
+    done = subprocess.run(forcelab + ["list"], capture_output=True, text=True)
+    if done.returncode != 0:
+        sys.exit(f"report: `{' '.join(done.args)} list` failed:\n{done.stderr}")
+    models, units, model = {}, {}, None
+    for line in done.stdout.splitlines():
+        if m := re.match(r"model ([^:\s]+): ", line):
+            model = models[m.group(1)] = dict(stiffness=None, unit="", cases=[])
+            units = {}
+        elif not line.startswith("  "):
+            model = None
+        elif model is None:
+            continue
+        elif m := re.match(r"  stability map: (\S+) [^;]*; validation cases: (.*)$", line):
+            model["stiffness"] = None if m.group(1) == "-" else m.group(1)
+            model["unit"] = units.get(m.group(1), "")
+            model["cases"] = [] if m.group(2) == "none" else m.group(2).split(", ")
+        elif m := re.match(r"  (\S+)\s+default \S+\s+(.*?)\s*range ", line):
+            units[m.group(1)] = m.group(2)
+    if not models:
+        sys.exit(f"report: `{' '.join(forcelab)} list` printed no model")
+    return models
+
+
+def stiffness_label(m):
+    """A model's stiffness parameter with its unit, as `forcelab list` shows them."""
+    name, unit = MODELS[m]["stiffness"] or "stiffness", MODELS[m]["unit"]
+    return f"{name} ({unit})" if unit else name
+
+
+def and_list(words):
+    return ", ".join(words[:-1]) + " and " + words[-1] if len(words) > 1 else "".join(words)
+
+
 # ---------------------------------------------------------------- 1 machine
 
 def machine(build, root, forcelab):
@@ -102,7 +142,8 @@ def machine(build, root, forcelab):
     compiler, flags = "unknown", "unknown"
     try:
         with open(os.path.join(build, "compile_commands.json")) as f:
-            entry = next(e for e in json.load(f) if e["file"].endswith("models/sph.cpp"))
+            entry = next(e for e in json.load(f) if e["file"].endswith(".cpp")
+                         and os.path.basename(os.path.dirname(e["file"])) == "models")
         words = entry["command"].split()
         compiler = subprocess.run([words[0], "--version"], capture_output=True, text=True).stdout.splitlines()[0]
         skip = {"-o", "-c", "-MF", "-MT", "-I", "-isystem"}
@@ -135,9 +176,10 @@ def bench_command(build, simd):
 
 def bench(build, out, size, simd):
     counts = "|".join(str(n) for n in size["counts"])
+    models = "|".join(re.escape(m) for m in MODELS)
     path = os.path.join(out, "bench.json")
     run(bench_command(build, simd) + [
-         f"--benchmark_filter=^BM_Step/(sph|spring_mass)/particles:({counts})/threads:[12]/",
+         f"--benchmark_filter=^BM_Step/({models})/particles:({counts})/threads:[12]/",
          f"--benchmark_repetitions={size['repetitions']}", "--benchmark_enable_random_interleaving=true",
          f"--benchmark_out={path}", "--benchmark_out_format=json"], stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL)
@@ -146,7 +188,7 @@ def bench(build, out, size, simd):
     # Thread scaling in pairs (BM_Threads): its iterations make the statistics, one repetition is enough.
     path = os.path.join(out, "threads.json")
     run(bench_command(build, simd) + [
-         f"--benchmark_filter=^BM_Threads/(sph|spring_mass)/particles:({counts})/",
+         f"--benchmark_filter=^BM_Threads/({models})/particles:({counts})/",
          "--benchmark_repetitions=1",
          f"--benchmark_out={path}", "--benchmark_out_format=json"], stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL)
@@ -166,7 +208,8 @@ def bench_figures(plt, steps, scaling, out):
             pts = [(n, steps[(m, n, t)].fastest) for n in counts if (m, n, t) in steps]
             if pts:
                 ax.plot(*zip(*pts), style, color=COLOURS[m], label=f"{m}, {t} thread{'s' if t > 1 else ''}")
-    ref = [(n, steps[("sph", n, threads)].fastest) for n in counts if ("sph", n, threads) in steps]
+    first = next(iter(MODELS))
+    ref = [(n, steps[(first, n, threads)].fastest) for n in counts if (first, n, threads) in steps]
     if ref:
         n0, t0 = ref[0]
         ax.plot(counts, [t0 * n / n0 for n in counts], ":", color="grey", label="linear in N")
@@ -209,6 +252,7 @@ def bench_figures(plt, steps, scaling, out):
     figs["phases"] = save(fig, out, "seed_phases.png")
 
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(11, 3.6))
+    first = next(iter(MODELS))
     for m in MODELS:
         sp = [(n, scaling[(m, n)][0]) for n in counts if scaling.get((m, n)) and scaling[(m, n)][0]]
         if sp:
@@ -216,12 +260,13 @@ def bench_figures(plt, steps, scaling, out):
         cost = [(n, steps[(m, n, threads)].fastest / steps[(m, n, threads)]["stable_dt_ms"])
                 for n in counts if (m, n, threads) in steps]
         a3.plot(*zip(*cost), "-o", color=COLOURS[m], label=m)
-    ratio = [(n, steps[("sph", n, threads)].fastest / steps[("spring_mass", n, threads)].fastest)
-             for n in counts if ("sph", n, threads) in steps and ("spring_mass", n, threads) in steps]
-    a2.plot(*zip(*ratio), "-o", color="black")
+        ratio = [(n, steps[(m, n, threads)].fastest / steps[(first, n, threads)].fastest)
+                 for n in counts if m != first and (m, n, threads) in steps and (first, n, threads) in steps]
+        if ratio:
+            a2.plot(*zip(*ratio), "-o", color=COLOURS[m], label=m)
     a1.axhline(2, ls=":", color="grey")
     a1.set_title("thread scaling: 1 / 2 threads\n(paired, cores alike)")
-    a2.set_title("sph step / spring_mass step")
+    a2.set_title(f"each model's step / {first}'s step")
     a3.set_title("wall s per simulated s\n(each model at its stable dt)")
     for a in (a1, a2, a3):
         a.set_xscale("log")
@@ -229,47 +274,64 @@ def bench_figures(plt, steps, scaling, out):
         a.grid(True, which="both", alpha=0.3)
     a3.set_yscale("log")
     a1.legend(fontsize=8)
+    if a2.get_lines():
+        a2.legend(fontsize=8)
     a3.legend(fontsize=8)
     figs["scaling"] = save(fig, out, "seed_scaling_ratio_cost.png")
     return figs
 
 
 def bench_tables(steps, scaling):
+    """Section 2's table, per model, and its verdict: every model compared with the first one listed."""
     counts = sorted({n for (_, n, _) in steps})
     threads = max(t for (_, _, t) in steps)
+    models = list(MODELS)
+    first, others = models[0], models[1:]
+
+    def cell(m, n, value):
+        r = steps.get((m, n, threads))
+        return value(r) if r else "–"
+
     rows = []
     for n in counts:
-        s, sp = steps.get(("sph", n, threads)), steps.get(("spring_mass", n, threads))
-        if not (s and sp):
-            continue
-        rows.append([f"{n:,}", f"{s.fastest:.2f}", f"{sp.fastest:.2f}", f"{s.fastest / sp.fastest:.2f}",
-                     bench_summary.speedup_text(scaling.get(("sph", n))),
-                     bench_summary.speedup_text(scaling.get(("spring_mass", n))),
-                     f"{s['stable_dt_ms']:.3f}", f"{sp['stable_dt_ms']:.3f}",
-                     f"{s.fastest / s['stable_dt_ms']:.1f}", f"{sp.fastest / sp['stable_dt_ms']:.1f}"])
-    header = ["particles", f"sph ms/step ({threads} thr.)", "spring_mass ms/step", "sph ÷ spring_mass",
-              "sph 1÷2 threads (cores alike)", "spring_mass 1÷2 threads (cores alike)", "sph stable dt ms",
-              "spring_mass stable dt ms",
-              "sph wall s per sim. s", "spring_mass wall s per sim. s"]
+        ref = steps.get((first, n, threads))
+        rows.append([f"{n:,}"]
+                    + [cell(m, n, lambda r: f"{r.fastest:.2f}") for m in models]
+                    + [cell(m, n, lambda r: f"{r.fastest / ref.fastest:.2f}") if ref else "–" for m in others]
+                    + [bench_summary.speedup_text(scaling.get((m, n))) for m in models]
+                    + [cell(m, n, lambda r: f"{r['stable_dt_ms']:.3f}") for m in models]
+                    + [cell(m, n, lambda r: f"{r.fastest / r['stable_dt_ms']:.1f}") for m in models])
+    header = (["particles", f"{first} ms/step ({threads} thr.)"] + [f"{m} ms/step" for m in others]
+              + [f"{m} ÷ {first}" for m in others]
+              + [f"{m} 1÷2 threads (cores alike)" for m in models]
+              + [f"{m} stable dt ms" for m in models]
+              + [f"{m} wall s per sim. s" for m in models])
     n = counts[-1]
-    s, sp = steps[("sph", n, threads)], steps[("spring_mass", n, threads)]
-    cost_s, cost_sp = s.fastest / s["stable_dt_ms"], sp.fastest / sp["stable_dt_ms"]
-    step_ratio = s.fastest / sp.fastest
-    dt_ratio = s["stable_dt_ms"] / sp["stable_dt_ms"]
-    # Repetitions on a shared machine spread by tens of percent: a 10% difference is no verdict.
-    cost = cost_s / cost_sp
-    verdict = (f"At {n:,} particles an sph step costs {step_ratio:.2f} spring_mass steps at the same dt, but "
-               f"sph's stable step is {dt_ratio:.2f}× spring_mass's ({s['stable_dt_ms']:.3f} against "
-               f"{sp['stable_dt_ms']:.3f} ms), so per simulated second sph costs {cost:.2f}× as much. "
-               + ("SPH is not slower when each model runs at its own stable step: its soft pressure allows a "
-                  "longer step than the stiff contact springs, and that pays for its second pass."
-                  if cost < 0.9 else
-                  "Per simulated second the two cost about the same (within 10%, the noise of these timings): "
-                  "SPH's longer stable step, allowed by its soft pressure against the stiff contact springs, "
-                  "pays for its second pass."
-                  if cost <= 1.1 else
-                  "SPH is slower here: its longer stable step does not make up for its second pass."))
-    return header, rows, verdict
+    ref = steps.get((first, n, threads))
+    verdict = []
+    for m in others:
+        r = steps.get((m, n, threads))
+        if not (r and ref):
+            continue
+        step_ratio = r.fastest / ref.fastest
+        dt_ratio = r["stable_dt_ms"] / ref["stable_dt_ms"]
+        # Repetitions on a shared machine spread by tens of percent: a 10% difference is no verdict.
+        cost = step_ratio / dt_ratio
+        text = (f"At {n:,} particles a {m} step costs {step_ratio:.2f} {first} steps at the same dt, and {m}'s "
+                f"stable step is {dt_ratio:.2f}× {first}'s ({r['stable_dt_ms']:.3f} against "
+                f"{ref['stable_dt_ms']:.3f} ms), so per simulated second {m} costs {cost:.2f}× as much as {first}. ")
+        if cost < 0.9:
+            text += (f"{m} is not slower than {first} when each model runs at its own stable step"
+                     + (": its longer stable step pays for its dearer step." if step_ratio > 1 else "."))
+        elif cost <= 1.1:
+            text += (f"Per simulated second {m} and {first} cost about the same (within 10%, the noise of these "
+                     "timings).")
+        else:
+            text += (f"{m} is slower than {first} here, each at its own stable step"
+                     + (": its longer stable step does not make up for its dearer step."
+                        if step_ratio > 1 and dt_ratio > 1 else "."))
+        verdict.append(text)
+    return header, rows, " ".join(verdict)
 
 
 # ---------------------------------------------------------------- 3 sweep
@@ -369,11 +431,12 @@ def stability_figures(plt, maps, critical, out):
             ax.plot([float(c["measured_dt"]) * 1e3 for c in crit], ks, "k-", lw=1.2, label="measured critical")
             ax.plot([float(c["predicted_dt"]) * 1e3 for c in crit], ks, "b--", lw=1, label="predicted")
             ax.set_xscale("log")
-            ax.set_yscale("log")
+            if all(float(r["stiffness"]) > 0 for r in pts):
+                ax.set_yscale("log")
             ax.set_title(integ, fontsize=9)
             ax.set_xlabel("dt (ms)")
             ax.grid(True, which="both", alpha=0.3)
-        axes[0][0].set_ylabel("stiffness (N/m)" if m == "spring_mass" else "gas stiffness (m²/s²)")
+        axes[0][0].set_ylabel(stiffness_label(m))
         axes[0][-1].legend(fontsize=6)
         fig.suptitle(f"Stability map, {m}", fontsize=10)
         figs[m] = save(fig, out, f"stability_{m}.png")
@@ -393,20 +456,30 @@ def read_vtp(path):
 
 
 def pictures(forcelab, root, out, size):
+    """Four frames of each scene and model, and the runs made at the model's own stable step (--dt auto)
+    because the scene's dt was unstable for it (forcelab run exits 3)."""
     frames_dir = os.path.join(out, "frames")
-    shots = {}
+    shots, auto = {}, set()
     block = "block.0.count=[{},{},{}]".format(*size["seed_block"])
     scenes = {"dam_break": (os.path.join(root, "scenes", "validation", "dam_break.toml"), size["dam_steps"], []),
               "seed": (os.path.join(root, "scenes", "seed_water.toml"), size["seed_steps"], ["--set", block])}
     for name, (scene, steps, extra) in scenes.items():
         for m in MODELS:
             folder = os.path.join(frames_dir, f"{name}_{m}")
-            run(forcelab + ["run", scene, "--model", m, "--steps", str(steps), "--vtk", folder,
-                 "--every", str(max(1, steps // 3))] + extra, stdout=subprocess.DEVNULL)
+            cmd = forcelab + ["run", scene, "--model", m, "--steps", str(steps), "--vtk", folder,
+                              "--every", str(max(1, steps // 3))] + extra
+            done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            if done.returncode == 3:
+                shutil.rmtree(folder, ignore_errors=True)
+                auto.add((name, m))
+                done = subprocess.run(cmd + ["--dt", "auto"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                      text=True)
+            if done.returncode != 0:
+                sys.exit(f"report: {' '.join(done.args)} failed:\n{done.stderr}")
             pvd = ET.parse(os.path.join(folder, "run.pvd")).getroot()
             shots[(name, m)] = [(float(d.get("timestep")), os.path.join(folder, d.get("file")))
                                 for d in pvd.findall("./Collection/DataSet")][:4]
-    return shots
+    return shots, auto
 
 
 def picture_figures(plt, shots, out, limit=20000):
@@ -515,10 +588,12 @@ def best_front(rows, model):
     return min(ok, key=lambda r: float(r["front_error"])) if ok else None
 
 
-def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
+def write_report(out, size_name, info, bench_data, sweep_data, stab, pics):
     steps, scaling, figs_bench = bench_data
     groups, rows, wp_figs, front_fig = sweep_data
     critical, stab_figs = stab
+    pic_figs, auto = pics
+    models = list(MODELS)
     doc = Document("forcelab: model comparison report")
 
     doc.section("1. Machine and build", "machine")
@@ -527,7 +602,8 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
                          ["forcelab version (git)", info["commit"]], ["date", info["date"]],
                          ["report size", f"{size_name} (`make compare FULL=1` for the full one)"]])
 
-    doc.section("2. The seed's comparison: spring_mass against SPH", "seed")
+    doc.section(f"2. The seed's comparison: {models[0]} against {and_list(models[1:])}" if len(models) > 1
+                else f"2. The seed scene: {models[0]}", "seed")
     header, table, verdict = bench_tables(steps, scaling)
     reps = max(r.count for r in steps.values())
     doc.para(f"The seed scene (`scenes/seed_water.toml`, Table 6.2), the block shrunk in the same box for the "
@@ -538,11 +614,11 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
              f"10% (the share kept in brackets), since on a shared machine one core can run slower for a while "
              f"and a 2-thread step waits for it.")
     doc.figure(figs_bench["ms_per_step"], "ms per step against particle count, log-log, with a linear-scaling "
-               "guide through sph's first point")
+               f"guide through {models[0]}'s first point")
     doc.figure(figs_bench["phases"], "the phase split of a step, stacked: grid build, each model pass (the last "
                "includes the external accelerations and the integrator's closing update), integration")
-    doc.figure(figs_bench["scaling"], "thread scaling; the sph step over the spring_mass step; the cost per "
-               "simulated second with each model at its own largest stable dt (`max_stable_dt`)")
+    doc.figure(figs_bench["scaling"], f"thread scaling; each model's step over the {models[0]} step; the cost "
+               "per simulated second with each model at its own largest stable dt (`max_stable_dt`)")
     doc.table(header, table)
     doc.para(verdict)
 
@@ -568,6 +644,10 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
                     work_precision.setting(front[-1]) if front else "–"])
     doc.table(["case", "model", "metric", "runs", "scene's setting", "best", "best run's wall s",
                "best run's setting"], acc)
+    for m in models:
+        if not MODELS[m]["cases"]:
+            doc.para(f"{m} has no validation case, so no error is measured for it here: its speed is in section 2 "
+                     "and its stability in section 4.")
 
     doc.section("4. Stability", "stability")
     doc.para("`forcelab stability` (raw data: `stability_map.csv`, `stability_critical.csv`): each model's small "
@@ -586,23 +666,28 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pic_figs):
     doc.para("Side views (x–z) rendered from the particles of `forcelab run --vtk` frames (in `frames/`, which "
              "ParaView opens through each `run.pvd`), coloured by speed; large sets are subsampled.")
     for (name, m), fig in pic_figs.items():
-        doc.figure(fig, f"{name.replace('_', ' ')}, {m}, at four times")
+        doc.figure(fig, f"{name.replace('_', ' ')}, {m}, at four times"
+                   + ("; unstable at the scene's dt, so run at the model's own stable step (`--dt auto`)"
+                      if (name, m) in auto else ""))
 
     doc.section("6. Conclusions", "conclusions")
     threads = max(t for (_, _, t) in steps)
     n = max(n for (_, n, _) in steps)
     conc = []
-    for m in MODELS:
-        r = steps[(m, n, threads)]
+    for m in models:
+        r = steps.get((m, n, threads))
+        if not r:
+            continue
         b = best_front(rows, m)
         lf = [c for c in critical if c["model"] == m and c["integrator"] == "leapfrog"]
+        stiffness, unit = MODELS[m]["stiffness"], MODELS[m]["unit"]
         conc.append([m, f"{r.fastest:.1f} ms/step at {n:,} particles ({threads} threads); "
                         f"{r.fastest / r['stable_dt_ms']:.1f} s per simulated s",
                      f"dam-break front error {float(b['front_error']):.3f} ({work_precision.setting(b)})" if b
                      else "–",
                      f"stable dt {r['stable_dt_ms']:.3f} ms on the seed scene (estimate); leapfrog measured "
-                     + ", ".join(f"{float(c['measured_dt']) * 1e3:.3g} ms at "
-                                 + (f"k_gas {c['stiffness']} m²/s²" if m == "sph" else f"k {c['stiffness']} N/m")
+                     + ", ".join(f"{float(c['measured_dt']) * 1e3:.3g} ms"
+                                 + (f" at {stiffness} {c['stiffness']} {unit}".rstrip() if stiffness else "")
                                  for c in lf)
                      + " on its stability scene"])
     doc.table(["model", "speed at the seed scale", "best accuracy reached", "stability limit"], conc)
@@ -619,7 +704,13 @@ def main():
     ap.add_argument("--out", default="reports/latest", help="folder for the report, its figures and data")
     ap.add_argument("--size", choices=list(SIZES), default="default")
     ap.add_argument("--simd", default="", help="SIMD target of every run (forcelab --simd; default: the best)")
+    ap.add_argument("--plugin", action="append", default=[], metavar="PATH",
+                    help="a model plug-in (shared library) for every forcelab and forcelab_bench run, added to "
+                         "FORCELAB_PLUGINS (repeatable)")
     args = ap.parse_args()
+    if args.plugin:
+        paths = [p for p in os.environ.get("FORCELAB_PLUGINS", "").split(":") if p]
+        os.environ["FORCELAB_PLUGINS"] = ":".join(paths + [os.path.abspath(p) for p in args.plugin])
     plt = pyplot()
     size = SIZES[args.size]
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -628,8 +719,10 @@ def main():
     start = time.monotonic()
     stages = Stages(["machine", "bench", "sweep", "stability", "pictures", "report"])
 
-    stages.next("CPU, compiler, flags, commit")
+    stages.next("CPU, compiler, flags, commit, models")
     info = machine(args.build, root, forcelab)
+    MODELS.update(list_models(forcelab))
+    COLOURS.update((m, f"C{i}") for i, m in enumerate(MODELS))
     stages.next(f"seed scene at {', '.join(f'{n:,}' for n in size['counts'])} particles, 1 and 2 threads, "
                 f"{size['repetitions']} repetition(s)")
     steps, scaling = bench(args.build, args.out, size, args.simd)
@@ -643,12 +736,12 @@ def main():
     stages.next("stability maps and critical dt, one process per model")
     maps, critical = stability(forcelab, root, args.out, size)
     stab_figs = stability_figures(plt, maps, critical, args.out)
-    stages.next("dam break and seed scene, both models, four frames each")
-    shots = pictures(forcelab, root, args.out, size)
+    stages.next("dam break and seed scene, every model, four frames each")
+    shots, auto = pictures(forcelab, root, args.out, size)
     pic_figs = picture_figures(plt, shots, args.out)
     stages.next("index.html and report.md")
     write_report(args.out, args.size, info, (steps, scaling, figs_bench), (groups, rows, wp_figs, front_fig),
-                 (critical, stab_figs), pic_figs)
+                 (critical, stab_figs), (pic_figs, auto))
     stages.end()
     print(f"report: {os.path.join(args.out, 'index.html')} ({time.monotonic() - start:.0f} s)", file=sys.stderr)
 

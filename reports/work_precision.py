@@ -73,7 +73,7 @@ def setting(r):
     if r["case"] not in ("spring_pair", "oscillator"):
         parts.append(f"spacing {float(r['spacing']) * 1e3:.3g} mm")
     if r["stiffness"]:
-        parts.append(("k_gas " if r["model"] == "sph" else "k ") + f"{float(r['stiffness']):g}")
+        parts.append(f"stiffness {float(r['stiffness']):g}")
     if r["viscosity"] and r["case"] == "dam_break":
         parts.append(f"mu {float(r['viscosity']):g}")
     if r["damping"] and r["case"] == "spring_pair":

@@ -7,6 +7,12 @@ foreach(plugin broken_spring no_entry other_abi clash)
   target_link_libraries(test_plugin_${plugin} PRIVATE forcelab_lib forcelab_flags)
 endforeach()
 
+# The Lennard-Jones example built in the tree too (against the library target, not the installed package),
+# so that the report pipeline's test runs with a plug-in loaded.
+add_library(lennard_jones_plugin MODULE ${PROJECT_SOURCE_DIR}/examples/lennard_jones/lennard_jones.cpp)
+target_link_libraries(lennard_jones_plugin PRIVATE forcelab_lib)
+target_include_directories(lennard_jones_plugin PRIVATE ${PROJECT_SOURCE_DIR}/examples/lennard_jones)
+
 add_executable(forcelab_tests
   main.cpp
   helpers.cpp
@@ -61,10 +67,11 @@ if(Python3_Interpreter_FOUND)
       break()
     endif()
   endforeach()
+  # With the Lennard-Jones plug-in loaded: it must show in every section, with no validation case.
   add_test(NAME report_pipeline
            COMMAND ${FORCELAB_REPORT_PYTHON} ${PROJECT_SOURCE_DIR}/tests/report_check.py
                    --python ${FORCELAB_REPORT_PYTHON} --build ${PROJECT_BINARY_DIR}
-                   --out ${CMAKE_CURRENT_BINARY_DIR}/report_tiny)
+                   --out ${CMAKE_CURRENT_BINARY_DIR}/report_tiny --plugin $<TARGET_FILE:lennard_jones_plugin>)
 endif()
 
 # The committed .clang-format is applied to every source file.

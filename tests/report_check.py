@@ -1,19 +1,18 @@
 #!/usr/bin/env python3
 """Runs the report pipeline (reports/report.py) at its tiny size and checks what it wrote: every section of
 index.html, every figure produced, referenced from the HTML and from report.md, a PNG on disk, and the raw
-data each was drawn from. Exits non-zero with one line naming what is missing."""
+data each was drawn from, for every model `forcelab list` prints (with each --plugin, passed on to the report),
+and for each model without a validation case a sentence saying so. Exits non-zero with one line naming what is
+missing."""
 import argparse
 import os
+import re
 import subprocess
 import sys
 from html.parser import HTMLParser
 
 SECTIONS = ["machine", "seed", "accuracy", "stability", "pictures", "conclusions"]
-MODELS = ["sph", "spring_mass"]
 CASES = ["spring_pair", "oscillator", "hydrostatic", "dam_break", "resting_block"]
-FIGURES = (["seed_ms_per_step.png", "seed_phases.png", "seed_scaling_ratio_cost.png", "dam_break_front.png"]
-           + [f"work_precision_{c}.png" for c in CASES] + [f"stability_{m}.png" for m in MODELS]
-           + [f"run_{s}_{m}.png" for s in ("dam_break", "seed") for m in MODELS])
 DATA = ["bench.json", "threads.json", "sweep.csv", "sweep_curves.csv", "stability_map.csv",
         "stability_critical.csv", "work_precision.md", "report.md"]
 
@@ -22,6 +21,7 @@ class Page(HTMLParser):
     def __init__(self):
         super().__init__()
         self.ids, self.images, self.text, self.rows = [], [], [], 0
+        self.paras, self.in_para = [], False  # the text of each <p>
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
@@ -31,9 +31,18 @@ class Page(HTMLParser):
             self.images.append(a.get("src", ""))
         if tag == "tr":
             self.rows += 1
+        if tag == "p":
+            self.paras.append("")
+            self.in_para = True
+
+    def handle_endtag(self, tag):
+        if tag == "p":
+            self.in_para = False
 
     def handle_data(self, data):
         self.text.append(data)
+        if self.in_para:
+            self.paras[-1] += data
 
 
 def fail(message):
@@ -41,21 +50,52 @@ def fail(message):
     sys.exit(1)
 
 
+def list_models(forcelab, env):
+    """The models `forcelab list` prints, in its order, each with whether it has a validation case."""
+    done = subprocess.run([forcelab, "list"], capture_output=True, text=True, env=env)
+    if done.returncode != 0:
+        fail(f"forcelab list failed:\n{done.stderr}")
+    models, name = {}, None
+    for line in done.stdout.splitlines():
+        if m := re.match(r"model ([^:\s]+): ", line):
+            name = m.group(1)
+            models[name] = False
+        elif name and (m := re.match(r"  stability map: .*; validation cases: (.*)$", line)):
+            models[name] = m.group(1) != "none"
+        elif not line.startswith("  "):
+            name = None
+    if not models:
+        fail("forcelab list printed no model")
+    return models
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--python", required=True, help="a python3 with matplotlib")
     ap.add_argument("--build", required=True)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--plugin", action="append", default=[], metavar="PATH",
+                    help="a model plug-in for the report (report.py --plugin; repeatable)")
     args = ap.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    forcelab = os.path.join(args.build, "apps", "forcelab")
+    env = dict(os.environ)
+    if args.plugin:
+        paths = [p for p in env.get("FORCELAB_PLUGINS", "").split(":") if p]
+        env["FORCELAB_PLUGINS"] = ":".join(paths + [os.path.abspath(p) for p in args.plugin])
+    models = list_models(forcelab, env)
+    figures = (["seed_ms_per_step.png", "seed_phases.png", "seed_scaling_ratio_cost.png", "dam_break_front.png"]
+               + [f"work_precision_{c}.png" for c in CASES] + [f"stability_{m}.png" for m in models]
+               + [f"run_{s}_{m}.png" for s in ("dam_break", "seed") for m in models])
     # Asked for a SIMD target by name (the best this CPU runs, as forcelab lists it), the report runs on it
     # and names it.
-    version = subprocess.run([os.path.join(args.build, "apps", "forcelab"), "--version"], capture_output=True,
-                             text=True).stdout
+    version = subprocess.run([forcelab, "--version"], capture_output=True, text=True, env=env).stdout
     simd = next(l for l in version.splitlines() if l.startswith("simd targets this CPU runs:")).split(":")[1]
     simd = simd.split(",")[0].strip()
+    plugins = [w for p in args.plugin for w in ("--plugin", p)]
     done = subprocess.run([args.python, os.path.join(root, "reports", "report.py"), "--size", "tiny",
-                           "--build", args.build, "--out", args.out, "--simd", simd], capture_output=True, text=True)
+                           "--build", args.build, "--out", args.out, "--simd", simd] + plugins,
+                          capture_output=True, text=True)
     if done.returncode != 0:
         fail(f"the pipeline failed:\n{done.stderr}")
     for k, stage in enumerate(["machine", "bench", "sweep", "stability", "pictures", "report"], 1):
@@ -67,7 +107,7 @@ def main():
         page.feed(f.read())
     if page.ids != SECTIONS:
         fail(f"sections {page.ids}, expected {SECTIONS}")
-    for name in FIGURES:
+    for name in figures:
         if name not in page.images:
             fail(f"index.html does not show {name}")
     for src in page.images:
@@ -82,7 +122,7 @@ def main():
         fail(f"figures not referenced from index.html: {unreferenced}")
     with open(os.path.join(args.out, "report.md")) as f:
         md = f.read()
-    for name in FIGURES:
+    for name in figures:
         if f"]({name})" not in md:
             fail(f"report.md does not show {name}")
     for name in DATA:
@@ -92,10 +132,14 @@ def main():
     if f"SIMD target {simd}" not in text:  # the target it was asked to run on, as forcelab reported it
         fail(f"index.html does not name the SIMD target {simd} it ran on")
     for needle in ["compiler", "flags", "forcelab version (git)", "OpenMP threads", "per simulated second",
-                   "Martin & Moyce"] + MODELS:
+                   "Martin & Moyce"] + list(models):
         if needle not in text:
             fail(f"index.html never mentions '{needle}'")
-    print(f"report_check: {len(SECTIONS)} sections, {len(page.images)} figures, {page.rows} table rows")
+    for m, has_case in models.items():
+        if not has_case and not any(m in p and "no validation case" in p for p in page.paras):
+            fail(f"index.html does not say that {m} has no validation case")
+    print(f"report_check: {len(SECTIONS)} sections, {len(page.images)} figures, {page.rows} table rows, "
+          f"{len(models)} models")
 
 
 if __name__ == "__main__":
