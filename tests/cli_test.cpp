@@ -3,8 +3,10 @@
 #include <fstream>
 #include <sstream>
 
+#include <fmt/core.h>
 #include <catch2/catch.hpp>
 
+#include "core/registry.h"
 #include "helpers.h"
 
 using namespace forcelab;
@@ -89,10 +91,17 @@ TEST_CASE("cli: bad input gives one line naming file, key and value, and exit co
 TEST_CASE("cli: list shows every model and integrator with parameters, defaults and units", "[cli]") {
   const auto r = test::run_forcelab("list");
   REQUIRE(r.exit_code == 0);
-  for (const char* s :
-       {"model sph", "model spring_mass", "integrator explicit_euler", "integrator symplectic_euler",
-        "integrator leapfrog", "integrator rk4", "kernel_length", "0.00641", "kg/m^3", "N/m"})
-    CHECK(r.out.find(s) != std::string::npos);
+  const Registry reg = builtin_registry();
+  for (const auto& m : reg.models()) {
+    CHECK(r.out.find("model " + m.name + ": " + m.description) != std::string::npos);
+    for (const auto& p : m.parameters) {
+      INFO(m.name << "." << p.name);
+      CHECK(r.out.find("  " + p.name + " ") != std::string::npos);
+      CHECK(r.out.find(fmt::format("default {:<10g} {:<9}", p.default_value, p.unit)) != std::string::npos);
+    }
+  }
+  for (const auto& i : reg.integrators())
+    CHECK(r.out.find("integrator " + i.name + ": ") != std::string::npos);
 }
 
 TEST_CASE("cli: --steps 0 --dump writes the model's output for the initial state, in id order", "[cli]") {
