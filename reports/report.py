@@ -317,7 +317,7 @@ def bench_tables(steps, scaling):
         dt_ratio = r["stable_dt_ms"] / ref["stable_dt_ms"]
         # Repetitions on a shared machine spread by tens of percent: a 10% difference is no verdict.
         cost = step_ratio / dt_ratio
-        text = (f"At {n:,} particles a {m} step costs {step_ratio:.2f} {first} steps at the same dt, and {m}'s "
+        text = (f"At {n:,} particles one {m} step costs {step_ratio:.2f} {first} steps, and {m}'s "
                 f"stable step is {dt_ratio:.2f}× {first}'s ({r['stable_dt_ms']:.3f} against "
                 f"{ref['stable_dt_ms']:.3f} ms), so per simulated second {m} costs {cost:.2f}× as much as {first}. ")
         if cost < 0.9:

@@ -1,8 +1,8 @@
 include(Catch)
 
-# Plug-ins for the loader's tests: a model that must fail `forcelab check`, and three libraries it must
-# refuse (no entry point, another ABI, a name forcelab has).
-foreach(plugin broken_spring no_entry other_abi clash)
+# Plug-ins for the loader's tests: a model that must fail `forcelab check`, an integrator, and three
+# libraries it must refuse (no entry point, another ABI, a name forcelab has).
+foreach(plugin broken_spring integrator no_entry other_abi clash)
   add_library(test_plugin_${plugin} MODULE plugins/${plugin}.cpp)
   target_link_libraries(test_plugin_${plugin} PRIVATE forcelab_lib forcelab_flags)
 endforeach()
@@ -34,8 +34,8 @@ target_include_directories(forcelab_tests PRIVATE ${PROJECT_SOURCE_DIR}/bench)
 target_compile_definitions(forcelab_tests PRIVATE FORCELAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   FORCELAB_EXE="$<TARGET_FILE:forcelab>"
                                                   FORCELAB_TEST_PLUGIN="$<TARGET_FILE:test_plugin_broken_spring>")
-add_dependencies(forcelab_tests forcelab test_plugin_broken_spring test_plugin_no_entry test_plugin_other_abi
-                 test_plugin_clash)
+add_dependencies(forcelab_tests forcelab test_plugin_broken_spring test_plugin_integrator test_plugin_no_entry
+                 test_plugin_other_abi test_plugin_clash)
 catch_discover_tests(forcelab_tests)
 
 # The package and a plug-in built outside the tree: the Lennard-Jones example against an installed forcelab.

@@ -2,6 +2,8 @@
 // broken one fails the check, and every library the loader must refuse is exit 2 with one line naming it.
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include <catch2/catch.hpp>
@@ -49,6 +51,22 @@ TEST_CASE("plugin: a loaded model is listed, and a broken one fails forcelab che
   const auto from_env = test::run_forcelab("list");
   ::unsetenv("FORCELAB_PLUGINS");
   CHECK(from_env.out.find("model broken_spring: ") != std::string::npos);
+}
+
+TEST_CASE("plugin: an integrator from a plug-in is listed and runs a scene", "[plugin][cli]") {
+  const std::string lib = plugin("integrator");
+  CHECK(test::run_forcelab("--plugin " + lib + " list").out.find("integrator leapfrog_again: ") !=
+        std::string::npos);
+  const std::string scene = test::temp_file("plugin_integrator.toml", test::kSmallScene);
+  const std::string a = test::temp_file("plugin_a.csv", ""), b = test::temp_file("plugin_b.csv", "");
+  REQUIRE(test::run_forcelab("--plugin " + lib + " run " + scene + " --integrator leapfrog_again --dump " + a)
+              .exit_code == 0);
+  REQUIRE(test::run_forcelab("run " + scene + " --integrator leapfrog --dump " + b).exit_code == 0);
+  std::ifstream fa(a), fb(b);
+  const std::string da((std::istreambuf_iterator<char>(fa)), {}),
+      db((std::istreambuf_iterator<char>(fb)), {});
+  CHECK(!da.empty());
+  CHECK(da == db);  // the same method under another name: the same bits
 }
 
 TEST_CASE("plugin: a library the loader refuses is exit 2 with one line naming it", "[plugin][cli]") {
