@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The Lennard-Jones example (examples/lennard_jones) built outside the tree against an installed forcelab:
 # installs this build to a fresh prefix, configures and builds the example with only find_package(forcelab),
-# then runs `forcelab check` on it, a short run of its scene, and the example's own tests.
+# then runs `forcelab check` on it, a short run of its scene, the sweep and the stability map with it
+# loaded, and the example's own tests.
 #   plugin_example.sh BUILD_DIR SOURCE_DIR WORK_DIR
 set -euo pipefail
 build=$1 source=$2 work=$3
@@ -16,4 +17,9 @@ plugin="$work/lj/liblennard_jones.so"
 "$work/prefix/bin/forcelab" --plugin "$plugin" check lennard_jones
 "$work/prefix/bin/forcelab" --plugin "$plugin" run "$source/examples/lennard_jones/lennard_jones.toml" \
   --steps 50 --dump "$work/final.csv"
+"$work/prefix/bin/forcelab" --plugin "$plugin" sweep --model lennard_jones --out "$work/sweep.csv" |
+  grep '^model lennard_jones: no validation case'
+"$work/prefix/bin/forcelab" --plugin "$plugin" stability --model lennard_jones --integrator leapfrog --own \
+  --out "$work/stability" | grep '^lennard_jones  *leapfrog'
+grep -q '^lennard_jones,leapfrog,' "$work/stability/stability_critical.csv"
 (cd "$work/lj" && ctest --output-on-failure)
