@@ -175,7 +175,7 @@ int run(const RunOptions& o, const Registry& registry) {
   if (vtk) vtk->write(sim.particles(), 0.0);
   if (!o.dump.empty()) sim.keep_last_good(true);
   try {
-    for (long s = 1; s <= scene.steps; ++s) {
+    for (long s = 1; !run_done(scene, sim); ++s) {
       const double dt = next_dt(scene, sim);
       sim.step(dt);
       if (diagnostics)
@@ -270,9 +270,9 @@ int stability(const StabilityOptions& o, const Registry& registry) {
   fmt::print(map_file.get(), "model,integrator,stiffness,dt,outcome,energy_ratio,late_growth\n");
   fmt::print(critical_file.get(),
              "model,integrator,stiffness,measured_dt,predicted_dt,measured_over_predicted,"
-             "lowest_dt_tried,theory\n");
-  fmt::print("{:<12} {:<17} {:>9} {:>12} {:>12} {:>9}  theory\n", "model", "integrator", "stiffness",
-             "measured s", "predicted s", "ratio");
+             "lowest_dt_tried,theory,estimate_dt,measured_over_estimate\n");
+  fmt::print("{:<12} {:<17} {:>9} {:>12} {:>12} {:>9} {:>12} {:>9}  theory\n", "model", "integrator",
+             "stiffness", "measured s", "predicted s", "ratio", "estimate s", "ratio");
   for (const auto& name : o.models)
     if (!registry.find_model(name)) throw InputError(fmt::format("--model {}: no such model", name));
   for (const auto& entry : registry.models()) {
@@ -304,10 +304,12 @@ int stability(const StabilityOptions& o, const Registry& registry) {
           fmt::print(map_file.get(), "{},{},{:g},{:.6g},{},{:.6g},{:.6g}\n", p.model, p.integrator,
                      p.stiffness, p.dt, outcome_name(p.outcome), p.energy_ratio, p.late_growth);
         const double ratio = c.measured / c.predicted;
-        fmt::print(critical_file.get(), "{},{},{:g},{:.6g},{:.6g},{:.4g},{:.6g},{}\n", c.model, c.integrator,
-                   c.stiffness, c.measured, c.predicted, ratio, c.lowest, c.theory);
-        fmt::print("{:<12} {:<17} {:>9g} {:>12.4g} {:>12.4g} {:>9.3f}  {}\n", c.model, c.integrator,
-                   c.stiffness, c.measured, c.predicted, ratio, c.theory);
+        fmt::print(critical_file.get(), "{},{},{:g},{:.6g},{:.6g},{:.4g},{:.6g},{},{:.6g},{:.4g}\n", c.model,
+                   c.integrator, c.stiffness, c.measured, c.predicted, ratio, c.lowest, c.theory, c.estimate,
+                   c.measured / c.estimate);
+        fmt::print("{:<12} {:<17} {:>9g} {:>12.4g} {:>12.4g} {:>9.3f} {:>12.4g} {:>9.3f}  {}\n", c.model,
+                   c.integrator, c.stiffness, c.measured, c.predicted, ratio, c.estimate,
+                   c.measured / c.estimate, c.theory);
         std::fflush(stdout);
       }
     }

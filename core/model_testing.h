@@ -13,12 +13,14 @@
 namespace forcelab {
 
 // One run of the work-precision sweep: a validation case's scene (scenes/validation/<case_name>.toml) run
-// by `model` with `integrator`, its dt times dt_factor times spacing_factor, its particle spacing times
-// spacing_factor, and these of the model's parameters set.
+// by `model` with `integrator`, its particle spacing times spacing_factor, these of the model's
+// parameters set, and its dt times dt_factor times spacing_factor; or with auto_dt, dt = "auto" at
+// dt_safety 0.5 times dt_factor for the scene's simulated time (its steps times its dt).
 struct SweepRun {
   std::string case_name, model, integrator;
   double dt_factor = 1.0, spacing_factor = 1.0;
   std::vector<std::pair<std::string, double>> parameters;
+  bool auto_dt = false;
 };
 
 // Every combination of integrator x spacing factor x each parameter's values x dt factor, in that nesting.
@@ -26,7 +28,8 @@ std::vector<SweepRun> sweep_runs(const std::string& case_name, const std::string
                                  const std::vector<std::string>& integrators,
                                  const std::vector<double>& dt_factors,
                                  const std::vector<double>& spacing_factors,
-                                 const std::vector<std::pair<std::string, std::vector<double>>>& parameters);
+                                 const std::vector<std::pair<std::string, std::vector<double>>>& parameters,
+                                 bool auto_dt = false);
 
 // The stability map's bounds on energy growth (validation/stability.h).
 constexpr double kGrowthBound = 1.5, kEscapeBound = 100.0;
@@ -56,6 +59,9 @@ struct ModelTesting {
   // The simulated time of a stability run [s], from the model's parameters at that stiffness. Unset: 400
   // of the predicted critical steps.
   std::function<double(const ParamValues&)> stability_duration;
+  // The stability map's bound on a run's largest kinetic energy, in the reference run's (a smaller one for a
+  // scene that barely moves when it is stable, so that a run that blows apart and coasts is caught).
+  double stability_escape_bound = kEscapeBound;
   // The critical dt that theory predicts for an integrator on the stability scene (duration: the run's).
   // Unset: the model's own stable_dt of the scene's first state.
   std::function<StabilityTheory(const ParamValues&, const std::string& integrator, double duration)> theory;

@@ -192,7 +192,7 @@ Scene Reader::read(const toml::table& root) const {
   Scene s;
   s.source = source_;
   const toml::table* sim = table(root, "simulation", true);
-  check_keys(*sim, "simulation.", {"model", "integrator", "dt", "dt_safety", "steps"});
+  check_keys(*sim, "simulation.", {"model", "integrator", "dt", "dt_safety", "steps", "time"});
   s.model = string(sim, "simulation.", "model", nullptr);
   const std::string leapfrog = "leapfrog";
   s.integrator = string(sim, "simulation.", "integrator", &leapfrog);
@@ -208,6 +208,11 @@ Scene Reader::read(const toml::table& root) const {
       sim, "simulation.",
       {"dt_safety", 0.5, "(a fraction)", 0.0, 1.0, true, "of the stable step, with dt = \"auto\""}, false);
   s.steps = integer(sim, "simulation.", "steps", 100, 0);
+  if (sim->contains("time")) {
+    s.end_time =
+        number(sim, "simulation.", {"time", 0.0, "s", 0.0, kInf, true, "simulated time to run"}, true);
+    if (!sim->contains("steps")) s.steps = std::numeric_limits<long>::max();  // the time alone ends it
+  }
 
   std::vector<std::string> names;
   for (const auto& m : registry_.models()) names.push_back(m.name);
@@ -420,7 +425,13 @@ Simulation make_simulation(const Scene& scene, const Registry& registry, Particl
 }
 
 double next_dt(const Scene& scene, Simulation& sim) {
-  return scene.auto_dt ? scene.dt_safety * sim.stable_dt() : scene.dt;
+  const double dt = scene.auto_dt ? scene.dt_safety * sim.stable_dt() : scene.dt;
+  return scene.end_time ? std::min(dt, *scene.end_time - sim.time()) : dt;
+}
+
+bool run_done(const Scene& scene, const Simulation& sim) {
+  // Within 1e-12 of end_time is on it: the time is a sum of doubles.
+  return sim.steps_done() >= scene.steps || (scene.end_time && sim.time() >= *scene.end_time * (1.0 - 1e-12));
 }
 
 }  // namespace forcelab

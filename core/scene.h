@@ -36,6 +36,9 @@ struct Scene {
   bool auto_dt = false;  // dt = "auto": each step dt_safety times the model's stable step for the state
   double dt_safety = 0.5;
   long steps = 0;
+  // simulation.time: the simulated time at which the run ends [s], whichever of it and the steps comes first
+  // (the last step is shortened to end on it); unset: the steps alone.
+  std::optional<double> end_time;
   Vec3d domain_min{}, domain_max{};  // m
   Vec3d gravity{};                   // m/s^2
   bool walls = true;
@@ -65,8 +68,11 @@ External external_of(const Scene& scene);
 Simulation make_simulation(const Scene& scene, const Registry& registry, ParticleSet particles);
 
 // The dt of the simulation's next step: the scene's, or with dt = "auto" dt_safety times the model's
-// stable step for the current state.
+// stable step for the current state; shortened to end on the scene's end_time.
 double next_dt(const Scene& scene, Simulation& sim);
+
+// Whether the run is over: the scene's steps taken, or its end_time reached.
+bool run_done(const Scene& scene, const Simulation& sim);
 
 // The name in `candidates` closest to `name` by edit distance ("" when there are none).
 std::string nearest_name(const std::string& name, const std::vector<std::string>& candidates);

@@ -147,13 +147,18 @@ count = [8, 8, 8]
 spacing = 0.0036535
 )";
   t.stiffness = "gas_stiffness";
-  t.stability_stiffnesses = {1.5, 6.0, 24.0};
+  t.stability_stiffnesses = {1.5, 6.0, 24.0, 96.0, 384.0};
   t.lengths = {"kernel_length"};
-  // The resting block for 0.2 s; the prediction is the CFL step at rest, 0.4 h / sqrt(k_gas).
+  // The resting block for 0.2 s; the prediction is the CFL step at rest, 0.15 h / sqrt(k_gas).
   t.stability_scene = "resting_block";
+  // The resting block barely moves while stable: its runs below the critical step stay within 1.9 times
+  // the reference's largest kinetic energy (every stiffness and integrator, measured), while above it, at
+  // k_gas 96 and 384, a run blows apart early and coasts at 28 to 100 times it, which the default bound
+  // of 100 let through.
+  t.stability_escape_bound = 3.0;
   t.stability_duration = [](const ParamValues&) { return 0.2; };
   t.theory = [](const ParamValues& v, const std::string&, double) -> StabilityTheory {
-    return {0.4 * param(v, "kernel_length") / std::sqrt(param(v, "gas_stiffness")), "CFL 0.4 h / c"};
+    return {0.15 * param(v, "kernel_length") / std::sqrt(param(v, "gas_stiffness")), "CFL 0.15 h / c"};
   };
   t.sweep = [](bool full) {
     const auto fluid = full ? std::vector<std::string>{"symplectic_euler", "leapfrog", "rk4"}
@@ -163,14 +168,24 @@ spacing = 0.0036535
     auto add = [&](std::vector<SweepRun> more) {
       for (auto& r : more) runs.push_back(std::move(r));
     };
+    // Fixed dt, for the integrators' comparison, at the stiffnesses stable at the scene's dt.
     add(sweep_runs("hydrostatic", "sph", fluid, {1, 0.5},
                    full ? std::vector<double>{1.0, 0.7} : std::vector<double>{1.0},
                    {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
     add(sweep_runs("dam_break", "sph", fluid, {1, 0.5, 0.25}, spacings,
-                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0}}}));
+                   {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
     add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, {1.0},
                    {{"gas_stiffness", {1.5}}, {"viscosity", {0.02, 0.5}}}));
     add(sweep_runs("resting_block", "sph", fluid, {1, 0.5}, {1.0}, {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
+    // dt = "auto" at each stiffness, up to a sound speed c = sqrt(k_gas) of 21 m/s: 10 times the dam
+    // break's fastest flow, about 2 sqrt(g 2a) = 2.1 m/s, so that its density varies by about 1% (Monaghan
+    // 1994).
+    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, spacings,
+                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true));
+    add(sweep_runs("hydrostatic", "sph", {"leapfrog"}, {1}, {1.0},
+                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0}}}, true));
+    add(sweep_runs("resting_block", "sph", {"leapfrog"}, {1}, {1.0},
+                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0}}}, true));
     return runs;
   };
   t.skips = {"sph.viscosity=0", "walls.enabled=false", "domain.gravity=[0,0,0]", "grid.skin=0.1"};
@@ -239,14 +254,19 @@ std::vector<std::array<double, 3>> Sph::reference_accelerations(const ParticleSe
   return s.accelerations();
 }
 
-// Three explicit limits (Monaghan 1992; Mueller et al. 2003), the smallest wins:
-//   CFL       0.4 h / (c + |v|max),  c = sqrt(dp/drho) = sqrt(k_gas)
-//   force     0.25 sqrt(h / |a|max)
+// Three explicit limits, the smallest wins: Monaghan's (1994), dt = 0.3 min(h_M / (c + |v|max),
+// sqrt(h_M / |a|max)), where h_M is his smoothing length, half the support radius of his cubic spline, while
+// this model's h (Mueller et al. 2003) is the support radius itself: h_M = h / 2. So
+//   CFL       0.15 h / (c + |v|max),  c = sqrt(dp/drho) = sqrt(k_gas)
+//   force     0.3 sqrt(h / (2 |a|max))
 //   viscous   0.125 h^2 rho_rest / mu
+// The stability map measures leapfrog's and symplectic Euler's critical dt at 1.2 to 3.2 times this on the
+// resting block, k_gas 1.5 to 384 m^2/s^2 (0.4 h / c, the coefficient used before with the support radius,
+// sat at up to 2.2 times their critical dt).
 double Sph::stable_dt(const StateBounds& b) const {
   const double h = h_;
-  double dt = 0.4 * h / (std::sqrt(double(gas_stiffness_)) + b.max_speed);
-  if (b.max_acceleration > 0.0) dt = std::min(dt, 0.25 * std::sqrt(h / b.max_acceleration));
+  double dt = 0.15 * h / (std::sqrt(double(gas_stiffness_)) + b.max_speed);
+  if (b.max_acceleration > 0.0) dt = std::min(dt, 0.3 * std::sqrt(0.5 * h / b.max_acceleration));
   if (viscosity_ > 0.0f) dt = std::min(dt, 0.125 * h * h * rest_density_ / viscosity_);
   return dt;
 }

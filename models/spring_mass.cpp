@@ -143,6 +143,10 @@ spacing = 0.0034708
     for (auto& r : sweep_runs("dam_break", "spring_mass", fluid, {1, 0.5, 0.25}, spacings,
                               {{"stiffness", {50.0, 200.0, 800.0}}}))
       runs.push_back(std::move(r));
+    // dt = "auto" at each stiffness, to four times the stiffest fixed-dt one.
+    for (auto& r : sweep_runs("dam_break", "spring_mass", {"leapfrog"}, {1}, spacings,
+                              {{"stiffness", {50.0, 200.0, 800.0, 3200.0}}}, true))
+      runs.push_back(std::move(r));
     return runs;
   };
   t.skips = {"spring_mass.shear=0", "grid.skin=0"};

@@ -157,11 +157,13 @@ TEST_CASE("forcelab run: dt = \"auto\" takes dt_safety of the stable step every 
   double time = 0.0;
   for (std::size_t k = 2; k < rows.size(); ++k) {
     const double dt = std::stod(rows[k][2]);
-    // sph's CFL step at rest is 0.4 h / sqrt(k_gas) = 2.09 ms; the force and viscous limits are smaller
+    // sph's CFL step at rest is 0.15 h / sqrt(k_gas) = 0.785 ms; the force and viscous limits are smaller
     CHECK(dt > 0.0);
-    CHECK(dt <= 0.25 * 2.1e-3);
+    CHECK(dt <= 0.25 * 0.786e-3);
     time += dt;
-    CHECK(std::stod(rows[k][1]) == Approx(time).epsilon(1e-9));
+    // dt is written with 9 significant digits (time with 17): each is off by up to 5e-9 of itself, so their
+    // sum by up to 5e-9 of the time (1e-9 passed only while the rounding happened to cancel).
+    CHECK(std::stod(rows[k][1]) == Approx(time).epsilon(5e-9));
   }
   expect_bad_input("run " + scene + " --set simulation.dt=soon", {"simulation.dt", "soon", "auto"});
 }

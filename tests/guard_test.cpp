@@ -43,7 +43,7 @@ std::string read(const std::string& path) {
 TEST_CASE("the guard stops an sph run whose dt is far above its CFL step before anything is non-finite",
           "[guard]") {
   const Registry reg = builtin_registry();
-  // At rest the CFL step is 0.4 h / sqrt(k_gas) = 2.1 ms; 20 ms is ten times it.
+  // At rest the CFL step is 0.15 h / sqrt(k_gas) = 0.785 ms; 20 ms is 25 times it.
   const Scene scene = parse_scene(kScene, "guard", {"simulation.dt=0.02", "simulation.steps=20"}, reg);
   Simulation sim = make_simulation(scene, reg, make_particles(scene));
   sim.keep_last_good(true);

@@ -31,7 +31,7 @@ CaseResult run_scene(Simulation& sim, const Scene& scene, Observe&& observe) {
   r.particles = sim.particles().size();
   const auto start = std::chrono::steady_clock::now();
   try {
-    for (long s = 0; s < scene.steps; ++s) {
+    while (!run_done(scene, sim)) {
       const double dt = next_dt(scene, sim);
       sim.step(dt);
       ++r.steps;
@@ -41,6 +41,7 @@ CaseResult run_scene(Simulation& sim, const Scene& scene, Observe&& observe) {
     r.failure = e.what();
   }
   r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.simulated_seconds = sim.time();
   return r;
 }
 

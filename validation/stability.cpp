@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include <fmt/core.h>
 
@@ -38,12 +39,17 @@ Scene stability_scene_only(const ModelEntry& entry, const std::string& integrato
   return load_scene(scenes_dir + "/" + t.stability_scene + ".toml", o, registry);
 }
 
-// The theory's critical dt, or the model's own stable step of the scene's first state.
+// The model's own stable step for the scene's first state.
+double estimate_of(const Scene& scene, const Registry& registry) {
+  Simulation sim = make_simulation(scene, registry, make_particles(scene));
+  return sim.stable_dt();
+}
+
+// The theory's critical dt, or the model's own estimate.
 StabilityTheory theory_of(const ModelEntry& entry, const Scene& scene, const std::string& integrator,
                           double duration, const Registry& registry) {
   if (entry.testing.theory) return entry.testing.theory(scene.model_parameters, integrator, duration);
-  Simulation sim = make_simulation(scene, registry, make_particles(scene));
-  return {sim.stable_dt(), "the model's stable_dt"};
+  return {estimate_of(scene, registry), "the model's stable_dt"};
 }
 
 StabilityScene stability_scene(const std::string& model, const std::string& integrator, double stiffness,
@@ -113,7 +119,8 @@ StabilityPoint stability_run(const std::string& model, const std::string& integr
         run_energies(stability_scene(model, integrator, stiffness, scenes_dir, registry), dt, registry);
     r.energy_ratio = e.all / reference;
     r.late_growth = e.first > 0.0 ? e.last / e.first : 1.0;
-    if (r.energy_ratio > kEscapeBound || r.late_growth > kGrowthBound) r.outcome = Outcome::growth;
+    const double escape = entry_of(model, registry).testing.stability_escape_bound;
+    if (r.energy_ratio > escape || r.late_growth > kGrowthBound) r.outcome = Outcome::growth;
   } catch (const NumericalError&) {
     r.outcome = Outcome::blowup;
   }
@@ -130,7 +137,7 @@ CriticalDt predicted_critical(const std::string& model, const std::string& integ
                               const std::string& scenes_dir, const Registry& registry) {
   const StabilityScene s = stability_scene(model, integrator, stiffness, scenes_dir, registry);
   const StabilityTheory t = theory_of(entry_of(model, registry), s.scene, integrator, s.duration, registry);
-  return {model, integrator, stiffness, 0.0, 0.0, t.dt, t.text};
+  return {model, integrator, stiffness, 0.0, 0.0, t.dt, t.text, estimate_of(s.scene, registry)};
 }
 
 CriticalDt find_critical(const std::string& model, const std::string& integrator, double stiffness,
@@ -142,16 +149,20 @@ CriticalDt find_critical(const std::string& model, const std::string& integrator
     map.push_back(stability_run(model, integrator, stiffness, dt, reference, scenes_dir, registry));
     return map.back().outcome == Outcome::stable;
   };
-  double lo = scale / 8.0, hi = scale * 8.0;
-  bool hi_known_unstable = false;
-  while (!run(lo) && lo > scale / 512.0) hi = lo, lo /= 4.0, hi_known_unstable = true;
+  double lo = scale / 8.0;
+  while (!run(lo) && lo > scale / 512.0) lo /= 4.0;
   c.lowest = lo;
   if (map.back().outcome != Outcome::stable) return c;  // unstable at every dt tried
-  if (!hi_known_unstable && run(hi)) {
-    c.measured = hi;  // stable up to the largest dt tried
-    return c;
+  double hi = lo * std::numbers::sqrt2;
+  while (run(hi)) {
+    lo = hi;
+    if (hi >= scale * 8.0) {
+      c.measured = hi;  // stable up to the largest dt tried
+      return c;
+    }
+    hi *= std::numbers::sqrt2;
   }
-  for (int i = 0; i < 10; ++i) {
+  for (int i = 0; i < 7; ++i) {
     const double mid = std::sqrt(lo * hi);
     (run(mid) ? lo : hi) = mid;
   }

@@ -5,10 +5,14 @@
 // finiteness check stays on) and is classified:
 //   blowup  a position or velocity stopped being finite;
 //   growth  the energy grew beyond a bound: the largest kinetic energy of the run is more than
-//           kEscapeBound times that of a reference run (leapfrog at a 32nd of the predicted step), or the
-//           largest of its last quarter more than kGrowthBound times that of its first quarter;
+//           kEscapeBound (or the model's ModelTesting::stability_escape_bound) times that of a reference run
+//           (leapfrog at a 32nd of the predicted step), or the largest of its last quarter more than
+//           kGrowthBound times that of its first quarter;
 //   stable  neither.
-// The critical dt is the boundary between stable and unstable runs, found by bisection in log dt.
+// The critical dt is the smallest dt at which runs turn unstable: found by stepping up from a stable dt by
+// factors of sqrt(2) to the first unstable one, then by bisection in log dt between the two. (Not by
+// bisection over the whole range: above its limit a run can blow apart early and then coast, its energy
+// bounded, and pass both bounds; sph at k_gas 96 m^2/s^2 did so at 2 to 3 times its critical dt.)
 //
 // Each model says which scene, stiffnesses, duration and theory its map uses (ModelTesting); by default
 // its own test scene, its stiffness parameter's default, 400 predicted steps, and as the prediction its own
@@ -40,6 +44,7 @@ struct CriticalDt {
   double lowest;     // the smallest dt tried
   double predicted;  // s
   std::string theory;
+  double estimate;  // s: the model's own stable_dt for the scene's first state (ForceModel::stable_dt)
 };
 
 // One classified run of a model's stability scene (in scenes_dir) at this stiffness and dt, against the
@@ -56,8 +61,8 @@ double reference_energy(const std::string& model, double stiffness, const std::s
 CriticalDt predicted_critical(const std::string& model, const std::string& integrator, double stiffness,
                               const std::string& scenes_dir, const Registry& registry);
 
-// Bisection in log dt between predicted / 8 (moved down while unstable) and predicted * 8; each classified
-// run is appended to `map`.
+// From predicted / 8 (moved down while unstable) up by sqrt(2) to the first unstable dt (at most predicted
+// * 8), then bisection between it and the last stable one; each classified run is appended to `map`.
 CriticalDt find_critical(const std::string& model, const std::string& integrator, double stiffness,
                          double reference_energy, const std::string& scenes_dir, const Registry& registry,
                          std::vector<StabilityPoint>& map);

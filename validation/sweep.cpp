@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <fmt/core.h>
 
@@ -46,15 +47,19 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
     for (const auto& length : model->testing.lengths)
       set(run.model + "." + length, param(base.model_parameters, length) * f);
   }
-  const double dt = base.dt * run.dt_factor * f;
-  if (dt != base.dt) {
+  if (run.auto_dt) {  // the scene's simulated time at a fraction of the model's stable step
+    overrides.push_back("simulation.dt=\"auto\"");
+    set("simulation.dt_safety", std::min(1.0, 0.5 * run.dt_factor));
+    set("simulation.time", base.end_time.value_or(double(base.steps) * base.dt));
+    overrides.push_back(fmt::format("simulation.steps={}", std::numeric_limits<long>::max()));
+  } else if (const double dt = base.dt * run.dt_factor * f; dt != base.dt) {
     set("simulation.dt", dt);
     overrides.push_back(fmt::format("simulation.steps={}", std::lround(double(base.steps) * base.dt / dt)));
   }
   for (const auto& [name, value] : run.parameters) set(run.model + "." + name, value);
   Scene scene = load_scene(path, overrides, registry);
-  bool own = base.integrator == load_scene(path, extra, registry).integrator && scene.dt == base.dt &&
-             scene.model_parameters == base.model_parameters;
+  bool own = base.integrator == load_scene(path, extra, registry).integrator && !run.auto_dt &&
+             scene.dt == base.dt && scene.model_parameters == base.model_parameters;
   for (std::size_t b = 0; b < base.blocks.size(); ++b)
     own = own && scene.blocks[b].spacing == base.blocks[b].spacing;
   return {std::move(scene), own, model->testing.stiffness};
@@ -70,7 +75,7 @@ SweepWriter::SweepWriter(const std::string& path, const std::string& curves_path
       if (std::find(metrics_.begin(), metrics_.end(), m) == metrics_.end()) metrics_.push_back(m);
   fmt::print(file_.get(),
              "case,model,integrator,dt,steps,spacing,stiffness,viscosity,damping,particles,wall_s,"
-             "status,seed");
+             "status,seed,dt_auto");
   for (const auto& m : metrics_) fmt::print(file_.get(), ",{}", m);
   fmt::print(file_.get(), "\n");
 }
@@ -85,10 +90,14 @@ void SweepWriter::write(const SweepScene& run, const std::string& case_name, con
   bool measured = true;
   for (double m : result.metrics) measured = measured && std::isfinite(m);
   const char* status = !result.failure.empty() ? "unstable" : measured ? "ok" : "unmeasured";
-  fmt::print(file_.get(), "{},{},{},{:.9g},{},{:.9g},{},{},{},{},{:.6g},{},{}", c.name, scene.model,
-             scene.integrator, scene.dt, result.steps, scene.blocks.empty() ? 0.0 : scene.blocks[0].spacing,
+  // With dt = "auto", the mean step taken, and dt_auto the fraction of the stable step.
+  const double dt =
+      scene.auto_dt && result.steps > 0 ? result.simulated_seconds / double(result.steps) : scene.dt;
+  fmt::print(file_.get(), "{},{},{},{:.9g},{},{:.9g},{},{},{},{},{:.6g},{},{},{}", c.name, scene.model,
+             scene.integrator, dt, result.steps, scene.blocks.empty() ? 0.0 : scene.blocks[0].spacing,
              run.stiffness.empty() ? std::string() : value(run.stiffness.c_str()), value("viscosity"),
-             value("damping"), result.particles, result.wall_seconds, status, run.own_setting ? 1 : 0);
+             value("damping"), result.particles, result.wall_seconds, status, run.own_setting ? 1 : 0,
+             scene.auto_dt ? fmt::format("{:g}", scene.dt_safety) : std::string());
   for (const auto& m : metrics_) {
     std::string cell;
     for (std::size_t k = 0; k < c.metrics.size(); ++k)

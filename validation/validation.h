@@ -18,6 +18,7 @@ struct CaseResult {
   std::size_t particles = 0;
   long steps = 0;
   double wall_seconds = 0.0;  // the steps and the measurements taken during them; not the setup
+  double simulated_seconds = 0.0;
   std::string failure;  // why the run guard stopped the run (the metrics are then NaN); empty if it did not
   std::vector<double> metrics;  // in the order of ValidationCase::metrics
   // What a case compares with its reference point by point, where it has such a curve (dam_break: the
