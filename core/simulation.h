@@ -35,9 +35,10 @@ namespace forcelab {
 
 class Simulation {
  public:
-  // The models' stable-step estimates carry safety factors (README "Stability"): a dt somewhat above one
-  // is still stable, one more than twice it is not trusted.
-  static constexpr double kGuardFactor = 2.0;
+  // The models' stable-step estimates are conservative: the stability map measures the critical steps of
+  // the symplectic schemes at 1 to 3.3 times them (README "Stability"), so a dt somewhat above an estimate
+  // is still stable, and one more than 3 times it is not trusted.
+  static constexpr double kGuardFactor = 3.0;
   // The guard's limit on dt, in stable steps; infinity leaves only the finiteness check (for measuring
   // where a scheme really goes unstable: validation/stability.h).
   void set_guard_factor(double factor) { guard_factor_ = factor; }

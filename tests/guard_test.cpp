@@ -91,7 +91,7 @@ TEST_CASE("forcelab run: a run the guard stops exits 3 with one line and writes 
   INFO(r.err);
   CHECK(r.exit_code == 3);
   CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
-  CHECK(r.err.find("step 1, t = 0.02 s: dt = 0.02 s is more than 2 times the model's stable step") !=
+  CHECK(r.err.find("step 1, t = 0.02 s: dt = 0.02 s is more than 3 times the model's stable step") !=
         std::string::npos);
   const std::string dumped = read(dump), diagnosed = read(diag);
   CHECK(std::count(dumped.begin(), dumped.end(), '\n') == 1 + 216);  // the last good state: the initial one
