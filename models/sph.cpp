@@ -183,9 +183,15 @@ spacing = 0.0036535
     add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, spacings,
                    {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true));
     add(sweep_runs("hydrostatic", "sph", {"leapfrog"}, {1}, {1.0},
-                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0}}}, true));
+                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true));
     add(sweep_runs("resting_block", "sph", {"leapfrog"}, {1}, {1.0},
-                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0}}}, true));
+                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true));
+    // The other dam breaks, at their own setting (the seed's) and at dt = "auto" over the stiffnesses.
+    for (const char* c : {"dam_break_small", "dam_break_ko"}) {
+      add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {}));
+      add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}},
+                     true));
+    }
     return runs;
   };
   t.skips = {"sph.viscosity=0", "walls.enabled=false", "domain.gravity=[0,0,0]", "grid.skin=0.1"};

@@ -147,6 +147,13 @@ spacing = 0.0034708
     for (auto& r : sweep_runs("dam_break", "spring_mass", {"leapfrog"}, {1}, spacings,
                               {{"stiffness", {50.0, 200.0, 800.0, 3200.0}}}, true))
       runs.push_back(std::move(r));
+    // The other dam breaks, at their own setting and at dt = "auto" over the stiffnesses.
+    for (const char* c : {"dam_break_small", "dam_break_ko"}) {
+      for (auto& r : sweep_runs(c, "spring_mass", {"leapfrog"}, {1}, {1.0}, {})) runs.push_back(std::move(r));
+      for (auto& r : sweep_runs(c, "spring_mass", {"leapfrog"}, {1}, {1.0},
+                                {{"stiffness", {50.0, 200.0, 800.0, 3200.0}}}, true))
+        runs.push_back(std::move(r));
+    }
     return runs;
   };
   t.skips = {"spring_mass.shear=0", "grid.skin=0"};

@@ -41,6 +41,11 @@ import work_precision  # noqa: E402
 MODELS = {}
 COLOURS = {}  # each model's colour: matplotlib's colour cycle in the models' order
 INTEGRATORS = ["explicit_euler", "symplectic_euler", "leapfrog", "rk4"]
+TARGETS = [0.02, 0.05, 0.10]  # the front errors whose cheapest run the report states
+# The case the recommended accurate setting is chosen on, and the targets at it: the headline error of
+# every dam break, and the hydrostatic pressure.
+CHOOSE_ON = "dam_break"
+GOALS = {"dam_break": 0.05, "dam_break_small": 0.05, "dam_break_ko": 0.05, "hydrostatic": 0.02}
 
 # What each size runs. Block shapes for the pictures' seed scene are (x, y, z) particles at the seed spacing.
 SIZES = {
@@ -582,6 +587,46 @@ class Document:
         return "\n".join(out)
 
 
+def recommended_setting(rows):
+    """On CHOOSE_ON: the run at dt "auto" at the scene's own spacing with the lowest front error, as the
+    setting every case is then run at (model, stiffness, viscosity, dt_auto)."""
+    own_spacing = {r["model"]: r["spacing"] for r in rows if r["case"] == CHOOSE_ON and r["seed"] == "1"}
+    ok = [r for r in rows if r["case"] == CHOOSE_ON and r["status"] == "ok" and r.get("dt_auto")
+          and r["front_error"] and r["spacing"] == own_spacing.get(r["model"])]
+    if not ok:
+        return None
+    best = min(ok, key=lambda r: float(r["front_error"]))
+    key = {k: best[k] for k in ("model", "stiffness", "viscosity", "dt_auto")}
+    return dict(key=key, label=f"{best['model']}, stiffness {best['stiffness']}, leapfrog at dt auto "
+                               f"({best['dt_auto']} of the stable step)")
+
+
+def per_case_table(rows, recommended):
+    """Each case's headline error at the recommended setting (its own spacing) and at its seed setting."""
+    table = []
+    for case in dict.fromkeys(r["case"] for r in rows):
+        model = recommended["key"]["model"]
+        metric = work_precision.HEADLINE[case]
+        here = [r for r in rows if r["case"] == case and r["model"] == model]
+        seed = next((r for r in here if r["seed"] == "1"), None)
+        own = seed["spacing"] if seed else None
+        at = next((r for r in here if r["spacing"] == own
+                   and all(r.get(k, "") == v for k, v in recommended["key"].items() if k != "viscosity")), None)
+        if not here or (not at and not seed):
+            continue
+
+        def value(r):
+            if not r:
+                return "not run"
+            return f"{float(r[metric]):.3g}" if r["status"] == "ok" and r[metric] else r["status"]
+        goal = GOALS.get(case)
+        met = "–"
+        if goal and at and at["status"] == "ok" and at[metric]:
+            met = "met" if float(at[metric]) <= goal else f"not met ({float(at[metric]):.3g})"
+        table.append([case, model, metric, value(at), value(seed), f"<= {goal:g}" if goal else "–", met])
+    return table
+
+
 def best_front(rows, model):
     ok = [r for r in rows if r["case"] == "dam_break" and r["model"] == model and r["status"] == "ok"
           and r["front_error"]]
@@ -644,6 +689,27 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pics):
                     work_precision.setting(front[-1]) if front else "–"])
     doc.table(["case", "model", "metric", "runs", "scene's setting", "best", "best run's wall s",
                "best run's setting"], acc)
+    costs = []
+    for (case, model), runs in groups.items():
+        if case.startswith("dam_break"):
+            costs.append([case, model, f"{runs[0]['particles']}"] + [
+                (f"{c['cost']:.3g} ({work_precision.setting(c)})" if (c := work_precision.cheapest(runs, t))
+                 else "not reached") for t in TARGETS] + [
+                (f"error {b['error']:.3g} at {b['cost']:.3g} ({work_precision.setting(b)})"
+                 if (front := work_precision.pareto(runs)) and (b := work_precision.bend(front)) else "–")])
+    if costs:
+        doc.para("The cost of accuracy on the dam breaks: wall seconds per simulated second (at the case's "
+                 "particle count, the run's own) of the cheapest run that reaches each front error, and where "
+                 "the front bends (its cheapest run within 1.25 times the best error).")
+        doc.table(["case", "model", "particles"] + [f"{t:.0%} front error" for t in TARGETS]
+                  + ["the front bends"], costs)
+    recommended = recommended_setting(rows)
+    if recommended:
+        doc.para(f"The recommended accurate setting, chosen on `{CHOOSE_ON}` as its lowest front error at "
+                 f"dt = \"auto\" and the scene's spacing: {recommended['label']}. Every case at it and at its "
+                 "scene's own setting (the seed's), without retuning:")
+        doc.table(["case", "model", "metric", "recommended setting", "seed setting", "target", "met"],
+                  per_case_table(rows, recommended))
     for m in models:
         if not MODELS[m]["cases"]:
             doc.para(f"{m} has no validation case, so no error is measured for it here: its speed is in section 2 "
@@ -661,6 +727,21 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pics):
               [[c["model"], c["integrator"], c["stiffness"], f"{float(c['measured_dt']) * 1e3:.4g}",
                 f"{float(c['predicted_dt']) * 1e3:.4g}", c["measured_over_predicted"], c["theory"]]
                for c in critical])
+    doc.para("The models' own estimates (`stable_dt`, the step `dt = \"auto\"` and the run guard use) against "
+             "the measured critical dt, for the explicit schemes that have one: an estimate is conservative "
+             "where the ratio is at least 1, and wastes no more than a factor 3.3 where it is at most 3.3.")
+    est = []
+    for c in critical:
+        if c["integrator"] == "explicit_euler" or not c.get("estimate_dt"):
+            continue
+        ratio = float(c["measured_over_estimate"])
+        verdict = ("conservative" if 1.0 <= ratio <= 3.33 else
+                   "NOT conservative" if ratio < 1.0 else "conservative, but below 0.3 of the critical dt")
+        est.append([c["model"], c["integrator"], c["stiffness"], f"{float(c['estimate_dt']) * 1e3:.4g}",
+                    f"{float(c['measured_dt']) * 1e3:.4g}", f"{ratio:.3g}", verdict])
+    if est:
+        doc.table(["model", "integrator", "stiffness", "stable_dt estimate (ms)", "measured critical (ms)",
+                   "measured ÷ estimate", "verdict"], est)
 
     doc.section("5. Pictures of the runs", "pictures")
     doc.para("Side views (x–z) rendered from the particles of `forcelab run --vtk` frames (in `frames/`, which "
@@ -731,7 +812,7 @@ def main():
     groups, rows, points = sweep(forcelab, root, args.out, size)
     wp_figs = [os.path.basename(p) for p in work_precision.figures(groups, args.out)]
     with open(os.path.join(args.out, "work_precision.md"), "w") as f:
-        f.write(work_precision.summarise(groups, [0.05, 0.10]) + "\n")
+        f.write(work_precision.summarise(groups, TARGETS) + "\n")
     front_fig = front_figure(plt, root, rows, points, args.out)
     stages.next("stability maps and critical dt, one process per model")
     maps, critical = stability(forcelab, root, args.out, size)

@@ -20,6 +20,8 @@ HEADLINE = {
     "oscillator": "state_error",
     "hydrostatic": "pressure_error",
     "dam_break": "front_error",
+    "dam_break_small": "front_error",
+    "dam_break_ko": "front_error",
     "resting_block": "density_error",
 }
 
@@ -35,6 +37,8 @@ def load(path):
         value = r.get(metric, "")
         r["error"] = float(value) if r["status"] == "ok" and value else math.nan
         r["wall"] = float(r["wall_s"])
+        simulated = float(r["steps"]) * float(r["dt"])  # dt: the mean step of a run at dt "auto"
+        r["cost"] = r["wall"] / simulated if simulated > 0 else math.nan  # wall s per simulated s
         groups.setdefault((r["case"], r["model"]), []).append(r)
     return groups
 
@@ -47,6 +51,18 @@ def pareto(runs):
             front.append(r)
             best = r["error"]
     return front
+
+
+def cheapest(runs, target):
+    """The run reaching an error of at most target with the least wall time per simulated second."""
+    reach = [r for r in runs if math.isfinite(r["error"]) and r["error"] <= target and math.isfinite(r["cost"])]
+    return min(reach, key=lambda r: r["cost"]) if reach else None
+
+
+def bend(front):
+    """The cheapest run on the front within 1.25 times the best error: where more cost stops paying."""
+    best = front[-1]["error"]
+    return next(r for r in front if r["error"] <= 1.25 * best)
 
 
 def observed_orders(runs, low=1e-5, high=0.3):
@@ -69,7 +85,9 @@ def observed_orders(runs, low=1e-5, high=0.3):
 
 
 def setting(r):
-    parts = [r["integrator"], f"dt {float(r['dt']):.3g} s", f"{int(r['particles']):,} particles"]
+    dt = (f"dt auto ({float(r['dt_auto']):g} of the stable step; mean {float(r['dt']):.3g} s)"
+          if r.get("dt_auto") else f"dt {float(r['dt']):.3g} s")
+    parts = [r["integrator"], dt, f"{int(r['particles']):,} particles"]
     if r["case"] not in ("spring_pair", "oscillator"):
         parts.append(f"spacing {float(r['spacing']) * 1e3:.3g} mm")
     if r["stiffness"]:
@@ -102,11 +120,15 @@ def summarise(groups, targets):
                 lines.append(f"| seed, no | {r['wall']:.3g} | {err} | {setting(r)} |")
         lines.append("")
         for t in targets:
-            reach = [r for r in front if r["error"] <= t]
-            lines.append(f"- error {t:.0%}: " + (f"cheapest run {reach[0]['wall']:.3g} s ({setting(reach[0])})"
+            reach = cheapest(runs, t)
+            lines.append(f"- error {t:.0%}: " + (f"cheapest run {reach['wall']:.3g} s, {reach['cost']:.3g} wall s "
+                                                 f"per simulated s ({setting(reach)})"
                                                  if reach else "not reached by any run"))
         if front:
             lines.append(f"- best error reached: {front[-1]['error']:.3g} ({setting(front[-1])})")
+            b = bend(front)
+            lines.append(f"- the front bends at {b['wall']:.3g} s, error {b['error']:.3g}, within 1.25 times the "
+                         f"best, which costs {front[-1]['wall'] / b['wall']:.3g} times as much ({setting(b)})")
         if case == "oscillator":
             for integrator, (order, n) in observed_orders(runs).items():
                 lines.append(f"- observed order, {integrator}: {order:.2f} (slope over {n} runs with error in "
@@ -158,7 +180,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("sweep", help="CSV written by forcelab sweep")
     ap.add_argument("--out", default=".", help="folder for work_precision.md and the figures")
-    ap.add_argument("--targets", default="0.05,0.10", help="target errors to find the cheapest run for")
+    ap.add_argument("--targets", default="0.02,0.05,0.10", help="target errors to find the cheapest run for")
     args = ap.parse_args()
     groups = load(args.sweep)
     os.makedirs(args.out, exist_ok=True)

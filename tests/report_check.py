@@ -12,7 +12,7 @@ import sys
 from html.parser import HTMLParser
 
 SECTIONS = ["machine", "seed", "accuracy", "stability", "pictures", "conclusions"]
-CASES = ["spring_pair", "oscillator", "hydrostatic", "dam_break", "resting_block"]
+CASES = ["spring_pair", "oscillator", "hydrostatic", "dam_break", "dam_break_small", "dam_break_ko", "resting_block"]
 DATA = ["bench.json", "threads.json", "sweep.csv", "sweep_curves.csv", "stability_map.csv",
         "stability_critical.csv", "work_precision.md", "report.md"]
 

@@ -1,5 +1,6 @@
 // Scenes: every shipped scene loads, blocks give the particles they promise, overrides reach their keys.
 #include <filesystem>
+#include <limits>
 
 #include <catch2/catch.hpp>
 
@@ -152,4 +153,28 @@ TEST_CASE("a scene without grid.skin gets its model's skin, one with it keeps it
     CHECK(skin_of(entry.name, {"grid.skin=0"}) == 0.0f);
   }
   CHECK(skin_of("spring_mass", {}) > 0.0f);  // its contact list's margin (docs/design-notes.md)
+}
+
+TEST_CASE("simulation.time ends a run at that simulated time, its last step shortened", "[scene]") {
+  const Registry reg = builtin_registry();
+  const std::string path = test::temp_file("time.toml", test::kSmallScene);  // dt 0.5 ms, 2 steps
+  // Without steps, the time alone ends it: 0.5 + 0.5 + 0.2 ms.
+  Scene s = load_scene(path, {"simulation.time=0.0012", "simulation.steps=1000"}, reg);
+  s.steps = std::numeric_limits<long>::max();
+  Simulation sim = make_simulation(s, reg, make_particles(s));
+  std::vector<double> dts;
+  while (!run_done(s, sim)) {
+    dts.push_back(next_dt(s, sim));
+    sim.step(dts.back());
+  }
+  REQUIRE(dts.size() == 3);
+  CHECK(dts[2] == Approx(0.0002));
+  CHECK(sim.time() == Approx(0.0012));
+  // Whichever comes first: the scene's 2 steps end it before 1.2 ms.
+  const Scene both = load_scene(path, {"simulation.time=0.0012"}, reg);
+  Simulation two = make_simulation(both, reg, make_particles(both));
+  while (!run_done(both, two)) two.step(next_dt(both, two));
+  CHECK(two.steps_done() == 2);
+  CHECK_THROWS_AS(load_scene(path, {"simulation.time=0"}, reg), InputError);
+  CHECK_THROWS_AS(load_scene(path, {"simulation.time=-1"}, reg), InputError);
 }

@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "helpers.h"
+#include "validation/sweep.h"
 #include "validation/validation.h"
 
 using namespace forcelab;
@@ -109,6 +110,33 @@ TEST_CASE("the surge-front reference is read and checked", "[validation]") {
   CHECK(points.back().Z == 13.970);
   CHECK_THROWS_AS(read_front_reference(test::temp_file("front_bad.csv", "T,Z\n1,2\n0.5,3\n")), InputError);
   CHECK_THROWS_AS(read_front_reference(test::temp_file("front_header.csv", "t,z\n1,2\n")), InputError);
+}
+
+TEST_CASE("every dam-break case reads its own published front", "[validation]") {
+  // Martin & Moyce's two columns and Koshizuka & Oka's: each file's points, in T order (read_front_reference
+  // checks the order), the largest column's front reaching farthest in T.
+  const std::pair<const char*, std::size_t> files[] = {{"martin_moyce_1952_surge_front.csv", 15},
+                                                       {"martin_moyce_1952_surge_front_small.csv", 10},
+                                                       {"koshizuka_oka_1996_surge_front.csv", 8}};
+  for (const auto& [file, count] : files) {
+    INFO(file);
+    const auto points = read_front_reference(test::source_path(std::string("scenes/validation/") + file));
+    CHECK(points.size() == count);
+    CHECK(points.front().Z > 1.0);  // the front has left the column's initial width
+  }
+  for (const char* c : {"dam_break", "dam_break_small", "dam_break_ko"}) CHECK(find_case(c));
+}
+
+TEST_CASE("a sweep run at dt auto covers its scene's simulated time at half the stable step", "[validation]") {
+  const Registry reg = builtin_registry();
+  SweepRun run{"dam_break", "sph", "leapfrog", 1.0, 1.0, {{"gas_stiffness", 96.0}}, true};
+  const SweepScene s = sweep_scene(run, test::source_path("scenes/validation"), reg);
+  CHECK(s.scene.auto_dt);
+  CHECK(s.scene.dt_safety == 0.5);
+  REQUIRE(s.scene.end_time);
+  CHECK(*s.scene.end_time == Approx(800 * 0.0005));  // the scene's 800 steps of 0.5 ms
+  CHECK_FALSE(s.own_setting);
+  CHECK(param(s.scene.model_parameters, "gas_stiffness") == 96.0);
 }
 
 TEST_CASE("forcelab sweep writes one row per run with every column", "[validation][cli]") {

@@ -1,4 +1,4 @@
-// The five validation cases. Each derives its reference from the scene's own parameters, so a sweep that
+// The validation cases. Each derives its reference from the scene's own parameters, so a sweep that
 // changes dt, spacing or stiffness is measured against the right solution.
 #include <algorithm>
 #include <chrono>
@@ -205,12 +205,12 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
   return r;
 }
 
-// Dam break. The front is the largest x among particles with another particle within two spacings (so
-// one stray particle does not count), found where the run passes each reference time and interpolated
-// linearly in t between the two steps around it. Z = x_front / a and T = t sqrt(2 g / a), with a the
-// column's width as the particles fill it (count x spacing of the first block). Errors: the mean of
-// |Z - Z_ref| / Z_ref over the Martin & Moyce points with T <= 5, and its RMS over every point the run
-// reaches.
+// Dam break, against a published surge front (reference_file, beside the scene). The front is the largest x
+// among particles with another particle within two spacings (so one stray particle does not count), found
+// where the run passes each reference time and interpolated linearly in t between the two steps around it. Z
+// = x_front / a and T = t sqrt(2 g / a), with a the column's width as the particles fill it (count x spacing
+// of the first block). Errors: the mean of |Z - Z_ref| / Z_ref over the Martin & Moyce points with T <= 5,
+// and its RMS over every point the run reaches.
 double front(const ParticleSet& p, double radius, std::vector<std::uint32_t>& order) {
   order.resize(p.size());
   std::iota(order.begin(), order.end(), 0u);
@@ -232,14 +232,14 @@ double front(const ParticleSet& p, double radius, std::vector<std::uint32_t>& or
 
 constexpr double kEarly = 5.0;  // the T up to which the headline error is taken
 
-CaseResult dam_break(const Scene& scene, const Registry& registry) {
+CaseResult dam_break(const Scene& scene, const Registry& registry, const char* reference_file) {
   if (scene.blocks.empty())
     throw InputError(scene.source + ": the dam_break case needs the column as block 0");
   const Block& column = scene.blocks[0];
   const double a = double(column.count[0]) * column.spacing, g = std::abs(scene.gravity[2]);
   const double radius = 2.0 * column.spacing, t_of_T = 1.0 / std::sqrt(2.0 * g / a);
-  const auto reference = read_front_reference(
-      (std::filesystem::path(scene.source).parent_path() / "martin_moyce_1952_surge_front.csv").string());
+  const auto reference =
+      read_front_reference((std::filesystem::path(scene.source).parent_path() / reference_file).string());
   Simulation sim = make_simulation(scene, registry, make_particles(scene));
   std::vector<std::uint32_t> order;
   std::size_t next = 0;  // the next reference point to reach
@@ -359,9 +359,23 @@ const std::vector<ValidationCase>& validation_cases() {
        {"pressure_error", "density_error"},
        hydrostatic},
       {"dam_break",
-       "the surge front against Martin & Moyce (1952)",
+       "the surge front against Martin & Moyce (1952), their 2.25 in column",
        {"front_error", "front_error_rms"},
-       dam_break},
+       [](const Scene& s, const Registry& r) {
+         return dam_break(s, r, "martin_moyce_1952_surge_front.csv");
+       }},
+      {"dam_break_small",
+       "the surge front against Martin & Moyce (1952), their 1.125 in column",
+       {"front_error", "front_error_rms"},
+       [](const Scene& s, const Registry& r) {
+         return dam_break(s, r, "martin_moyce_1952_surge_front_small.csv");
+       }},
+      {"dam_break_ko",
+       "the surge front against Koshizuka & Oka (1996), a 0.146 m column",
+       {"front_error", "front_error_rms"},
+       [](const Scene& s, const Registry& r) {
+         return dam_break(s, r, "koshizuka_oka_1996_surge_front.csv");
+       }},
       {"resting_block",
        "a block at rest in zero gravity: interior density and volume drift",
        {"density_error", "volume_drift"},
