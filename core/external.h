@@ -13,6 +13,7 @@ struct External {
   bool walls = false;
   float wall_stiffness = 0.0f;  // 1/s^2
   float wall_damping = 0.0f;    // 1/s
+  bool wall_particles = false;  // the walls also count as boundary particles in the model (walls.particles)
   Vec3f box_min{}, box_max{};   // m
 
   bool has_gravity() const { return gravity[0] != 0.0f || gravity[1] != 0.0f || gravity[2] != 0.0f; }

@@ -3,9 +3,12 @@
 // per step or stage, never per pair); the pair loop lives inside compute() as an inlined template.
 #include <array>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
+#include "core/error.h"
+#include "core/external.h"
 #include "core/finish.h"
 #include "core/particle_set.h"
 #include "core/profile.h"
@@ -31,6 +34,9 @@ class ForceModel {
   virtual float default_skin() const { return 0.0f; }
   // Registers the model's extra columns (density, pressure, ...) on the particle set.
   virtual void attach(ParticleSet&) {}
+  // The scene's external accelerations, for a model whose terms depend on the walls (walls.particles:
+  // the box's walls count as boundary particles). A model that has no such terms refuses walls.particles.
+  virtual void attach_walls(const External& e);
   // Overwrites ax, ay, az with the model's acceleration at the current positions and velocities, and calls
   // finish on every particle once its acceleration is final (Finish). The grid was built from these
   // positions. Each pass is timed into the profile under "<model>.<pass>".
@@ -55,5 +61,11 @@ class ForceModel {
     return stable_dt(scan_state(p, stable_dt_needs_acceleration()).bounds);
   }
 };
+
+inline void ForceModel::attach_walls(const External& e) {
+  if (e.wall_particles)
+    throw InputError("walls.particles: model " + std::string(name()) +
+                     " has no boundary particles (sph has)");
+}
 
 }  // namespace forcelab

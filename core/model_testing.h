@@ -21,6 +21,7 @@ struct SweepRun {
   double dt_factor = 1.0, spacing_factor = 1.0;
   std::vector<std::pair<std::string, double>> parameters;
   bool auto_dt = false;
+  std::vector<std::string> scene;  // scene overrides (KEY=VALUE, as forcelab run --set), e.g. walls.particles
 };
 
 // Every combination of integrator x spacing factor x each parameter's values x dt factor, in that nesting.
@@ -29,7 +30,7 @@ std::vector<SweepRun> sweep_runs(const std::string& case_name, const std::string
                                  const std::vector<double>& dt_factors,
                                  const std::vector<double>& spacing_factors,
                                  const std::vector<std::pair<std::string, std::vector<double>>>& parameters,
-                                 bool auto_dt = false);
+                                 bool auto_dt = false, const std::vector<std::string>& scene = {});
 
 // The stability map's bounds on energy growth (validation/stability.h).
 constexpr double kGrowthBound = 1.5, kEscapeBound = 100.0;

@@ -247,8 +247,9 @@ Scene Reader::read(const toml::table& root) const {
   s.gravity = vec3(domain, "domain.", "gravity", &down);
 
   const toml::table* walls = table(root, "walls", false);
-  if (walls) check_keys(*walls, "walls.", {"enabled", "stiffness", "damping"});
+  if (walls) check_keys(*walls, "walls.", {"enabled", "stiffness", "damping", "particles"});
   s.walls = boolean(walls, "walls.", "enabled", true);
+  s.wall_particles = boolean(walls, "walls.", "particles", false);
   s.wall_stiffness =
       number(walls, "walls.",
              {"stiffness", 1.0e6, "1/s^2", 0.0, kInf, false, "penalty acceleration per metre"}, false);
@@ -410,6 +411,7 @@ External external_of(const Scene& s) {
   e.walls = s.walls;
   e.wall_stiffness = float(s.wall_stiffness);
   e.wall_damping = float(s.wall_damping);
+  e.wall_particles = s.walls && s.wall_particles;
   return e;
 }
 

@@ -32,6 +32,7 @@ Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
       external_(external),
       grid_(make_grid(external, *model_, skin.value_or(model_->default_skin()))) {
   model_->attach(particles_);
+  model_->attach_walls(external_);
   integrator_->attach(particles_);
 }
 

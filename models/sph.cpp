@@ -6,6 +6,7 @@
 
 #include "engine/pair_loop-inl.h"
 #include "models/sph.h"
+#include "models/sph_kernels.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace forcelab::HWY_NAMESPACE {
@@ -50,13 +51,29 @@ struct ForceKernel {
 
 }  // namespace
 
-// Pass 1, then each particle's density (its own term added), pressure, and pass 2's inputs, as soon as its
-// sum is final.
+// The walls' share of particle i: calls f(t, axis, sign) for each face of the box within h of it, t its
+// distance over h (0 past the face), sign +1 where the fluid lies above the face along the axis.
+template <class F>
+void for_each_near_face(const SphPassData& d, std::uint32_t i, F&& f) {
+  const float x[3] = {d.x[i], d.y[i], d.z[i]};
+  for (int k = 0; k < 3; ++k) {
+    const float below = (x[k] - d.box_min[k]) / d.h, above = (d.box_max[k] - x[k]) / d.h;
+    if (below < 1.0f) f(std::max(below, 0.0f), k, 1.0f);
+    if (above < 1.0f) f(std::max(above, 0.0f), k, -1.0f);
+  }
+}
+
+// Pass 1, then each particle's density (its own term added, and the walls' with walls.particles),
+// pressure, and pass 2's inputs, as soon as its sum is final.
 void SphDensityPass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassData& d) {
   const float h2 = d.h * d.h;
   auto finish = [&](std::uint32_t begin, std::uint32_t end) {
     for (std::uint32_t i = begin; i < end; ++i) {
-      const float rho = std::max(1.0f, d.density_scale * (d.density[i] + h2 * h2 * h2));
+      float wall = 0.0f;
+      if (d.wall_particles)
+        for_each_near_face(d, i, [&](float t, int, float) { wall += kernels::wall_density_share(t); });
+      const float rho =
+          std::max(1.0f, d.density_scale * (d.density[i] + h2 * h2 * h2) + d.rest_density * wall);
       const float pi = d.rest_pressure + d.gas_stiffness * (rho - d.rest_density);
       d.density[i] = rho;
       d.pressure[i] = pi;
@@ -69,9 +86,19 @@ void SphDensityPass(const UniformGrid& grid, LayerSchedule& schedule, const SphP
 }
 
 void SphForcePass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassData& d,
-                  const Finish& finish) {
+                  const Finish& outer) {
   const float h = d.h, floor = (1e-6f * h) * (1e-6f * h);
   const std::array<float*, 3> a = {d.ax, d.ay, d.az};
+  // With walls.particles, the walls' pressure on each particle before it is finished.
+  const Finish with_walls = [&](std::uint32_t begin, std::uint32_t end) {
+    for (std::uint32_t i = begin; i < end; ++i) {
+      const float s = 2.0f * d.pressure[i] / (d.density[i] * d.density[i]) * d.rest_density;
+      for_each_near_face(
+          d, i, [&](float t, int k, float sign) { a[k][i] += sign * s * kernels::wall_gradient(t, h); });
+    }
+    outer(begin, end);
+  };
+  const Finish& finish = d.wall_particles ? with_walls : outer;
   if (d.mu > 0.0f)
     engine::block_pass(
         grid, schedule, ForceKernel<true>{h * h, h, floor, d.mu},
@@ -186,11 +213,19 @@ spacing = 0.0036535
                    {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true));
     add(sweep_runs("resting_block", "sph", {"leapfrog"}, {1}, {1.0},
                    {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true));
+    // The walls as boundary particles (walls.particles), at dt = "auto".
+    const std::vector<std::string> walls = {"walls.particles=true"};
+    add(sweep_runs("hydrostatic", "sph", {"leapfrog"}, {1}, {1.0},
+                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true, walls));
+    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, {1.0},
+                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true, walls));
     // The other dam breaks, at their own setting (the seed's) and at dt = "auto" over the stiffnesses.
     for (const char* c : {"dam_break_small", "dam_break_ko"}) {
       add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {}));
       add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}},
                      true));
+      add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {6.0, 24.0, 96.0, 450.0}}}, true,
+                     walls));
     }
     return runs;
   };
@@ -220,6 +255,11 @@ Sph::Sph(const ParamValues& v)
       h_(float(param(v, "kernel_length"))),
       viscosity_(float(param(v, "viscosity"))) {}
 
+void Sph::attach_walls(const External& e) {
+  wall_particles_ = e.wall_particles;
+  box_min_ = e.box_min, box_max_ = e.box_max;
+}
+
 void Sph::attach(ParticleSet& p) {
   density_ = p.add_column("density", true);
   pressure_ = p.add_column("pressure", true);
@@ -245,6 +285,8 @@ void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, con
   d.density = p.column(density_).data(), d.pressure = p.column(pressure_).data();
   d.ax = p.ax.data(), d.ay = p.ay.data(), d.az = p.az.data();
   d.pressure_term = pressure_term_.data(), d.inv_density = inv_density_.data(), d.n = n;
+  d.wall_particles = wall_particles_;
+  for (int k = 0; k < 3; ++k) d.box_min[k] = box_min_[k], d.box_max[k] = box_max_[k];
   {
     ScopedTimer t(profile, "sph.density");
     HWY_DYNAMIC_DISPATCH(SphDensityPass)(grid, schedule_, d);

@@ -8,6 +8,14 @@
 //                 + mu (v_j - v_i)/(rho_i rho_j) 45/(pi h^6) (h - r) ]
 // r is taken as at least 1e-6 h, so two coincident particles, whose direction is undefined, exert no
 // pressure on each other.
+//
+// Walls (walls.particles = true): each face of the domain box within h of particle i stands for boundary
+// particles filling the half space beyond it at rho_rest (Akinci et al. 2012, in the limit of a full
+// layer; kernels::wall_density_share, wall_gradient), at distance d = t h:
+//   rho_i += rho_rest sum_faces wall_density_share(t)
+//   a_i   += 2 p_i / rho_i^2 rho_rest sum_faces wall_gradient(t, h) n_face   (n into the fluid)
+// the wall's pressure mirrored from i's (p_b = p_i) in pass 2's symmetric pressure term. The penalty walls
+// stay; where two faces meet, the quarter space beyond both is counted twice.
 #include <string_view>
 #include <vector>
 
@@ -25,6 +33,9 @@ struct SphPassData {
   float *pressure_term, *inv_density;  // pass 1 for pass 2: p_i/rho_i^2 M 45/(pi h^6), 1/rho_i
   std::size_t n;
   float h, density_scale, pressure_scale, rest_pressure, gas_stiffness, rest_density, mu;
+  // The domain box's walls as boundary particles (walls.particles): their density and pressure terms.
+  bool wall_particles;
+  float box_min[3], box_max[3];
 };
 
 class Sph final : public ForceModel {
@@ -40,6 +51,8 @@ class Sph final : public ForceModel {
   float interaction_radius() const override { return h_; }
   int grid_split_x() const override { return 3; }  // rows of 2.33 h: measured faster than 1, 2 or 4
   void attach(ParticleSet& p) override;
+  // walls.particles: the box's walls count in density and pressure (sph.h's "Walls").
+  void attach_walls(const External& e) override;
   void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) override;
   double stable_dt(const StateBounds& b) const override;
   std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p) const override;
@@ -50,6 +63,8 @@ class Sph final : public ForceModel {
 
   float mass_, rest_density_, rest_pressure_, gas_stiffness_, h_, viscosity_;
   std::size_t density_ = ParticleSet::npos, pressure_ = ParticleSet::npos;
+  bool wall_particles_ = false;
+  Vec3f box_min_{}, box_max_{};
   // Written by pass 1 for pass 2, in the particles' order (4 bytes per particle each, plus the slack).
   std::vector<float> pressure_term_;  // p_i / rho_i^2 times M 45/(pi h^6)
   std::vector<float> inv_density_;    // 1 / rho_i

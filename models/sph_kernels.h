@@ -34,4 +34,21 @@ inline float viscosity_laplacian_factor(float h, float r) {
   return std::max(h - r, 0.0f);
 }
 
+// A wall as a continuum of boundary particles at the rest density: the limit of Akinci et al.'s (2012)
+// boundary volumes for a full layer, integrated in closed form over the half space beyond a plane at
+// distance d = t h (0 <= t <= 1) from a particle.
+//   wall_density_share(t) = integral of W_poly6 over that half space = 1/2 - 315/256 (t - 4/3 t^3 +
+//                           6/5 t^5 - 4/7 t^7 + t^9 / 9): 1/2 on the plane, 0 at t = 1;
+//   wall_gradient(t, h)   = |integral of grad W_spiky over it| = 3 / (2 h) (1 - t)^4 (1 + 4 t), along the
+//                           plane's normal.
+inline float wall_density_share(float t) {
+  const float t2 = t * t;
+  return 0.5f - (315.0f / 256.0f) * t *
+                    (1.0f + t2 * (-4.0f / 3.0f + t2 * (6.0f / 5.0f + t2 * (-4.0f / 7.0f + t2 / 9.0f))));
+}
+inline float wall_gradient(float t, float h) {
+  const float u = 1.0f - t;
+  return 1.5f / h * (u * u) * (u * u) * (1.0f + 4.0f * t);
+}
+
 }  // namespace forcelab::kernels

@@ -596,9 +596,10 @@ def recommended_setting(rows):
     if not ok:
         return None
     best = min(ok, key=lambda r: float(r["front_error"]))
-    key = {k: best[k] for k in ("model", "stiffness", "viscosity", "dt_auto")}
+    key = {k: best.get(k, "") for k in ("model", "stiffness", "viscosity", "dt_auto", "boundary")}
+    walls = "boundary particles on the walls" if best.get("boundary") == "particles" else "penalty walls"
     return dict(key=key, label=f"{best['model']}, stiffness {best['stiffness']}, leapfrog at dt auto "
-                               f"({best['dt_auto']} of the stable step)")
+                               f"({best['dt_auto']} of the stable step), {walls}")
 
 
 def per_case_table(rows, recommended):

@@ -92,6 +92,8 @@ def setting(r):
         parts.append(f"spacing {float(r['spacing']) * 1e3:.3g} mm")
     if r["stiffness"]:
         parts.append(f"stiffness {float(r['stiffness']):g}")
+    if r.get("boundary") == "particles":
+        parts.append("boundary particles")
     if r["viscosity"] and r["case"] == "dam_break":
         parts.append(f"mu {float(r['viscosity']):g}")
     if r["damping"] and r["case"] == "spring_pair":

@@ -11,6 +11,7 @@
 #include "core/parameters.h"
 #include "core/profile.h"
 #include "core/registry.h"
+#include "core/scene.h"
 #include "core/simulation.h"
 #include "helpers.h"
 #include "models/sph.h"
@@ -179,4 +180,54 @@ TEST_CASE("the benchmarks' straightforward baseline computes the same SPH accele
     worst = std::max(worst, double(std::abs(a - b)));
   }
   CHECK(worst < 1e-5 * scale);  // two float summation orders: rounding only (see the test above)
+}
+
+TEST_CASE("walls.particles: the walls fill the density their half space takes from the particles beside them",
+          "[sph][walls]") {
+  // A block of the seed's water filling a box's floor, no gravity: the bottom layer sits s/2 from the floor,
+  // where the half space beyond it holds kernels::wall_density_share(s / (2 h)) = 18% of the kernel.
+  const Registry reg = builtin_registry();
+  const std::string scene = R"(
+[simulation]
+model = "sph"
+dt = 0.0005
+[domain]
+min = [0, 0, 0]
+max = [0.036535, 0.036535, 0.1]
+gravity = [0, 0, 0]
+[[block]]
+min = [0, 0, 0]
+count = [10, 10, 10]
+spacing = 0.0036535
+)";
+  auto layers = [&](bool particles) {
+    const Scene s =
+        parse_scene(scene, "walls", {particles ? "walls.particles=true" : "walls.particles=false"}, reg);
+    Simulation sim = make_simulation(s, reg, make_particles(s));
+    sim.evaluate();
+    const ParticleSet& p = sim.particles();
+    const auto& rho = p.column(p.find_column("density"));
+    // The bottom layer's middle (more than h from the side walls) and the block's centre.
+    double bottom = 0.0, centre = 0.0;
+    int nb = 0, nc = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const bool middle = std::abs(p.x[i] - 0.0182675f) < 0.004f && std::abs(p.y[i] - 0.0182675f) < 0.004f;
+      if (middle && p.z[i] < 0.003f) bottom += rho[i], ++nb;
+      if (middle && std::abs(p.z[i] - 0.0182675f) < 0.003f) centre += rho[i], ++nc;
+    }
+    REQUIRE(nb > 0);
+    REQUIRE(nc > 0);
+    return std::array<double, 2>{bottom / nb, centre / nc};
+  };
+  const auto penalty = layers(false), walls = layers(true);
+  CHECK(penalty[1] == Approx(walls[1]).epsilon(1e-6));  // the centre is more than h from every wall
+  // Measured: the bottom layer at 0.857 of the centre's density without the walls' share, 1.042 with it
+  // (the continuum's 18% exceeds the lattice's own deficit, 14%, at h = 1.75 spacings). The same bits on
+  // every target, so the bounds separate the two with room: starved below 0.9, filled within 6%.
+  CHECK(penalty[0] < 0.9 * penalty[1]);
+  CHECK(std::abs(walls[0] / walls[1] - 1.0) < 0.06);
+  const auto r = test::run_forcelab("run " + test::temp_file("walls.toml", scene) +
+                                    " --model spring_mass --set walls.particles=true --steps 1");
+  CHECK(r.exit_code == 2);
+  CHECK(r.err.find("walls.particles") != std::string::npos);
 }

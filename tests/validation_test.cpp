@@ -127,7 +127,8 @@ TEST_CASE("every dam-break case reads its own published front", "[validation]") 
   for (const char* c : {"dam_break", "dam_break_small", "dam_break_ko"}) CHECK(find_case(c));
 }
 
-TEST_CASE("a sweep run at dt auto covers its scene's simulated time at half the stable step", "[validation]") {
+TEST_CASE("a sweep run at dt auto covers its scene's simulated time at half the stable step",
+          "[validation]") {
   const Registry reg = builtin_registry();
   SweepRun run{"dam_break", "sph", "leapfrog", 1.0, 1.0, {{"gas_stiffness", 96.0}}, true};
   const SweepScene s = sweep_scene(run, test::source_path("scenes/validation"), reg);

@@ -160,7 +160,8 @@ Fields final_fields(Simulation& sim) {
 // the interior column holds less than its share; docs/validation.md.) Compared at the end over the interior
 // below the top two layers: more than h from the floor and the side walls, whose neighbourhoods are cut off,
 // and deeper than 2 s. Metrics: pressure RMS error over the exact pressure at the floor, and mean relative
-// density error.
+// density error; and the pressure error again with the plain mass-based surface (z_s from the column's
+// mass over the floor), which walls.particles, filling the walls' share of density, should make hold.
 CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
   require_model(scene, "sph", "hydrostatic");
   const double kgas = model_param(scene, "gas_stiffness"), rho0 = model_param(scene, "rest_density");
@@ -171,7 +172,7 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
         fmt::format("{}: the hydrostatic case needs k_gas > 0 and gravity along -z", scene.source));
   Simulation sim = make_simulation(scene, registry, make_particles(scene));
   CaseResult r = run_scene(sim, scene, [](const Simulation&, double) { return true; });
-  if (!r.failure.empty()) return with_nan_metrics(r, 2);
+  if (!r.failure.empty()) return with_nan_metrics(r, 3);
   const Fields f = final_fields(sim);
   const ParticleSet& p = sim.particles();
   const double floor = scene.domain_min[2], s = std::cbrt(M / rho0);
@@ -188,20 +189,31 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
   for (std::size_t i = 0; i < p.size(); ++i)
     if (interior(i) && double(p.z[i]) > z_max - 0.5 * s) top += double(p.z[i]), ++n_top;
   const double zs = top / double(n_top) + 0.5 * s - floor;  // NaN without interior particles: n = 0 below
-  const double p_floor = kgas * rho0 * std::expm1(g * zs / kgas);
-  double sq = 0.0, rel = 0.0;
-  long n = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const double depth = zs - (double(p.z[i]) - floor);
-    if (!interior(i) || depth <= 2.0 * s) continue;
-    const double rho_exact = rho0 * std::exp(g * depth / kgas);
-    const double p_exact = kgas * (rho_exact - rho0);
-    sq += (double(f.pressure[i]) - p_rest - p_exact) * (double(f.pressure[i]) - p_rest - p_exact);
-    rel += std::abs(f.density[i] / rho_exact - 1.0);
-    ++n;
-  }
-  const bool ok = n > 0 && zs > 0.0;
-  r.metrics = {ok ? std::sqrt(sq / double(n)) / p_floor : kNaN, ok ? rel / double(n) : kNaN};
+  // The plain mass-based surface: the height at which the profile holds the column's mass over the box's
+  // floor, N M / A = integral of rho dz = rho_rest (k_gas / g) (exp(g z_s / k_gas) - 1).
+  const double area =
+      (scene.domain_max[0] - scene.domain_min[0]) * (scene.domain_max[1] - scene.domain_min[1]);
+  const double zs_mass = kgas / g * std::log1p(g * double(p.size()) * M / (area * rho0 * kgas));
+  // The pressure RMS error over the exact pressure at the floor, and the mean relative density error, over
+  // the interior below the surface z_s.
+  auto errors = [&](double z_surface) -> std::array<double, 2> {
+    const double p_floor = kgas * rho0 * std::expm1(g * z_surface / kgas);
+    double sq = 0.0, rel = 0.0;
+    long n = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double depth = z_surface - (double(p.z[i]) - floor);
+      if (!interior(i) || depth <= 2.0 * s) continue;
+      const double rho_exact = rho0 * std::exp(g * depth / kgas);
+      const double p_exact = kgas * (rho_exact - rho0);
+      sq += (double(f.pressure[i]) - p_rest - p_exact) * (double(f.pressure[i]) - p_rest - p_exact);
+      rel += std::abs(f.density[i] / rho_exact - 1.0);
+      ++n;
+    }
+    if (!(n > 0 && z_surface > 0.0)) return {kNaN, kNaN};
+    return {std::sqrt(sq / double(n)) / p_floor, rel / double(n)};
+  };
+  const auto at_top = errors(zs), at_mass = errors(zs_mass);
+  r.metrics = {at_top[0], at_top[1], at_mass[0]};
   return r;
 }
 
@@ -356,7 +368,7 @@ const std::vector<ValidationCase>& validation_cases() {
        oscillator},
       {"hydrostatic",
        "a settled column against the equation of state's exponential profile",
-       {"pressure_error", "density_error"},
+       {"pressure_error", "density_error", "pressure_error_mass_surface"},
        hydrostatic},
       {"dam_break",
        "the surge front against Martin & Moyce (1952), their 2.25 in column",

@@ -57,9 +57,10 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
     overrides.push_back(fmt::format("simulation.steps={}", std::lround(double(base.steps) * base.dt / dt)));
   }
   for (const auto& [name, value] : run.parameters) set(run.model + "." + name, value);
+  for (const auto& o : run.scene) overrides.push_back(o);
   Scene scene = load_scene(path, overrides, registry);
   bool own = base.integrator == load_scene(path, extra, registry).integrator && !run.auto_dt &&
-             scene.dt == base.dt && scene.model_parameters == base.model_parameters;
+             run.scene.empty() && scene.dt == base.dt && scene.model_parameters == base.model_parameters;
   for (std::size_t b = 0; b < base.blocks.size(); ++b)
     own = own && scene.blocks[b].spacing == base.blocks[b].spacing;
   return {std::move(scene), own, model->testing.stiffness};
@@ -75,7 +76,7 @@ SweepWriter::SweepWriter(const std::string& path, const std::string& curves_path
       if (std::find(metrics_.begin(), metrics_.end(), m) == metrics_.end()) metrics_.push_back(m);
   fmt::print(file_.get(),
              "case,model,integrator,dt,steps,spacing,stiffness,viscosity,damping,particles,wall_s,"
-             "status,seed,dt_auto");
+             "status,seed,dt_auto,boundary");
   for (const auto& m : metrics_) fmt::print(file_.get(), ",{}", m);
   fmt::print(file_.get(), "\n");
 }
@@ -93,11 +94,12 @@ void SweepWriter::write(const SweepScene& run, const std::string& case_name, con
   // With dt = "auto", the mean step taken, and dt_auto the fraction of the stable step.
   const double dt =
       scene.auto_dt && result.steps > 0 ? result.simulated_seconds / double(result.steps) : scene.dt;
-  fmt::print(file_.get(), "{},{},{},{:.9g},{},{:.9g},{},{},{},{},{:.6g},{},{},{}", c.name, scene.model,
+  fmt::print(file_.get(), "{},{},{},{:.9g},{},{:.9g},{},{},{},{},{:.6g},{},{},{},{}", c.name, scene.model,
              scene.integrator, dt, result.steps, scene.blocks.empty() ? 0.0 : scene.blocks[0].spacing,
              run.stiffness.empty() ? std::string() : value(run.stiffness.c_str()), value("viscosity"),
              value("damping"), result.particles, result.wall_seconds, status, run.own_setting ? 1 : 0,
-             scene.auto_dt ? fmt::format("{:g}", scene.dt_safety) : std::string());
+             scene.auto_dt ? fmt::format("{:g}", scene.dt_safety) : std::string(),
+             scene.wall_particles ? "particles" : "penalty");
   for (const auto& m : metrics_) {
     std::string cell;
     for (std::size_t k = 0; k < c.metrics.size(); ++k)

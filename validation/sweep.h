@@ -39,11 +39,12 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
 
 // Writes the CSV header, then one row per run as it finishes:
 //   case,model,integrator,dt,steps,spacing,stiffness,viscosity,damping,particles,wall_s,status,seed,dt_auto,
-//   <metrics>
+//   boundary,<metrics>
 // status is ok, unstable (the run guard stopped the run: Simulation::step) or unmeasured (the run ended
 // before the case could measure, e.g. a contact that had not finished); seed is 1 for the scene's own
 // setting (SweepScene::own_setting); dt_auto is the fraction of the stable step a run at dt = "auto" took
-// (its dt is then the mean step), empty for a fixed dt. <metrics> is the union of every case's metric names,
+// (its dt is then the mean step), empty for a fixed dt; boundary is the walls' kind, penalty or particles
+// (walls.particles). <metrics> is the union of every case's metric names,
 // empty where a case has none or could not measure. With a curves path, each run's CaseResult::curve goes
 // there too, one row per point:
 //   run,case,model,x,y        (run: the run's row in the main CSV, 1 for the first row after the header)
