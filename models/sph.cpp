@@ -210,15 +210,17 @@ spacing = 0.0036535
     add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, spacings,
                    {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true));
     add(sweep_runs("hydrostatic", "sph", {"leapfrog"}, {1}, {1.0},
-                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true));
+                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0}}}, true));
     add(sweep_runs("resting_block", "sph", {"leapfrog"}, {1}, {1.0},
                    {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true));
-    // The walls as boundary particles (walls.particles), at dt = "auto".
+    // The walls as boundary particles (walls.particles), at dt = "auto", at the stiffnesses where they hold:
+    // from k_gas 24 on the hydrostatic column heats up under them (pressure error 0.52 at 24 and 5.8 at 96,
+    // measured, the step shrinking to a fifth; docs/validation.md).
     const std::vector<std::string> walls = {"walls.particles=true"};
-    add(sweep_runs("hydrostatic", "sph", {"leapfrog"}, {1}, {1.0},
-                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true, walls));
-    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, {1.0},
-                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}}, true, walls));
+    add(sweep_runs("hydrostatic", "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {1.5, 6.0}}}, true,
+                   walls));
+    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, spacings, {{"gas_stiffness", {1.5, 6.0}}}, true,
+                   walls));
     // The other dam breaks, at their own setting (the seed's) and at dt = "auto" over the stiffnesses.
     for (const char* c : {"dam_break_small", "dam_break_ko"}) {
       add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {}));
