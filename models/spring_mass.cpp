@@ -148,10 +148,12 @@ spacing = 0.0034708
                               {{"stiffness", {50.0, 200.0, 800.0, 3200.0}}}, true))
       runs.push_back(std::move(r));
     // The other dam breaks, at their own setting and at dt = "auto" over the stiffnesses.
-    for (const char* c : {"dam_break_small", "dam_break_ko"}) {
+    // The small column's particles weigh an eighth: its stiffnesses are an eighth too, the same k / M.
+    for (const auto& [c, scale] : {std::pair{"dam_break_small", 0.125}, std::pair{"dam_break_ko", 1.0}}) {
       for (auto& r : sweep_runs(c, "spring_mass", {"leapfrog"}, {1}, {1.0}, {})) runs.push_back(std::move(r));
-      for (auto& r : sweep_runs(c, "spring_mass", {"leapfrog"}, {1}, {1.0},
-                                {{"stiffness", {50.0, 200.0, 800.0, 3200.0}}}, true))
+      for (auto& r :
+           sweep_runs(c, "spring_mass", {"leapfrog"}, {1}, {1.0},
+                      {{"stiffness", {50.0 * scale, 200.0 * scale, 800.0 * scale, 3200.0 * scale}}}, true))
         runs.push_back(std::move(r));
     }
     return runs;
