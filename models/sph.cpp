@@ -226,8 +226,7 @@ spacing = 0.0036535
       add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {}));
       add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0, 450.0}}},
                      true));
-      add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {6.0, 24.0, 96.0, 450.0}}}, true,
-                     walls));
+      add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {1.5, 6.0}}}, true, walls));
     }
     return runs;
   };
