@@ -45,7 +45,9 @@ TARGETS = [0.02, 0.05, 0.10]  # the front errors whose cheapest run the report s
 # The case the recommended accurate setting is chosen on, and the targets at it: the headline error of
 # every dam break, and the hydrostatic pressure.
 CHOOSE_ON = "dam_break"
-GOALS = {"dam_break": 0.05, "dam_break_small": 0.05, "dam_break_ko": 0.05, "hydrostatic": 0.02}
+GOALS = {("dam_break", "front_error"): 0.05, ("dam_break_small", "front_error"): 0.05,
+         ("dam_break_ko", "front_error"): 0.05, ("hydrostatic", "pressure_error"): 0.02,
+         ("hydrostatic", "pressure_error_mass_surface"): 0.02}
 
 # What each size runs. Block shapes for the pictures' seed scene are (x, y, z) particles at the seed spacing.
 SIZES = {
@@ -602,12 +604,16 @@ def recommended_setting(rows):
                                f"({best['dt_auto']} of the stable step), {walls}")
 
 
+def case_metrics(case):
+    """The metrics the per-case tables show: the headline, and those with a target."""
+    return list(dict.fromkeys([work_precision.HEADLINE[case]] + [m for (c, m) in GOALS if c == case]))
+
+
 def per_case_table(rows, recommended):
-    """Each case's headline error at the recommended setting (its own spacing) and at its seed setting."""
+    """Each case's errors at the recommended setting (its own spacing) and at its seed setting."""
     table = []
-    for case in dict.fromkeys(r["case"] for r in rows):
+    for case, metric in [(c, m) for c in dict.fromkeys(r["case"] for r in rows) for m in case_metrics(c)]:
         model = recommended["key"]["model"]
-        metric = work_precision.HEADLINE[case]
         here = [r for r in rows if r["case"] == case and r["model"] == model]
         seed = next((r for r in here if r["seed"] == "1"), None)
         own = seed["spacing"] if seed else None
@@ -620,11 +626,27 @@ def per_case_table(rows, recommended):
             if not r:
                 return "not run"
             return f"{float(r[metric]):.3g}" if r["status"] == "ok" and r[metric] else r["status"]
-        goal = GOALS.get(case)
+        goal = GOALS.get((case, metric))
         met = "–"
         if goal and at and at["status"] == "ok" and at[metric]:
             met = "met" if float(at[metric]) <= goal else f"not met ({float(at[metric]):.3g})"
         table.append([case, model, metric, value(at), value(seed), f"<= {goal:g}" if goal else "–", met])
+    return table
+
+
+def boundary_effect(rows):
+    """Each case and stiffness with runs at dt "auto" both ways: its errors with and without walls.particles."""
+    seed_spacing = {(r["case"], r["model"]): r["spacing"] for r in rows if r["seed"] == "1"}
+    pairs = {}
+    for r in rows:
+        if r.get("dt_auto") and r["spacing"] == seed_spacing.get((r["case"], r["model"])):
+            pairs.setdefault((r["case"], r["model"], r["stiffness"]), {})[r.get("boundary", "")] = r
+    table = []
+    for (case, model, stiffness), by in pairs.items():
+        if "penalty" in by and "particles" in by:
+            for metric in case_metrics(case):
+                cell = lambda r: f"{float(r[metric]):.3g}" if r["status"] == "ok" and r[metric] else r["status"]
+                table.append([case, model, stiffness, metric, cell(by["penalty"]), cell(by["particles"])])
     return table
 
 
@@ -711,6 +733,11 @@ def write_report(out, size_name, info, bench_data, sweep_data, stab, pics):
                  "scene's own setting (the seed's), without retuning:")
         doc.table(["case", "model", "metric", "recommended setting", "seed setting", "target", "met"],
                   per_case_table(rows, recommended))
+    effect = boundary_effect(rows)
+    if effect:
+        doc.para("The walls as boundary particles (`walls.particles`) against the penalty walls alone, each case "
+                 "at dt = \"auto\" and its scene's spacing:")
+        doc.table(["case", "model", "stiffness", "metric", "penalty walls", "boundary particles"], effect)
     for m in models:
         if not MODELS[m]["cases"]:
             doc.para(f"{m} has no validation case, so no error is measured for it here: its speed is in section 2 "
