@@ -130,7 +130,7 @@ TEST_CASE("every dam-break case reads its own published front", "[validation]") 
 TEST_CASE("a sweep run at dt auto covers its scene's simulated time at half the stable step",
           "[validation]") {
   const Registry reg = builtin_registry();
-  SweepRun run{"dam_break", "sph", "leapfrog", 1.0, 1.0, {{"gas_stiffness", 96.0}}, true};
+  SweepRun run{"dam_break", "sph", "leapfrog", 1.0, 1.0, {{"gas_stiffness", 96.0}}, true, {}};
   const SweepScene s = sweep_scene(run, test::source_path("scenes/validation"), reg);
   CHECK(s.scene.auto_dt);
   CHECK(s.scene.dt_safety == 0.5);
