@@ -9,7 +9,7 @@
 //   forcelab sweep [--case NAME]... [--model NAME]... [--full] [--own] [--set KEY=VALUE]...
 //                  [--out FILE.csv] [--curves FILE.csv] [--scenes DIR] [--threads N]
 //   forcelab stability [--model NAME]... [--integrator NAME]... [--stiffness K]... [--own] [--out DIR]
-//                      [--scenes DIR] [--threads N]
+//                      [--scenes DIR] [--scene FILE [--set KEY=VALUE]...] [--duration-factor F] [--threads N]
 // Exit codes: 0 success, 1 a failed check, 2 bad input (one line on stderr naming file, key and value), 3
 // numerical failure, 130 and 143 a run stopped by SIGINT and SIGTERM.
 #include <signal.h>
@@ -292,32 +292,38 @@ int sweep(const SweepOptions& o, const Registry& registry) {
 }
 
 struct StabilityOptions {
-  std::vector<std::string> models, integrators;
+  std::vector<std::string> models, integrators, sets;
   std::vector<double> stiffnesses;
   bool own = false;
-  std::string out = ".", scenes = "scenes/validation";
+  std::string out = ".", scene;
+  StabilitySetup setup;
   int threads = 0;
 };
 
 // Maps every model x integrator pair over dt (log spaced around the prediction) and stiffness, finds each
-// critical dt by bisection, and writes both as CSV (validation/stability.h).
-int stability(const StabilityOptions& o, const Registry& registry) {
+// critical dt (validation/stability.h), and writes both as CSV.
+int stability(StabilityOptions o, const Registry& registry) {
   // An empty filter lets everything through.
   auto wanted = [](const auto& filter, const auto& value) {
     return filter.empty() || std::find(filter.begin(), filter.end(), value) != filter.end();
   };
   if (o.threads > 0) omp_set_num_threads(o.threads);
+  o.setup.scene = o.scene;
+  o.setup.overrides = o.sets;
   create_output_folder(o.out);
   auto map_file = open_output(o.out + "/stability_map.csv");
   auto critical_file = open_output(o.out + "/stability_critical.csv");
   fmt::print(map_file.get(), "model,integrator,stiffness,dt,outcome,energy_ratio,late_growth\n");
   fmt::print(critical_file.get(),
              "model,integrator,stiffness,measured_dt,predicted_dt,measured_over_predicted,"
-             "lowest_dt_tried,theory,estimate_dt,measured_over_estimate\n");
+             "lowest_dt_tried,theory,estimate_dt,measured_over_estimate,duration\n");
   fmt::print("{:<12} {:<17} {:>9} {:>12} {:>12} {:>9} {:>12} {:>9}  theory\n", "model", "integrator",
              "stiffness", "measured s", "predicted s", "ratio", "estimate s", "ratio");
   for (const auto& name : o.models)
     if (!registry.find_model(name)) throw InputError(fmt::format("--model {}: no such model", name));
+  std::vector<std::string> integrators;
+  for (const auto& integrator : registry.integrators())
+    if (wanted(o.integrators, integrator.name)) integrators.push_back(integrator.name);
   for (const auto& entry : registry.models()) {
     const std::string& model = entry.name;
     if (!wanted(o.models, model)) continue;
@@ -325,36 +331,24 @@ int stability(const StabilityOptions& o, const Registry& registry) {
     std::vector<double> stiffnesses = stability_stiffnesses(model, registry);
     if (o.own) {
       const auto defaults = defaults_of(entry.parameters);
-      const double own = entry.testing.stiffness.empty() ? 0.0 : param(defaults, entry.testing.stiffness);
-      stiffnesses = {own};
+      stiffnesses = {entry.testing.stiffness.empty() ? 0.0 : param(defaults, entry.testing.stiffness)};
     }
-    // The reference run depends on the stiffness alone: one per stiffness, not per integrator.
-    std::map<double, double> references;
-    for (double k : stiffnesses)
-      if (wanted(o.stiffnesses, k)) references[k] = reference_energy(model, k, o.scenes, registry);
-    for (const auto& integrator : registry.integrators()) {
-      if (!wanted(o.integrators, integrator.name)) continue;
-      for (const auto& [k, reference] : references) {
-        std::vector<StabilityPoint> map;
-        const CriticalDt c = find_critical(model, integrator.name, k, reference, o.scenes, registry, map);
-        const double scale = c.predicted;
-        for (int e = -3; e <= 3; ++e) {
-          const double dt = scale * std::ldexp(1.0, e);  // exact, as the bisection's first tries are
-          if (std::none_of(map.begin(), map.end(), [&](const StabilityPoint& p) { return p.dt == dt; }))
-            map.push_back(stability_run(model, integrator.name, k, dt, reference, o.scenes, registry));
-        }
-        for (const auto& p : map)
-          fmt::print(map_file.get(), "{},{},{:g},{:.6g},{},{:.6g},{:.6g}\n", p.model, p.integrator,
-                     p.stiffness, p.dt, outcome_name(p.outcome), p.energy_ratio, p.late_growth);
+    for (double k : stiffnesses) {
+      if (!wanted(o.stiffnesses, k)) continue;
+      const StabilityStudy study = stability_study(model, k, integrators, o.setup, registry);
+      for (const auto& p : study.map)
+        fmt::print(map_file.get(), "{},{},{:g},{:.6g},{},{:.6g},{:.6g}\n", p.model, p.integrator, p.stiffness,
+                   p.dt, outcome_name(p.outcome), p.energy_ratio, p.late_growth);
+      for (const auto& c : study.critical) {
         const double ratio = c.measured / c.predicted;
-        fmt::print(critical_file.get(), "{},{},{:g},{:.6g},{:.6g},{:.4g},{:.6g},{},{:.6g},{:.4g}\n", c.model,
-                   c.integrator, c.stiffness, c.measured, c.predicted, ratio, c.lowest, c.theory, c.estimate,
-                   c.measured / c.estimate);
+        fmt::print(critical_file.get(), "{},{},{:g},{:.6g},{:.6g},{:.4g},{:.6g},{},{:.6g},{:.4g},{:.6g}\n",
+                   c.model, c.integrator, c.stiffness, c.measured, c.predicted, ratio, c.lowest, c.theory,
+                   c.estimate, c.measured / c.estimate, c.duration);
         fmt::print("{:<12} {:<17} {:>9g} {:>12.4g} {:>12.4g} {:>9.3f} {:>12.4g} {:>9.3f}  {}\n", c.model,
                    c.integrator, c.stiffness, c.measured, c.predicted, ratio, c.estimate,
                    c.measured / c.estimate, c.theory);
-        std::fflush(stdout);
       }
+      std::fflush(stdout);
     }
   }
   return 0;
@@ -442,8 +436,16 @@ int cli_main(int argc, char** argv, Registry registry) {
       "only this stiffness of the map (repeatable; each model's values: forcelab list)");
   stability_cmd->add_flag("--own", sto.own, "only each model's own stiffness (its parameter's default)");
   stability_cmd->add_option("--out", sto.out, "folder for stability_map.csv and stability_critical.csv");
-  stability_cmd->add_option("--scenes", sto.scenes,
+  stability_cmd->add_option("--scenes", sto.setup.scenes_dir,
                             "folder of the validation scenes (default scenes/validation)");
+  stability_cmd->add_option("--scene", sto.scene,
+                            "run this scene file instead of each model's stability scene (at its own state: "
+                            "runs of 400 estimated steps, classified by blowup and the escape bound)");
+  stability_cmd->add_option("--set", sto.sets, "KEY=VALUE override of --scene (repeatable)");
+  stability_cmd
+      ->add_option("--duration-factor", sto.setup.duration_factor,
+                   "each run's simulated time as a fraction of the model's (default 1)")
+      ->check(CLI::PositiveNumber);
   stability_cmd->add_option("--threads", sto.threads, "OpenMP threads (default: all cores)")
       ->check(CLI::PositiveNumber);
 

@@ -57,9 +57,9 @@ struct ModelTesting {
   // a stiffness (the stiffness itself is set too).
   std::string stability_scene;
   std::function<std::vector<std::string>(double stiffness)> stability_overrides;
-  // The simulated time of a stability run [s], from the model's parameters at that stiffness. Unset: 400
-  // of the predicted critical steps.
-  std::function<double(const ParamValues&)> stability_duration;
+  // The simulated time of a stability run [s], from the model's parameters at that stiffness, for an
+  // integrator. Unset: 400 of the predicted critical steps.
+  std::function<double(const ParamValues&, const std::string& integrator)> stability_duration;
   // The stability map's bound on a run's largest kinetic energy, in the reference run's (a smaller one for a
   // scene that barely moves when it is stable, so that a run that blows apart and coasts is caught).
   double stability_escape_bound = kEscapeBound;

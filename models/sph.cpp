@@ -185,9 +185,19 @@ spacing = 0.0036535
   // k_gas 96 and 384, a run blows apart early and coasts at 28 to 100 times it, which the default bound
   // of 100 let through.
   t.stability_escape_bound = 3.0;
-  t.stability_duration = [](const ParamValues&) { return 0.2; };
-  t.theory = [](const ParamValues& v, const std::string&, double) -> StabilityTheory {
-    return {0.15 * param(v, "kernel_length") / std::sqrt(param(v, "gas_stiffness")), "CFL 0.15 h / c"};
+  // 0.2 s: just above their limit the symplectic schemes' energy grows slowly, and shorter runs move the
+  // limit up (leapfrog at k_gas 96: 1.15e-4 s over 0.2 s, 1.40e-4 over 0.05 s, 2.15e-4 over 0.025 s,
+  // measured). Explicit Euler's energy grows at every dt, so its limit is where the growth passes the
+  // bound within the run, inversely as long as the run: it runs 255 CFL steps (0.2 s at the seed's k_gas
+  // 1.5, a sixteenth of that at 384), or its runs at the stiffest would take 300,000 steps each.
+  auto cfl = [](const ParamValues& v) {
+    return 0.15 * param(v, "kernel_length") / std::sqrt(param(v, "gas_stiffness"));
+  };
+  t.stability_duration = [cfl](const ParamValues& v, const std::string& integrator) {
+    return integrator == "explicit_euler" ? 255.0 * cfl(v) : 0.2;
+  };
+  t.theory = [cfl](const ParamValues& v, const std::string&, double) -> StabilityTheory {
+    return {cfl(v), "CFL 0.15 h / c"};
   };
   t.sweep = [](bool full) {
     const auto fluid = full ? std::vector<std::string>{"symplectic_euler", "leapfrog", "rk4"}

@@ -120,7 +120,9 @@ spacing = 0.0034708
   auto omega = [](const ParamValues& v) {
     return std::sqrt(2.0 * (param(v, "stiffness") + param(v, "attraction")) / param(v, "particle_mass"));
   };
-  t.stability_duration = [omega](const ParamValues& v) { return 20.0 * 2.0 * std::numbers::pi / omega(v); };
+  t.stability_duration = [omega](const ParamValues& v, const std::string&) {
+    return 20.0 * 2.0 * std::numbers::pi / omega(v);
+  };
   t.theory = [omega](const ParamValues& v, const std::string& integrator,
                      double duration) -> StabilityTheory {
     const double w = omega(v);

@@ -103,17 +103,20 @@ TEST_CASE("forcelab run: a run the guard stops exits 3 with one line and writes 
 }
 
 TEST_CASE("stability: measured critical dt of the undamped oscillator against theory", "[stability]") {
-  // Leapfrog goes unstable at w dt = 2, RK4 at 2 sqrt(2); the bisection brackets each to 1.6% (10 halvings
-  // of a factor 64 in log dt), so 3% is the bound. Measured: 0.998 and 1.002 of theory.
+  // Leapfrog goes unstable at w dt = 2, RK4 at 2 sqrt(2); the bisection narrows the bracket to 2%, so the
+  // geometric mean is within 1% of the limit and 3% is the bound. The bracket takes at least two runs
+  // (a stable and an unstable one) and the bisection six (a factor 2 to 1.02: 2^(1/64) < 1.02 < 2^(1/32)).
   const Registry reg = builtin_registry();
   const std::string scenes = test::source_path("scenes/validation");
-  const double reference = reference_energy("spring_mass", 50.0, scenes, reg);
+  StabilitySetup setup;
+  setup.scenes_dir = scenes;
+  const ReferenceEnergy reference = reference_energy("spring_mass", 50.0, setup, reg);
   for (const char* integrator : {"leapfrog", "rk4"}) {
     INFO(integrator);
     std::vector<StabilityPoint> map;
-    const CriticalDt c = find_critical("spring_mass", integrator, 50.0, reference, scenes, reg, map);
+    const CriticalDt c = find_critical("spring_mass", integrator, 50.0, reference, setup, reg, map);
     CHECK(c.measured / c.predicted == Approx(1.0).margin(0.03));
-    REQUIRE(map.size() >= 12);
+    REQUIRE(map.size() >= 8);
     CHECK(std::any_of(map.begin(), map.end(),
                       [](const StabilityPoint& p) { return p.outcome != Outcome::stable; }));
   }
