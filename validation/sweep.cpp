@@ -5,6 +5,7 @@
 #include <limits>
 
 #include <fmt/core.h>
+#include <fmt/format.h>
 
 #include "core/csv_io.h"
 #include "core/error.h"
@@ -24,6 +25,17 @@ std::vector<std::string> models_without_cases(const Registry& registry) {
   for (const auto& m : registry.models())
     if (!m.testing.sweep || m.testing.sweep(false).empty()) names.push_back(m.name);
   return names;
+}
+
+std::string setting_of(const SweepRun& run) {
+  std::vector<std::string> parts = {run.integrator};
+  if (run.auto_dt)
+    parts.push_back(fmt::format("dt auto {:g}", std::min(1.0, 0.5 * run.dt_factor)));
+  else if (run.dt_factor != 1.0)
+    parts.push_back(fmt::format("dt x{:g}", run.dt_factor));
+  for (const auto& [name, value] : run.parameters) parts.push_back(fmt::format("{} {:g}", name, value));
+  for (const auto& o : run.scene) parts.push_back(o);
+  return fmt::format("{}", fmt::join(parts, ", "));
 }
 
 SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const Registry& registry,
@@ -63,11 +75,11 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
              run.scene.empty() && scene.dt == base.dt && scene.model_parameters == base.model_parameters;
   for (std::size_t b = 0; b < base.blocks.size(); ++b)
     own = own && scene.blocks[b].spacing == base.blocks[b].spacing;
-  return {std::move(scene), own, model->testing.stiffness};
+  return {std::move(scene), own, model->testing.stiffness, setting_of(run)};
 }
 
 namespace {
-constexpr std::size_t kFixedColumns = 16;  // sweep_row's columns before the metrics
+constexpr std::size_t kFixedColumns = 17;  // sweep_row's columns before the metrics
 }  // namespace
 
 SweepWriter::SweepWriter(const std::string& path, const std::string& curves_path)
@@ -80,7 +92,7 @@ SweepWriter::SweepWriter(const std::string& path, const std::string& curves_path
       if (std::find(metrics_.begin(), metrics_.end(), m) == metrics_.end()) metrics_.push_back(m);
   fmt::print(file_.get(),
              "case,model,integrator,dt,steps,spacing,stiffness,viscosity,damping,particles,wall_s,"
-             "status,seed,dt_auto,boundary,pressure_floor");
+             "status,seed,dt_auto,boundary,pressure_floor,setting");
   for (const auto& m : metrics_) fmt::print(file_.get(), ",{}", m);
   fmt::print(file_.get(), "\n");
 }
@@ -118,17 +130,34 @@ std::vector<std::pair<std::string, std::string>> sweep_row(const SweepScene& run
       {"seed", run.own_setting ? "1" : "0"},
       {"dt_auto", scene.auto_dt ? fmt::format("{:g}", scene.dt_safety) : std::string()},
       {"boundary", scene.wall_particles ? "particles" : "penalty"},
-      {"pressure_floor", floor == "-inf" ? std::string() : floor}};
+      {"pressure_floor", floor == "-inf" ? std::string() : floor},
+      {"setting", run.setting}};
   for (std::size_t k = 0; k < c.metrics.size(); ++k)
     row.emplace_back(c.metrics[k], std::isfinite(result.metrics[k]) ? fmt::format("{:.6g}", result.metrics[k])
                                                                     : std::string());
   return row;
 }
 
+namespace {
+// A CSV field (RFC 4180): quoted, its quotes doubled, where it holds a comma or a quote.
+std::string csv_field(const std::string& value) {
+  if (value.find_first_of(",\"") == std::string::npos) return value;
+  std::string out = "\"";
+  for (char c : value) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
+}
+}  // namespace
+
 void SweepWriter::write(const SweepScene& run, const std::string& case_name, const CaseResult& result) {
   const auto row = sweep_row(run, case_name, result);
   std::string line;
-  for (std::size_t k = 0; k < kFixedColumns; ++k) line += (k ? "," : "") + row[k].second;
+  for (std::size_t k = 0; k < kFixedColumns; ++k) {
+    if (k) line += ',';
+    line += csv_field(row[k].second);
+  }
   for (const auto& m : metrics_) {
     const auto at =
         std::find_if(row.begin() + kFixedColumns, row.end(), [&](const auto& c) { return c.first == m; });

@@ -43,7 +43,13 @@ struct SweepScene {
   bool own_setting;       // the scene file's setting unchanged but for the model: the seed's, where it uses
                           // Table 6.2
   std::string stiffness;  // the model's stiffness parameter (ModelTesting::stiffness), for the CSV
+  std::string setting;    // setting_of(the run)
 };
+
+// What a run changes of its case's scene but for the spacing, as one line: its integrator, "dt auto F" or
+// "dt xF", each parameter it sets and each scene override, e.g. "leapfrog, dt auto 0.5, gas_stiffness 96,
+// sph.pressure_floor=0". Runs of the same line on different cases are at the same setting.
+std::string setting_of(const SweepRun& run);
 // `extra` overrides (KEY=VALUE, as for forcelab run --set) are applied first, for every run.
 SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const Registry& registry,
                        const std::vector<std::string>& extra = {});
@@ -56,7 +62,7 @@ std::vector<std::pair<std::string, std::string>> sweep_row(const SweepScene& run
 
 // Writes the CSV header, then one row per run as it finishes:
 //   case,model,integrator,dt,steps,spacing,stiffness,viscosity,damping,particles,wall_s,status,seed,dt_auto,
-//   boundary,<metrics>
+//   boundary,pressure_floor,setting,<metrics>
 // status is ok, unstable (the run guard stopped the run: Simulation::step) or unmeasured (the run ended
 // before the case could measure, e.g. a contact that had not finished); seed is 1 for the scene's own
 // setting (SweepScene::own_setting); dt_auto is the fraction of the stable step a run at dt = "auto" took
