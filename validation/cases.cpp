@@ -400,6 +400,8 @@ std::vector<FrontPoint> read_reference(const std::string& path, const std::strin
 }
 
 const std::vector<ValidationCase>& validation_cases() {
+  // Targets, the accuracy asked of a recommended setting: 5% on the dam breaks' fronts and heights against
+  // the experiments, 2% on the hydrostatic pressure, whose profile is exact.
   static const std::vector<ValidationCase> cases = {
       {"spring_pair",
        "head-on contact against the linear spring-dashpot solution",
@@ -412,25 +414,30 @@ const std::vector<ValidationCase>& validation_cases() {
       {"hydrostatic",
        "a settled column against the equation of state's exponential profile",
        {"pressure_error", "density_error", "pressure_error_mass_surface"},
-       hydrostatic},
+       hydrostatic,
+       {{"pressure_error", 0.02}, {"pressure_error_mass_surface", 0.02}}},
       {"dam_break",
        "the surge front and the column's height against Martin & Moyce (1952), their 2.25 in column",
        {"front_error", "front_error_rms", "height_error"},
        [](const Scene& s, const Registry& r) {
          return dam_break(s, r, "martin_moyce_1952_surge_front.csv", "martin_moyce_1952_column_height.csv");
-       }},
+       },
+       {{"front_error", 0.05}, {"height_error", 0.05}},
+       true},
       {"dam_break_small",
        "the surge front against Martin & Moyce (1952), their 1.125 in column",
        {"front_error", "front_error_rms"},
        [](const Scene& s, const Registry& r) {
          return dam_break(s, r, "martin_moyce_1952_surge_front_small.csv", nullptr);
-       }},
+       },
+       {{"front_error", 0.05}}},
       {"dam_break_ko",
        "the surge front against Koshizuka & Oka (1996), a 0.146 m column",
        {"front_error", "front_error_rms"},
        [](const Scene& s, const Registry& r) {
          return dam_break(s, r, "koshizuka_oka_1996_surge_front.csv", nullptr);
-       }},
+       },
+       {{"front_error", 0.05}}},
       {"resting_block",
        "a block at rest in zero gravity: interior density and volume drift",
        {"density_error", "volume_drift"},

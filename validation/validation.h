@@ -7,6 +7,7 @@
 #include <array>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/registry.h"
@@ -31,6 +32,11 @@ struct ValidationCase {
   std::string description;
   std::vector<std::string> metrics;  // relative errors (dimensionless); the first is the headline
   std::function<CaseResult(const Scene&, const Registry&)> run;
+  // The errors a setting is judged by in the report, per metric (none: the case has no target).
+  std::vector<std::pair<std::string, double>> targets = {};
+  // Whether the report's recommended setting is chosen on this case: its run at dt "auto" and the scene's
+  // spacing with the lowest headline error; every case is then run at that setting.
+  bool chooses_setting = false;
 };
 
 const std::vector<ValidationCase>& validation_cases();
