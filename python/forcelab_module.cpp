@@ -237,6 +237,16 @@ class PySimulation {
   std::vector<std::array<double, 11>> rows_;
 };
 
+SweepSelection selection_of(const std::optional<std::string>& case_name,
+                            const std::optional<std::string>& model, bool full, bool own,
+                            const py::dict& sets, const std::string& scenes) {
+  SweepSelection s;
+  if (case_name) s.cases = {*case_name};
+  if (model) s.models = {*model};
+  s.full = full, s.own = own, s.sets = overrides_of(sets), s.scenes = scenes;
+  return s;
+}
+
 py::list entries(const auto& list) {
   py::list out;
   for (const auto& e : list) {
@@ -340,10 +350,14 @@ PYBIND11_MODULE(forcelab, m) {
         py::list out;
         for (const auto& c : validation_cases())
           out.append(py::dict(py::arg("name") = c.name, py::arg("description") = c.description,
-                              py::arg("metrics") = c.metrics));
+                              py::arg("metrics") = c.metrics, py::arg("headline") = c.metrics.front(),
+                              py::arg("targets") = py::dict(py::cast(c.targets)),
+                              py::arg("chooses_setting") = c.chooses_setting));
         return out;
       },
-      "Every validation case: name, description, its metrics (the sweep's columns after the settings)");
+      "Every validation case: name, description, its metrics (the sweep's columns after the settings), its "
+      "headline metric (the first), its targets (metric: error) and whether the report's recommended "
+      "setting is chosen on it");
   m.def(
       "choose_simd", [](const std::string& name) { choose_simd_target(name); }, py::arg("name"),
       "Run the pair loops on this SIMD target (as --simd; forcelab.simd_targets() lists them)");
@@ -357,14 +371,43 @@ PYBIND11_MODULE(forcelab, m) {
       "load_plugin", [](const std::string& path) { load_plugin(path, registry()); }, py::arg("path"),
       "Load a plug-in's models and integrators (as --plugin)");
   m.def(
-      "sweep",
+      "sweep_plan",
       [](std::optional<std::string> case_name, std::optional<std::string> model, bool full, bool own,
          const py::dict& sets, const std::string& scenes) {
-        SweepSelection s;
-        if (case_name) s.cases = {*case_name};
-        if (model) s.models = {*model};
-        s.full = full, s.own = own, s.sets = overrides_of(sets), s.scenes = scenes;
-        const std::vector<SweepRun> runs = select_sweep(registry(), s);
+        const SweepSelection s = selection_of(case_name, model, full, own, sets, scenes);
+        py::list plan;
+        for (const auto& run : select_sweep(registry(), s)) {
+          const SweepScene scene = sweep_scene(run, s.scenes, registry(), s.sets);
+          Simulation sim = make_simulation(scene.scene, registry(), make_particles(scene.scene));
+          // The steps it will take: with dt "auto", its simulated time at the first state's step.
+          const double steps = scene.scene.auto_dt ? scene.scene.end_time.value_or(0.0) /
+                                                         (scene.scene.dt_safety * sim.stable_dt())
+                                                   : double(scene.scene.steps);
+          plan.append(py::dict(py::arg("case") = run.case_name, py::arg("model") = run.model,
+                               py::arg("integrator") = run.integrator,
+                               py::arg("particles") = sim.particles().size(), py::arg("steps") = steps));
+        }
+        return plan;
+      },
+      py::arg("case") = py::none(), py::arg("model") = py::none(), py::arg("full") = false,
+      py::arg("own") = false, py::arg("set") = py::dict(), py::arg("scenes") = "scenes/validation",
+      "The sweep's runs without running them, in its order: case, model, integrator, particles and the "
+      "steps it will take (estimated from the first state's stable step for dt \"auto\")");
+  m.def(
+      "sweep",
+      [](std::optional<std::string> case_name, std::optional<std::string> model, bool full, bool own,
+         const py::dict& sets, const std::string& scenes, std::optional<std::vector<std::size_t>> index) {
+        const SweepSelection s = selection_of(case_name, model, full, own, sets, scenes);
+        std::vector<SweepRun> runs = select_sweep(registry(), s);
+        if (index) {
+          std::vector<SweepRun> chosen;
+          for (std::size_t k : *index) {
+            if (k >= runs.size())
+              throw InputError(fmt::format("index {}: the sweep has {} runs", k, runs.size()));
+            chosen.push_back(runs[k]);
+          }
+          runs = std::move(chosen);
+        }
         py::list rows;
         for (const auto& run : runs) {
           const SweepScene scene = sweep_scene(run, s.scenes, registry(), s.sets);
@@ -382,6 +425,44 @@ PYBIND11_MODULE(forcelab, m) {
       },
       py::arg("case") = py::none(), py::arg("model") = py::none(), py::arg("full") = false,
       py::arg("own") = false, py::arg("set") = py::dict(), py::arg("scenes") = "scenes/validation",
+      py::arg("index") = py::none(),
       "The sweep's runs (forcelab sweep), each row a dict of the CSV's columns (strings, as written) and "
-      "'curve', the points --curves writes");
+      "'curve', the points --curves writes; index: only these runs of the selection (sweep_plan's order)");
+  m.def(
+      "stability",
+      [](const std::string& model, double stiffness, std::optional<std::vector<std::string>> integrators,
+         const std::string& scenes, const std::string& scene, const py::dict& sets, bool grid) {
+        StabilitySetup setup;
+        setup.scenes_dir = scenes, setup.scene = scene, setup.overrides = overrides_of(sets);
+        std::vector<std::string> names;
+        if (integrators)
+          names = *integrators;
+        else
+          for (const auto& i : registry().integrators()) names.push_back(i.name);
+        StabilityStudy study;
+        {
+          py::gil_scoped_release release;
+          study = stability_study(model, stiffness, names, setup, registry(), grid);
+        }
+        py::list map, critical;
+        for (const auto& p : study.map)
+          map.append(py::dict(py::arg("model") = p.model, py::arg("integrator") = p.integrator,
+                              py::arg("stiffness") = p.stiffness, py::arg("dt") = p.dt,
+                              py::arg("outcome") = outcome_name(p.outcome),
+                              py::arg("energy_ratio") = p.energy_ratio,
+                              py::arg("late_growth") = p.late_growth));
+        for (const auto& c : study.critical)
+          critical.append(py::dict(py::arg("model") = c.model, py::arg("integrator") = c.integrator,
+                                   py::arg("stiffness") = c.stiffness, py::arg("measured_dt") = c.measured,
+                                   py::arg("predicted_dt") = c.predicted,
+                                   py::arg("lowest_dt_tried") = c.lowest, py::arg("theory") = c.theory,
+                                   py::arg("estimate_dt") = c.estimate, py::arg("duration") = c.duration));
+        return py::dict(py::arg("map") = map, py::arg("critical") = critical);
+      },
+      py::arg("model"), py::arg("stiffness"), py::kw_only(), py::arg("integrators") = py::none(),
+      py::arg("scenes") = "scenes/validation", py::arg("scene") = "", py::arg("set") = py::dict(),
+      py::arg("grid") = true,
+      "One model's stability study at one stiffness (as forcelab stability): the critical dt of each "
+      "integrator (default: all) and the map's classified runs; scene: a scene file run at its own state "
+      "instead of the model's stability scene, with set's overrides");
 }
