@@ -207,12 +207,16 @@ spacing = 0.0036535
     auto add = [&](std::vector<SweepRun> more) {
       for (auto& r : more) runs.push_back(std::move(r));
     };
-    // Fixed dt, for the integrators' comparison, at the stiffnesses stable at the scene's dt.
-    add(sweep_runs("hydrostatic", "sph", fluid, {1, 0.5},
+    // Fixed dt, for the integrators' comparison, at the stiffnesses stable at the scene's dt. The default
+    // sweep leaves out what costs most and adds least (half the step on the hydrostatic column, the finer
+    // spacing but at the scene's dt, the stiffer water at the finer spacing), so that `make compare` takes
+    // ten minutes on two cores; `full` runs every combination.
+    add(sweep_runs("hydrostatic", "sph", fluid, full ? std::vector<double>{1, 0.5} : std::vector<double>{1},
                    full ? std::vector<double>{1.0, 0.7} : std::vector<double>{1.0},
                    {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
-    add(sweep_runs("dam_break", "sph", fluid, {1, 0.5, 0.25}, spacings,
+    add(sweep_runs("dam_break", "sph", fluid, {1, 0.5, 0.25}, full ? spacings : std::vector<double>{1.0},
                    {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
+    if (!full) add(sweep_runs("dam_break", "sph", fluid, {1}, {0.5}, {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
     add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, {1.0},
                    {{"gas_stiffness", {1.5}}, {"viscosity", {0.02, 0.5}}}));
     add(sweep_runs("resting_block", "sph", fluid, {1, 0.5}, {1.0}, {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
@@ -224,10 +228,14 @@ spacing = 0.0036535
     const std::vector<double> stiffnesses = {1.5, 6.0, 24.0, 96.0, 450.0};
     const std::vector<std::string> floor = {"sph.pressure_floor=0"};
     add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", stiffnesses}}, true));
-    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, spacings, {{"gas_stiffness", stiffnesses}}, true,
-                   floor));
+    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, full ? spacings : std::vector<double>{1.0},
+                   {{"gas_stiffness", stiffnesses}}, true, floor));
+    if (!full)  // the finer spacing at the stiffness the setting is chosen at (measured: docs/validation.md)
+      add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, {0.5}, {{"gas_stiffness", {96.0}}}, true, floor));
     add(sweep_runs("hydrostatic", "sph", {"leapfrog"}, {1}, {1.0},
-                   {{"gas_stiffness", {1.5, 6.0, 24.0, 96.0}}}, true, floor));
+                   {{"gas_stiffness",
+                     full ? std::vector<double>{1.5, 6.0, 24.0, 96.0} : std::vector<double>{1.5, 6.0, 96.0}}},
+                   true, floor));
     add(sweep_runs("resting_block", "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", stiffnesses}}, true,
                    floor));
     // The walls as boundary particles (walls.particles), at dt = "auto", at the stiffnesses where they hold:
@@ -236,8 +244,8 @@ spacing = 0.0036535
     const std::vector<std::string> walls = {"walls.particles=true", "sph.pressure_floor=0"};
     add(sweep_runs("hydrostatic", "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {1.5, 6.0}}}, true,
                    walls));
-    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, spacings, {{"gas_stiffness", {1.5, 6.0}}}, true,
-                   walls));
+    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, full ? spacings : std::vector<double>{1.0},
+                   {{"gas_stiffness", {1.5, 6.0}}}, true, walls));
     // The other dam breaks, at their own setting (the seed's) and at dt = "auto" over the stiffnesses.
     for (const char* c : {"dam_break_small", "dam_break_ko"}) {
       add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {}));

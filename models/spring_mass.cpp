@@ -142,12 +142,24 @@ spacing = 0.0034708
         sweep_runs("spring_pair", "spring_mass", all, {100, 30, 10, 3, 1}, {1.0}, {{"damping", {0.0, 0.02}}});
     for (auto& r : sweep_runs("oscillator", "spring_mass", all, {8, 4, 2, 1, 0.5, 0.25}, {1.0}, {}))
       runs.push_back(std::move(r));
-    for (auto& r : sweep_runs("dam_break", "spring_mass", fluid, {1, 0.5, 0.25}, spacings,
-                              {{"stiffness", {50.0, 200.0, 800.0}}}))
+    // The default sweep runs the finer spacing at the scene's dt, and at dt = "auto" with the softer springs
+    // only (there the stiffest took 73 s on one core, of the 990 s all runs took), so that `make compare`
+    // takes ten minutes.
+    for (auto& r : sweep_runs("dam_break", "spring_mass", fluid, {1, 0.5, 0.25},
+                              full ? spacings : std::vector{1.0}, {{"stiffness", {50.0, 200.0, 800.0}}}))
       runs.push_back(std::move(r));
+    if (!full)
+      for (auto& r :
+           sweep_runs("dam_break", "spring_mass", fluid, {1}, {0.5}, {{"stiffness", {50.0, 200.0, 800.0}}}))
+        runs.push_back(std::move(r));
     // dt = "auto" at each stiffness, to four times the stiffest fixed-dt one.
-    for (auto& r : sweep_runs("dam_break", "spring_mass", {"leapfrog"}, {1}, spacings,
+    for (auto& r : sweep_runs("dam_break", "spring_mass", {"leapfrog"}, {1}, {1.0},
                               {{"stiffness", {50.0, 200.0, 800.0, 3200.0}}}, true))
+      runs.push_back(std::move(r));
+    for (auto& r : sweep_runs(
+             "dam_break", "spring_mass", {"leapfrog"}, {1}, full ? std::vector{0.5, 0.35} : std::vector{0.5},
+             {{"stiffness", full ? std::vector{50.0, 200.0, 800.0, 3200.0} : std::vector{50.0, 200.0}}},
+             true))
       runs.push_back(std::move(r));
     // The other dam breaks, at their own setting and at dt = "auto" over the stiffnesses.
     // The small column's particles weigh an eighth: its stiffnesses are an eighth too, the same k / M.
