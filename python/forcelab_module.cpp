@@ -352,12 +352,13 @@ PYBIND11_MODULE(forcelab, m) {
           out.append(py::dict(py::arg("name") = c.name, py::arg("description") = c.description,
                               py::arg("metrics") = c.metrics, py::arg("headline") = c.metrics.front(),
                               py::arg("targets") = py::dict(py::cast(c.targets)),
-                              py::arg("chooses_setting") = c.chooses_setting));
+                              py::arg("chooses_setting") = c.chooses_setting,
+                              py::arg("reference") = c.curve_reference));
         return out;
       },
       "Every validation case: name, description, its metrics (the sweep's columns after the settings), its "
-      "headline metric (the first), its targets (metric: error) and whether the report's recommended "
-      "setting is chosen on it");
+      "headline metric (the first), its targets (metric: error), whether the report's recommended "
+      "setting is chosen on it and the file of the published points its curve is compared with");
   m.def(
       "choose_simd", [](const std::string& name) { choose_simd_target(name); }, py::arg("name"),
       "Run the pair loops on this SIMD target (as --simd; forcelab.simd_targets() lists them)");

@@ -399,6 +399,26 @@ std::vector<FrontPoint> read_reference(const std::string& path, const std::strin
   return points;
 }
 
+namespace {
+// A dam break judged by its surge front (and, with a height file, its column's height) against published
+// points beside its scene: 5% on each.
+ValidationCase dam_break_case(const char* name, const char* description, const char* front,
+                              const char* height, bool chooses_setting) {
+  ValidationCase c{name,
+                   description,
+                   {"front_error", "front_error_rms"},
+                   [=](const Scene& s, const Registry& r) { return dam_break(s, r, front, height); },
+                   {{"front_error", 0.05}},
+                   chooses_setting,
+                   front};
+  if (height) {
+    c.metrics.push_back("height_error");
+    c.targets.emplace_back("height_error", 0.05);
+  }
+  return c;
+}
+}  // namespace
+
 const std::vector<ValidationCase>& validation_cases() {
   // Targets, the accuracy asked of a recommended setting: 5% on the dam breaks' fronts and heights against
   // the experiments, 2% on the hydrostatic pressure, whose profile is exact.
@@ -416,28 +436,15 @@ const std::vector<ValidationCase>& validation_cases() {
        {"pressure_error", "density_error", "pressure_error_mass_surface"},
        hydrostatic,
        {{"pressure_error", 0.02}, {"pressure_error_mass_surface", 0.02}}},
-      {"dam_break",
-       "the surge front and the column's height against Martin & Moyce (1952), their 2.25 in column",
-       {"front_error", "front_error_rms", "height_error"},
-       [](const Scene& s, const Registry& r) {
-         return dam_break(s, r, "martin_moyce_1952_surge_front.csv", "martin_moyce_1952_column_height.csv");
-       },
-       {{"front_error", 0.05}, {"height_error", 0.05}},
-       true},
-      {"dam_break_small",
-       "the surge front against Martin & Moyce (1952), their 1.125 in column",
-       {"front_error", "front_error_rms"},
-       [](const Scene& s, const Registry& r) {
-         return dam_break(s, r, "martin_moyce_1952_surge_front_small.csv", nullptr);
-       },
-       {{"front_error", 0.05}}},
-      {"dam_break_ko",
-       "the surge front against Koshizuka & Oka (1996), a 0.146 m column",
-       {"front_error", "front_error_rms"},
-       [](const Scene& s, const Registry& r) {
-         return dam_break(s, r, "koshizuka_oka_1996_surge_front.csv", nullptr);
-       },
-       {{"front_error", 0.05}}},
+      dam_break_case("dam_break",
+                     "the surge front and the column's height against Martin & Moyce (1952), their 2.25 in "
+                     "column",
+                     "martin_moyce_1952_surge_front.csv", "martin_moyce_1952_column_height.csv", true),
+      dam_break_case("dam_break_small",
+                     "the surge front against Martin & Moyce (1952), their 1.125 in column",
+                     "martin_moyce_1952_surge_front_small.csv", nullptr, false),
+      dam_break_case("dam_break_ko", "the surge front against Koshizuka & Oka (1996), a 0.146 m column",
+                     "koshizuka_oka_1996_surge_front.csv", nullptr, false),
       {"resting_block",
        "a block at rest in zero gravity: interior density and volume drift",
        {"density_error", "volume_drift"},

@@ -171,6 +171,7 @@ CriticalDt find_critical(const std::string& model, const std::string& integrator
   // The bracket [lo, hi], stable at lo and not at hi, from the estimate (the prediction without one) by
   // factors of 2: at most 64 times above it, 4096 times below it (explicit Euler's limit lies far below).
   const double start = std::isfinite(c.estimate) && c.estimate > 0.0 ? c.estimate : c.predicted;
+  if (!std::isfinite(start) || !(start > 0.0)) return c;  // no step to start from: nothing measured
   double lo = start, hi = start;
   if (run(start)) {
     do {

@@ -37,6 +37,9 @@ struct ValidationCase {
   // Whether the report's recommended setting is chosen on this case: its run at dt "auto" and the scene's
   // spacing with the lowest headline error; every case is then run at that setting.
   bool chooses_setting = false;
+  // The published points the case's curve (CaseResult::curve) is compared with: a CSV beside the scene
+  // (read_reference's format); empty where the case has no curve.
+  std::string curve_reference = {};
 };
 
 const std::vector<ValidationCase>& validation_cases();
