@@ -2,11 +2,11 @@
 """Work-precision summary of a `forcelab sweep` CSV: error against wall time for every validation case.
 
 For each case and model: the runs' headline error (the case's first metric) against their wall seconds,
-the Pareto front (the runs no other run beats on both), the scene's own setting (the seed's Table 6.2 for
-the sph fluid cases) placed on it, the best error reached, and the cheapest run that reaches each target
+the Pareto front (the runs no other run beats on both), the scene's own setting (the seed's Table 6.2 where
+the scene uses it) placed on it, the best error reached, and the cheapest run that reaches each target
 error. Writes work_precision.md and, where matplotlib is importable, one figure per case
-(work_precision_<case>.png). Standard library otherwise.
-Usage: work_precision.py SWEEP.csv [--out DIR] [--targets 0.05,0.10]
+(work_precision_<case>.png). The cases' headline metrics come from the forcelab module (--build).
+Usage: work_precision.py SWEEP.csv [--out DIR] [--targets 0.05,0.10] [--build build/release]
 """
 import argparse
 import csv
@@ -14,26 +14,25 @@ import math
 import os
 import sys
 
-# Each case's headline metric: the first of its metrics in the sweep's columns (validation/cases.cpp).
-HEADLINE = {
-    "spring_pair": "duration_error",
-    "oscillator": "state_error",
-    "hydrostatic": "pressure_error",
-    "dam_break": "front_error",
-    "dam_break_small": "front_error",
-    "dam_break_ko": "front_error",
-    "resting_block": "density_error",
-}
+def headlines(build):
+    """Each validation case's headline metric, from the forcelab module built in `build`."""
+    sys.path.insert(0, os.path.join(os.path.abspath(build), "python"))
+    try:
+        import forcelab
+    except ImportError as e:
+        sys.exit(f"work_precision: the forcelab module is not importable from {build}/python ({e}); build it, or "
+                 "name the build with --build")
+    return {c["name"]: c["headline"] for c in forcelab.validation_cases()}
 
 
-def load(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+def group(rows, headline):
+    """The sweep's rows (dicts of its CSV's columns) by (case, model), each with its headline error (NaN
+    where the run did not measure it), wall time and cost per simulated second."""
     groups = {}
     for r in rows:
-        metric = HEADLINE.get(r["case"])
+        metric = headline.get(r["case"])
         if metric is None:
-            sys.exit(f"{path}: unknown case '{r['case']}'")
+            sys.exit(f"work_precision: unknown case '{r['case']}'")
         value = r.get(metric, "")
         r["error"] = float(value) if r["status"] == "ok" and value else math.nan
         r["wall"] = float(r["wall_s"])
@@ -41,6 +40,11 @@ def load(path):
         r["cost"] = r["wall"] / simulated if simulated > 0 else math.nan  # wall s per simulated s
         groups.setdefault((r["case"], r["model"]), []).append(r)
     return groups
+
+
+def load(path, headline):
+    with open(path, newline="") as f:
+        return group(list(csv.DictReader(f)), headline)
 
 
 def pareto(runs):
@@ -85,31 +89,20 @@ def observed_orders(runs, low=1e-5, high=0.3):
 
 
 def setting(r):
-    dt = (f"dt auto ({float(r['dt_auto']):g} of the stable step; mean {float(r['dt']):.3g} s)"
-          if r.get("dt_auto") else f"dt {float(r['dt']):.3g} s")
-    parts = [r["integrator"], dt, f"{int(r['particles']):,} particles"]
-    if r["case"] not in ("spring_pair", "oscillator"):
-        parts.append(f"spacing {float(r['spacing']) * 1e3:.3g} mm")
-    if r["stiffness"]:
-        parts.append(f"stiffness {float(r['stiffness']):g}")
-    if r.get("boundary") == "particles":
-        parts.append("boundary particles")
-    if r.get("pressure_floor"):
-        parts.append(f"pressure floor {r['pressure_floor']} Pa")
-    if r["viscosity"] and r["case"] == "dam_break":
-        parts.append(f"mu {float(r['viscosity']):g}")
-    if r["damping"] and r["case"] == "spring_pair":
-        parts.append(f"c {float(r['damping']):g}")
-    return ", ".join(parts)
+    """A run's setting in words: the sweep's setting column (what it changes of its scene), its particles and
+    spacing, and its mean dt where dt was "auto"."""
+    what = r.get("setting") or r["integrator"]
+    dt = f"mean dt {float(r['dt']):.3g} s" if r.get("dt_auto") else f"dt {float(r['dt']):.3g} s"
+    return f"{what}; {dt}, {int(r['particles']):,} particles, spacing {float(r['spacing']) * 1e3:.3g} mm"
 
 
-def summarise(groups, targets):
+def summarise(groups, targets, headline):
     lines = ["# Work precision", "",
              "Headline error of each validation case against the wall time of its run; the Pareto front is the "
-             "runs that no other run beats on both. `seed` marks the scene's own setting (Table 6.2 for the sph "
-             "fluid cases).", ""]
+             "runs that no other run beats on both. `seed` marks the scene's own setting (Table 6.2 where the "
+             "scene uses it).", ""]
     for (case, model), runs in groups.items():
-        metric = HEADLINE[case]
+        metric = headline[case]
         ok = [r for r in runs if math.isfinite(r["error"])]
         front = pareto(runs)
         lines += [f"## {case}, {model} ({metric})", "",
@@ -133,7 +126,7 @@ def summarise(groups, targets):
             b = bend(front)
             lines.append(f"- the front bends at {b['wall']:.3g} s, error {b['error']:.3g}, within 1.25 times the "
                          f"best, which costs {front[-1]['wall'] / b['wall']:.3g} times as much ({setting(b)})")
-        if case == "oscillator":
+        if case == "oscillator":  # the one case whose error is the integrator's own (an exact solution)
             for integrator, (order, n) in observed_orders(runs).items():
                 lines.append(f"- observed order, {integrator}: {order:.2f} (slope over {n} runs with error in "
                              "[1e-5, 0.3])")
@@ -141,7 +134,7 @@ def summarise(groups, targets):
     return "\n".join(lines)
 
 
-def figures(groups, out):
+def figures(groups, out, headline):
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -168,7 +161,7 @@ def figures(groups, out):
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("wall time of the run (s)")
-        ax.set_ylabel(HEADLINE[case].replace("_", " "))
+        ax.set_ylabel(headline[case].replace("_", " "))
         ax.set_title(f"{case}: error against cost (star: the scene's own setting)")
         ax.legend()
         ax.grid(True, which="both", alpha=0.3)
@@ -185,15 +178,18 @@ def main():
     ap.add_argument("sweep", help="CSV written by forcelab sweep")
     ap.add_argument("--out", default=".", help="folder for work_precision.md and the figures")
     ap.add_argument("--targets", default="0.02,0.05,0.10", help="target errors to find the cheapest run for")
+    ap.add_argument("--build", default="build/release", help="the build whose forcelab module names each case's "
+                                                             "headline metric")
     args = ap.parse_args()
-    groups = load(args.sweep)
+    headline = headlines(args.build)
+    groups = load(args.sweep, headline)
     os.makedirs(args.out, exist_ok=True)
-    text = summarise(groups, [float(t) for t in args.targets.split(",")])
+    text = summarise(groups, [float(t) for t in args.targets.split(",")], headline)
     path = os.path.join(args.out, "work_precision.md")
     with open(path, "w") as f:
         f.write(text + "\n")
     print(text)
-    for p in [path] + figures(groups, args.out):
+    for p in [path] + figures(groups, args.out, headline):
         print(f"written: {p}", file=sys.stderr)
 
 

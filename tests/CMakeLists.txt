@@ -55,7 +55,7 @@ add_test(NAME work_precision_summary
          COMMAND ${FORCELAB_MODULE_PYTHON} ${PROJECT_SOURCE_DIR}/tests/work_precision_check.py
                  --script ${PROJECT_SOURCE_DIR}/reports/work_precision.py
                  --sweep ${PROJECT_SOURCE_DIR}/reports/results/amd-epyc-2core-avx512/sweep.csv
-                 --out ${CMAKE_CURRENT_BINARY_DIR}/work_precision)
+                 --out ${CMAKE_CURRENT_BINARY_DIR}/work_precision --build ${PROJECT_BINARY_DIR})
 # forcelab run --vtk, read back with VTK's own reader (Debian's python3-vtk9) and checked against --dump.
 add_test(NAME vtk_output
          COMMAND ${FORCELAB_MODULE_PYTHON} ${PROJECT_SOURCE_DIR}/tests/vtk_check.py --forcelab $<TARGET_FILE:forcelab>

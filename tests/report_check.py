@@ -8,6 +8,7 @@ import argparse
 import csv
 import os
 import re
+import shutil
 import subprocess
 import sys
 from html.parser import HTMLParser
@@ -15,7 +16,7 @@ from html.parser import HTMLParser
 SECTIONS = ["machine", "seed", "accuracy", "stability", "pictures", "conclusions"]
 CASES = ["spring_pair", "oscillator", "hydrostatic", "dam_break", "dam_break_small", "dam_break_ko", "resting_block"]
 DATA = ["bench.json", "threads.json", "sweep.csv", "sweep_curves.csv", "stability_map.csv",
-        "stability_critical.csv", "work_precision.md", "report.md"]
+        "stability_critical.csv", "seed_critical.csv", "work_precision.md", "report.md"]
 
 
 class Page(HTMLParser):
@@ -85,7 +86,8 @@ def main():
         paths = [p for p in env.get("FORCELAB_PLUGINS", "").split(":") if p]
         env["FORCELAB_PLUGINS"] = ":".join(paths + [os.path.abspath(p) for p in args.plugin])
     models = list_models(forcelab, env)
-    figures = (["seed_ms_per_step.png", "seed_phases.png", "seed_scaling_ratio_cost.png", "dam_break_front.png"]
+    figures = (["seed_ms_per_step.png", "seed_phases.png", "seed_scaling_ratio.png", "seed_cost.png",
+                "dam_break_front.png"]
                + [f"work_precision_{c}.png" for c in CASES] + [f"stability_{m}.png" for m in models]
                + [f"run_{s}_{m}.png" for s in ("dam_break", "seed") for m in models])
     # Asked for a SIMD target by name (the best this CPU runs, as forcelab lists it), the report runs on it
@@ -94,14 +96,30 @@ def main():
     simd = next(l for l in version.splitlines() if l.startswith("simd targets this CPU runs:")).split(":")[1]
     simd = simd.split(",")[0].strip()
     plugins = [w for p in args.plugin for w in ("--plugin", p)]
-    done = subprocess.run([args.python, os.path.join(root, "reports", "report.py"), "--size", "tiny",
-                           "--build", args.build, "--out", args.out, "--simd", simd] + plugins,
-                          capture_output=True, text=True)
-    if done.returncode != 0:
-        fail(f"the pipeline failed:\n{done.stderr}")
-    for k, stage in enumerate(["machine", "bench", "sweep", "stability", "pictures", "report"], 1):
-        if f"[{k}/6] {stage}:" not in done.stderr:
-            fail(f"no progress line for stage {k}, {stage}")
+    cache = os.path.join(args.out, "cache")
+    shutil.rmtree(cache, ignore_errors=True)
+    command = [args.python, os.path.join(root, "reports", "report.py"), "--size", "tiny", "--build", args.build,
+               "--out", args.out, "--simd", simd, "--cache", cache] + plugins
+    # Twice: the second run takes every stage but the machine's and the document from the cache, and writes
+    # the same data files.
+    runs = []
+    for _ in range(2):
+        done = subprocess.run(command, capture_output=True, text=True)
+        if done.returncode != 0:
+            fail(f"the pipeline failed:\n{done.stderr}")
+        for k, stage in enumerate(["machine", "bench", "sweep", "stability", "pictures", "report"], 1):
+            if f"[{k}/6] {stage}:" not in done.stderr:
+                fail(f"no progress line for stage {k}, {stage}")
+        runs.append((done.stderr, {name: open(os.path.join(args.out, name), "rb").read() for name in DATA
+                                   if name not in ("report.md", "work_precision.md")}))
+    for stage in ("bench", "sweep", "stability", "pictures"):
+        if re.search(rf"\] {stage}: .*from the cache", runs[0][0]):
+            fail(f"the first run took {stage} from the cache of an empty folder")
+        if not re.search(rf"\] {stage}: .*from the cache", runs[1][0]):
+            fail(f"the second run did not take {stage} from the cache")
+    for name, data in runs[0][1].items():
+        if runs[1][1][name] != data:
+            fail(f"{name} differs between the run and the cached rerun")
 
     with open(os.path.join(args.out, "index.html")) as f:
         page = Page()
@@ -129,7 +147,7 @@ def main():
     for name in DATA:
         if not os.path.isfile(os.path.join(args.out, name)) or os.path.getsize(os.path.join(args.out, name)) == 0:
             fail(f"{name} is missing or empty")
-    text = " ".join(page.text)
+    text = " ".join(" ".join(page.text).split())
     if f"SIMD target {simd}" not in text:  # the target it was asked to run on, as forcelab reported it
         fail(f"index.html does not name the SIMD target {simd} it ran on")
     for needle in ["compiler", "flags", "forcelab version (git)", "OpenMP threads", "per simulated second",
@@ -185,6 +203,17 @@ def check_numbers(out, md, models):
         r = steps.get((first, n, threads))
         if r and row[1] != f"{r.fastest:.2f}":
             fail(f"seed table: {first} at {n} particles {row[1]} ms/step, bench.json {r.fastest:.4f}")
+        checked += 1
+    # The seed's cost per simulated second at (b): the step's fastest time over half of a critical dt that
+    # seed_critical.csv holds for the model.
+    with open(os.path.join(out, "seed_critical.csv"), newline="") as f:
+        seed = list(csv.DictReader(f))
+    for row in table(md, ["particles", f"{first} (a) at its estimate"]):
+        n = int(row[0].replace(",", ""))
+        r = steps.get((first, n, threads))
+        wanted = {f"{r.fastest / (0.5 * float(c['measured_dt']) * 1e3):.3g}" for c in seed if c["model"] == first}
+        if r and row[2] not in wanted:
+            fail(f"seed cost table: {first} (b) at {n} particles {row[2]}, from the raw data {sorted(wanted)}")
         checked += 1
     with open(os.path.join(out, "stability_critical.csv"), newline="") as f:
         critical = list(csv.DictReader(f))

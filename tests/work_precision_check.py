@@ -24,9 +24,10 @@ def main():
     ap.add_argument("--script", required=True)
     ap.add_argument("--sweep", required=True)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--build", required=True, help="the build whose forcelab module names the headline metrics")
     a = ap.parse_args()
     shutil.rmtree(a.out, ignore_errors=True)
-    done = subprocess.run([sys.executable, a.script, a.sweep, "--out", a.out], capture_output=True, text=True)
+    done = subprocess.run([sys.executable, a.script, a.sweep, "--out", a.out, "--build", a.build], capture_output=True, text=True)
     if done.returncode != 0:
         fail(f"work_precision.py exited {done.returncode}: {done.stderr.strip()[-500:]}")
     with open(os.path.join(a.out, "work_precision.md")) as f:

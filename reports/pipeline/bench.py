@@ -1,0 +1,149 @@
+"""Stage 2: the seed scene's step for every model at several particle counts, 1 and 2 threads
+(forcelab_bench, Google Benchmark JSON): ms/step, phase split, thread scaling, each model's step over the
+first model's, and the cost per simulated second at each model's stable_dt estimate."""
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import bench_summary  # noqa: E402
+
+from .figures import save  # noqa: E402
+
+
+def run(build, simd, models, size):
+    """The benchmarks' JSON texts: BM_Step (bench.json) and BM_Threads (threads.json)."""
+    command = [os.path.join(build, "bench", "forcelab_bench")] + (["--simd", simd] if simd else [])
+    counts = "|".join(str(n) for n in size["counts"])
+    names = "|".join(re.escape(m) for m in models)
+    texts, scratch = {}, tempfile.mkdtemp(prefix="forcelab-bench-")
+    for name, extra in (("bench.json", [f"--benchmark_filter=^BM_Step/({names})/particles:({counts})/threads:[12]/",
+                                        f"--benchmark_repetitions={size['repetitions']}",
+                                        "--benchmark_enable_random_interleaving=true"]),
+                        # Thread scaling in pairs: its iterations make the statistics, one repetition is enough.
+                        ("threads.json", [f"--benchmark_filter=^BM_Threads/({names})/particles:({counts})/",
+                                          "--benchmark_repetitions=1"])):
+        path = os.path.join(scratch, name)
+        subprocess.run(command + extra + [f"--benchmark_out={path}", "--benchmark_out_format=json"], check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        with open(path) as f:
+            texts[name] = f.read()
+    shutil.rmtree(scratch)
+    return texts
+
+
+def load(texts, out, models):
+    """Writes the JSON files into the report's folder and reads them: the steps by (model, particles,
+    threads) and the thread scaling by (model, particles)."""
+    for name, text in texts.items():
+        with open(os.path.join(out, name), "w") as f:
+            f.write(text)
+    _, rows = bench_summary.load(os.path.join(out, "bench.json"))
+    steps = {(m, n, t): r for (kind, m, n, t), r in rows.items() if kind == "BM_Step"}
+    _, rows = bench_summary.load(os.path.join(out, "threads.json"))
+    counts = sorted({n for (_, n, _) in steps})
+    scaling = {(m, n): bench_summary.speedup(rows, m, n) for m in models for n in counts}
+    return steps, scaling
+
+
+def threads_of(steps):
+    return max(t for (_, _, t) in steps)
+
+
+def figures(plt, steps, scaling, colours, out):
+    models = list(colours)
+    counts = sorted({n for (_, n, _) in steps})
+    threads = threads_of(steps)
+    figs = {}
+
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for m in models:
+        for t, style in ((threads, "-o"), (1, "--s"))[:2 if threads > 1 else 1]:
+            pts = [(n, steps[(m, n, t)].fastest) for n in counts if (m, n, t) in steps]
+            if pts:
+                ax.plot(*zip(*pts), style, color=colours[m], label=f"{m}, {t} thread{'s' if t > 1 else ''}")
+    ref = [(n, steps[(models[0], n, threads)].fastest) for n in counts if (models[0], n, threads) in steps]
+    if ref:
+        n0, t0 = ref[0]
+        ax.plot(counts, [t0 * n / n0 for n in counts], ":", color="grey", label="linear in N")
+    ax.set(xscale="log", yscale="log", xlabel="particles", ylabel="ms per step", title="Seed scene: cost of a step")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    figs["ms_per_step"] = save(fig, out, "seed_ms_per_step.png")
+
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    phase_names = []
+    for m in models:
+        for k in steps.get((m, counts[-1], threads), {}).counters:
+            if k.endswith("_ms") and k not in ("stable_dt_ms", "sim_s_cost_ms") and k[:-3] not in phase_names:
+                phase_names.append(k[:-3])
+    order = sorted(phase_names, key=lambda p: ({"grid": 0, "integrate": 2}.get(p, 1), p))
+    labels, ticks, x = [], [], 0.0
+    cmap = plt.get_cmap("tab10")
+    for m in models:
+        for n in counts:
+            r = steps.get((m, n, threads))
+            if not r:
+                continue
+            bottom = 0.0
+            for i, p in enumerate(order):
+                share = 100.0 * r[p + "_ms"] / r.fastest
+                ax.bar(x, share, bottom=bottom, color=cmap(i), label=p if not labels else None)
+                bottom += share
+            labels.append(f"{m}\n{n // 1024}k")
+            ticks.append(x)
+            x += 1
+        x += 0.5
+    ax.set_xticks(ticks, labels, fontsize=7)
+    ax.set(ylabel="% of the step", title=f"Where a step goes ({threads} threads)")
+    ax.legend(fontsize=7, loc="lower right")
+    figs["phases"] = save(fig, out, "seed_phases.png")
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 3.6))
+    for m in models:
+        sp = [(n, scaling[(m, n)][0]) for n in counts if scaling.get((m, n)) and scaling[(m, n)][0]]
+        if sp:
+            a1.plot(*zip(*sp), "-o", color=colours[m], label=m)
+        ratio = [(n, steps[(m, n, threads)].fastest / steps[(models[0], n, threads)].fastest)
+                 for n in counts if m != models[0] and (m, n, threads) in steps and (models[0], n, threads) in steps]
+        if ratio:
+            a2.plot(*zip(*ratio), "-o", color=colours[m], label=m)
+    a1.axhline(2, ls=":", color="grey")
+    a1.set_title("thread scaling: 1 / 2 threads\n(paired, cores alike)")
+    a2.set_title(f"each model's step / {models[0]}'s step")
+    for a in (a1, a2):
+        a.set(xscale="log", xlabel="particles")
+        a.grid(True, which="both", alpha=0.3)
+        if a.get_lines():
+            a.legend(fontsize=8)
+    figs["scaling"] = save(fig, out, "seed_scaling_ratio.png")
+    return figs
+
+
+def table(steps, scaling, models):
+    """Section 2's speed table: each model's ms/step and step over the first model's, its thread scaling and
+    its stable_dt estimate, per particle count."""
+    counts = sorted({n for (_, n, _) in steps})
+    threads = threads_of(steps)
+    first, others = models[0], models[1:]
+
+    def cell(m, n, value):
+        r = steps.get((m, n, threads))
+        return value(r) if r else "–"
+
+    rows = []
+    for n in counts:
+        ref = steps.get((first, n, threads))
+        rows.append([f"{n:,}"]
+                    + [cell(m, n, lambda r: f"{r.fastest:.2f}") for m in models]
+                    + [cell(m, n, lambda r: f"{r.fastest / ref.fastest:.2f}") if ref else "–" for m in others]
+                    + [bench_summary.speedup_text(scaling.get((m, n))) for m in models]
+                    + [cell(m, n, lambda r: f"{r['stable_dt_ms']:.3f}") for m in models])
+    header = (["particles", f"{first} ms/step ({threads} thr.)"] + [f"{m} ms/step" for m in others]
+              + [f"{m} ÷ {first}" for m in others]
+              + [f"{m} 1÷2 threads (cores alike)" for m in models]
+              + [f"{m} stable_dt estimate ms" for m in models])
+    return header, rows
