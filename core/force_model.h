@@ -1,6 +1,7 @@
 #pragma once
 // ForceModel: the interface every force model implements. It is called once per evaluation (a virtual call
-// per step or stage, never per pair); the pair loop lives inside compute() as an inlined template.
+// per step or stage, never per pair); compute() runs the model's pair kernels on the engine's passes, which
+// are compiled once per SIMD target and chosen at start-up (engine/pair_loop-inl.h).
 #include <array>
 #include <optional>
 #include <string>

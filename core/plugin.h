@@ -4,7 +4,9 @@
 // A plug-in defines its entry point with FORCELAB_PLUGIN:
 //
 //   FORCELAB_PLUGIN(registry) {
-//     registry.add(forcelab::model_entry<MyModel>("what it is"));
+//     forcelab::ModelTesting testing;
+//     testing.scene = kMyTestScene;  // a small scene of the model (core/model_testing.h)
+//     registry.add(forcelab::model_entry<MyModel>("what it is", testing));
 //   }
 //
 // which exports two C functions: forcelab_plugin_abi(), the plug-in ABI the library was compiled against,

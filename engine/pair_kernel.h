@@ -26,7 +26,10 @@
 // V supports + - * / (with V or float on either side), Sqrt, Max, Min and MulAdd(a, b, c) = a b + c rounded
 // once (a fused multiply-add on every target: use it where the kernel multiplies and adds). No branch on a
 // value: a term that holds only in part of the range is written with Max or Min, and the engine drops every
-// lane whose pair is outside the cutoff, so a kernel need not be zero there, only finite.
+// lane whose pair is outside the cutoff, so a kernel need not be zero there. In a home's own row a kernel
+// also sees the particle against itself (p.r2 = 0) and pairs met already: those lanes are dropped too, by a
+// select, so a term that is inf or NaN there (1 / p.r2) never reaches a sum (forcelab enables no
+// floating-point trap).
 #include <array>
 #include <cstddef>
 #include <cstdint>

@@ -16,8 +16,8 @@
 //                            same pair terms over every pair (ForceModel::reference_accelerations)
 //   energy gradient          force = minus the gradient of the potential energy, by central differences,
 //                            where the model has one (at rest, so that only conservative forces act)
-//   stable_dt honest         leapfrog at 0.9 times the model's stable step, re-estimated every step, stays
-//                            bounded on the test scene for 200 estimated steps
+//   stable_dt honest         leapfrog at a fixed 0.9 times the model's stable step for the test state's
+//                            first state stays bounded for 200 such steps (against a run at an eighth of it)
 // A check a model cannot take (no reference, no potential energy) is reported as skipped, not passed.
 #include <functional>
 #include <string>
