@@ -31,6 +31,7 @@
 #include "core/registry.h"
 #include "core/scene.h"
 #include "core/simulation.h"
+#include "core/thread_count.h"
 #include "engine/simd.h"
 #include "validation/stability.h"
 #include "validation/sweep.h"
@@ -137,27 +138,20 @@ class PySimulation {
     if (steps) bounds.steps = first + *steps, bounds.end_time.reset();
     {
       py::gil_scoped_release release;
-      const int before = omp_get_max_threads();
-      if (threads_ > 0) omp_set_num_threads(threads_);
+      const ThreadCount count(threads_);
       Progress progress(bounds.steps, first);
       const auto start = std::chrono::steady_clock::now();
-      try {
-        if (rows_.empty()) record(0.0);  // the initial state's row, as --diagnostics writes it
-        while (!run_done(bounds, sim_)) {
-          const double dt = next_dt(bounds, sim_);
-          sim_.step(dt);
-          record(dt);
-          progress.update(sim_.steps_done(),
-                          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-          // Ctrl-C (KeyboardInterrupt) stops the run after a whole step, the state valid.
-          py::gil_scoped_acquire gil;
-          if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-        }
-      } catch (...) {
-        omp_set_num_threads(before);
-        throw;
+      if (rows_.empty()) record(0.0);  // the initial state's row, as --diagnostics writes it
+      while (!run_done(bounds, sim_)) {
+        const double dt = next_dt(bounds, sim_);
+        sim_.step(dt);
+        record(dt);
+        progress.update(sim_.steps_done(),
+                        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        // Ctrl-C (KeyboardInterrupt) stops the run after a whole step, the state valid.
+        py::gil_scoped_acquire gil;
+        if (PyErr_CheckSignals() != 0) throw py::error_already_set();
       }
-      omp_set_num_threads(before);
     }
     return sim_.steps_done() - first;
   }

@@ -13,6 +13,7 @@
 #include <catch2/catch.hpp>
 
 #include "core/columns.h"
+#include "core/thread_count.h"
 #include "engine/layer_schedule.h"
 #include "grid/uniform_grid.h"
 #include "helpers.h"
@@ -193,7 +194,7 @@ TEST_CASE("a build orders the particles by (cell, id) for any thread count and a
   // From a random memory order (every cell out of order), then after kicks that move a few particles to
   // another cell (nearly in order, the common case), then all in one cell (every thread's share of the
   // cells but one empty), then fewer particles than threads.
-  const int before = omp_get_max_threads();
+  const ThreadCount restore;  // the count of before, back when this returns
   for (int threads : {1, 2, 3, 5}) {
     INFO(threads << " threads");
     omp_set_num_threads(threads);
@@ -222,7 +223,6 @@ TEST_CASE("a build orders the particles by (cell, id) for any thread count and a
     g.build(few);
     check_cell_order(g, few);
   }
-  omp_set_num_threads(before);
 }
 
 TEST_CASE("a reorder moves every column it carries, within runs of successive indices and outside them",
@@ -238,7 +238,7 @@ TEST_CASE("a reorder moves every column it carries, within runs of successive in
   std::swap(near[998], near[1001]);
   std::vector<std::uint32_t> random = near;
   std::shuffle(random.begin(), random.end(), std::mt19937(31));
-  const int before = omp_get_max_threads();
+  const ThreadCount restore;  // the count of before, back when this returns
   for (int threads : {1, 2, 3})
     for (const auto* order : {&near, &random})
       for (bool state_only : {false, true}) {
@@ -268,7 +268,6 @@ TEST_CASE("a reorder moves every column it carries, within runs of successive in
         for (std::size_t k = n; k < n + ParticleSet::kSlack; ++k)
           REQUIRE((p.x[k] == 0.0f && p.vz[k] == 0.0f));
       }
-  omp_set_num_threads(before);
 }
 
 TEST_CASE("a pass over the layers apart visits each once and finishes each after its visit and the one below",
@@ -278,7 +277,7 @@ TEST_CASE("a pass over the layers apart visits each once and finishes each after
   // the threads done with their own runs take the rest of the held-up thread's. Checked after each pass,
   // from what the visits noted (the assertions are not for use on several threads).
   const ParticleSet p0 = test::random_cloud(3000, 0.0f, 1.0f, 0.0f, 4);
-  const int before = omp_get_max_threads();
+  const ThreadCount restore;  // the count of before, back when this returns
   for (int threads : {1, 2, 3, 5}) {
     ParticleSet p = p0;
     const UniformGrid g = layered_grid(p);
@@ -335,7 +334,6 @@ TEST_CASE("a pass over the layers apart visits each once and finishes each after
       }
     }
   }
-  omp_set_num_threads(before);
 }
 
 TEST_CASE("the pair loops visit every layer once per pass, even layers before odd, whatever the visits took",
@@ -343,7 +341,7 @@ TEST_CASE("the pair loops visit every layer once per pass, even layers before od
   // The passes after the first split the layers by how long their visits took; here some take far
   // longer than others, in a pattern that changes from pass to pass, and one thread may get no layer.
   const ParticleSet p0 = test::random_cloud(3000, 0.0f, 1.0f, 0.0f, 4);
-  const int before = omp_get_max_threads();
+  const ThreadCount restore;  // the count of before, back when this returns
   for (int threads : {1, 2, 3, 5}) {
     ParticleSet p = p0;
     const UniformGrid g = layered_grid(p);
@@ -368,14 +366,13 @@ TEST_CASE("the pair loops visit every layer once per pass, even layers before od
       }
     }
   }
-  omp_set_num_threads(before);
 }
 
 TEST_CASE("a thread held up in a pair loop has the rest of its layers taken by the others", "[grid]") {
   // The visit of layer 0 waits until every other even layer has been visited: it can only end that way
   // if the threads done with their own runs take the held-up thread's remaining layers.
   const ParticleSet p0 = test::random_cloud(3000, 0.0f, 1.0f, 0.0f, 4);
-  const int before = omp_get_max_threads();
+  const ThreadCount restore;  // the count of before, back when this returns
   for (int threads : {2, 3}) {
     ParticleSet p = p0;
     const UniformGrid g = layered_grid(p);
@@ -397,5 +394,4 @@ TEST_CASE("a thread held up in a pair loop has the rest of its layers taken by t
     CHECK_FALSE(waited_out);
     CHECK(visited.load() == even_layers - 1);
   }
-  omp_set_num_threads(before);
 }

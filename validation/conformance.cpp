@@ -17,6 +17,7 @@
 #include "core/diagnostics.h"
 #include "core/error.h"
 #include "core/scene.h"
+#include "core/thread_count.h"
 #include "engine/simd.h"
 
 namespace forcelab {
@@ -140,7 +141,7 @@ CheckResult permutation(const Fixture& f) {
 
 CheckResult threads(const Fixture& f) {
   // Three threads split the pair loops' layers unevenly (LayerSchedule).
-  const int before = omp_get_max_threads();
+  const ThreadCount restore;  // the count of before, back when this returns
   std::vector<std::string> differ;
   for (const auto& integrator : f.registry.integrators()) {
     omp_set_num_threads(1);
@@ -148,7 +149,6 @@ CheckResult threads(const Fixture& f) {
     for (int t : {2, 3}) {
       omp_set_num_threads(t);
       if (const int got = team_size(); got != t) {  // OMP_THREAD_LIMIT: a comparison of 1 thread with 1
-        omp_set_num_threads(before);
         return result("threads", false,
                       fmt::format("asked for {} threads, got {}: nothing compared", t, got));
       }
@@ -156,7 +156,6 @@ CheckResult threads(const Fixture& f) {
         differ.push_back(fmt::format("{} on {} threads", integrator.name, t));
     }
   }
-  omp_set_num_threads(before);
   return result("threads", differ.empty(),
                 differ.empty() ? "every integrator, 5 steps: the same bits on 1, 2 and 3 threads"
                                : "differs from 1 thread: " + differ.front());
@@ -207,7 +206,7 @@ CheckResult finish_once(const Fixture& f) {
   // Finishing a particle poisons its velocity, as an integrator's update there would change it: a pass that
   // read the velocity of a finished particle would give another acceleration. Three evaluations on the same
   // cells take a model with a pair list through its sources (the grid's ranges, listing, the list).
-  const int before = omp_get_max_threads();
+  const ThreadCount restore;  // the count of before, back when this returns
   std::string problem;
   for (int t : {1, 2, 3}) {
     omp_set_num_threads(t);
@@ -242,7 +241,6 @@ CheckResult finish_once(const Fixture& f) {
       }
     }
   }
-  omp_set_num_threads(before);
   return result("finish once", problem.empty(),
                 problem.empty() ? "once per particle, after its last term, on 1, 2 and 3 threads" : problem);
 }
@@ -250,7 +248,7 @@ CheckResult finish_once(const Fixture& f) {
 CheckResult guard_scan(const Fixture& f) {
   // leapfrog's guard scans each particle as the evaluation finishes it, the others after the step: either
   // way its extremes must be those of a fresh scan of the state the step left (exact maxima: equal).
-  const int before = omp_get_max_threads();
+  const ThreadCount restore;  // the count of before, back when this returns
   std::string problem;
   for (const auto& integrator : f.registry.integrators())
     for (int t : {1, 2, 3}) {
@@ -268,7 +266,6 @@ CheckResult guard_scan(const Fixture& f) {
               fresh.bounds.max_speed, fresh.bounds.max_acceleration);
       }
     }
-  omp_set_num_threads(before);
   return result("guard scan", problem.empty(),
                 problem.empty() ? "every integrator on 1, 2 and 3 threads, 3 steps: the new state's extremes"
                                 : problem);
