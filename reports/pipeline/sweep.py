@@ -4,6 +4,7 @@ sweep_curves.csv as --curves does), and the measured curve of the case the setti
 its published points."""
 import csv
 import os
+import textwrap
 
 from . import pool
 from .figures import save
@@ -63,7 +64,8 @@ def curve_figure(plt, case, scenes, rows, curves, best, colours, out):
                 k, r = pick
                 label = f"{m}, {what}" + (f": {metric} {float(r[metric]):.3f}" if r.get(metric) else "")
                 ax.plot(*zip(*curves[k]), style, color=colour, label=label)
-    ax.set(xlabel=header[0], ylabel=header[1], title=f"{case['name']}: {case['description']}"[:90])
+    ax.set(xlabel=header[0], ylabel=header[1])
+    ax.set_title(textwrap.fill(f"{case['name']}: {case['description']}", 70), fontsize=9)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="lower right")
     return save(fig, out, f"{case['name']}_front.png")
