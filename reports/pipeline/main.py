@@ -96,7 +96,7 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     start = time.monotonic()
     build = build_identity(args.build, fl, plugins)
-    options = {"simd": args.simd, "size": args.size}
+    options = {"simd": args.simd, "size": args.size, "runs": size}  # what the size runs, not only its name
     stages = Stages(["machine", "bench", "sweep", "stability", "pictures", "report"],
                     args.cache or os.path.join(args.build, "report-cache"), build, options, args.fresh)
     info = stages.uncached("machine", "CPU, compiler, flags, commit, models",
@@ -113,7 +113,7 @@ def main():
     rows = stages.run("sweep", "work-precision sweep, one run per core", file_digest(scenes),
                       lambda p: sweep.run(fl, python_dir, args.simd, scenes, size["sweep"], p))
     stab = stages.run("stability", "critical dt per model, integrator and stiffness, and on the seed scene",
-                      file_digest(scenes, seed_path),
+                      [file_digest(scenes, seed_path), stability.SEED_BLOCK],
                       lambda p: stability.run(models, [i["name"] for i in fl.integrators()], seed_path,
                                               seed["simulation"]["integrator"], python_dir, args.simd, scenes,
                                               size["stability"], p))
