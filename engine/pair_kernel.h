@@ -9,9 +9,10 @@
 //   struct MyKernel {
 //     static constexpr int kInputs = 3;    // per-particle columns read besides the position
 //     static constexpr int kOutputs = 3;   // per-particle sums written
-//     // j's share of output o is kShare[o] times i's: -1 for an equal-and-opposite term (a force), +1 for
-//     // a symmetric one (a density sum)
-//     static constexpr std::array<int, kOutputs> kShare = {-1, -1, -1};
+//     // j's share of output o against i's: Share::kOpposite for an equal-and-opposite term (a force),
+//     // Share::kSymmetric for a symmetric one (a density sum)
+//     static constexpr std::array<int, kOutputs> kShare = {Share::kOpposite, Share::kOpposite,
+//                                                          Share::kOpposite};
 //     // optional: the terms are exactly 0 for r^2 >= cutoff2, so a full block needs no distance mask
 //     static constexpr bool kZeroBeyondCutoff = true;
 //     float cutoff2;                        // the pairs with r^2 < cutoff2 interact
@@ -38,6 +39,12 @@
 #include "core/particle_set.h"
 
 namespace forcelab {
+
+// j's share of a pair's output, as a factor of i's (a kernel's kShare).
+struct Share {
+  static constexpr int kOpposite = -1;   // equal and opposite: a force
+  static constexpr int kSymmetric = +1;  // the same on both: a density sum
+};
 
 // One pair as a kernel sees it: the offset x_j - x_i, its square, and the inputs of i and j.
 template <class V, int kInputs>

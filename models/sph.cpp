@@ -16,7 +16,7 @@ namespace {
 // multiplications on the positions.
 struct DensityKernel {
   static constexpr int kInputs = 0, kOutputs = 1;
-  static constexpr std::array<int, kOutputs> kShare = {+1};
+  static constexpr std::array<int, kOutputs> kShare = {Share::kSymmetric};
   static constexpr bool kZeroBeyondCutoff = true;
   float cutoff2;  // h^2
   template <class V>
@@ -31,10 +31,10 @@ struct DensityKernel {
 template <bool kViscous>
 struct ForceKernel {
   static constexpr int kInputs = kViscous ? 5 : 1, kOutputs = 3;
-  static constexpr std::array<int, kOutputs> kShare = {-1, -1, -1};
+  static constexpr std::array<int, kOutputs> kShare = {Share::kOpposite, Share::kOpposite, Share::kOpposite};
   static constexpr bool kZeroBeyondCutoff = true;
   float cutoff2, h, r2_floor;
-  float mu;  // c mu
+  float viscosity_scale;  // c mu: the viscosity times M 45/(pi h^6)
   template <class V>
   void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
     const V rr = Sqrt(Max(p.r2, r2_floor));
@@ -43,7 +43,7 @@ struct ForceKernel {
     const V s = (p.i[0] + p.j[0]) * (fall * fall) / rr;
     out[0] = -s * p.dx, out[1] = -s * p.dy, out[2] = -s * p.dz;  // along x_i - x_j
     if constexpr (kViscous) {
-      const V w = mu * p.i[1] * fall * p.j[1];  // c mu (h - r)/(rho_i rho_j)
+      const V w = viscosity_scale * p.i[1] * fall * p.j[1];  // c mu (h - r)/(rho_i rho_j)
       for (int a = 0; a < 3; ++a) out[a] = MulAdd(w, p.j[2 + a] - p.i[2 + a], out[a]);
     }
   }
@@ -99,9 +99,9 @@ void SphForcePass(const UniformGrid& grid, LayerSchedule& schedule, const SphPas
     outer(begin, end);
   };
   const Finish& finish = d.wall_particles ? with_walls : outer;
-  if (d.mu > 0.0f)
+  if (d.viscosity_scale > 0.0f)
     engine::block_pass(
-        grid, schedule, ForceKernel<true>{h * h, h, floor, d.mu},
+        grid, schedule, ForceKernel<true>{h * h, h, floor, d.viscosity_scale},
         PassColumns<5, 3>{d.x, d.y, d.z, {d.pressure_term, d.inv_density, d.vx, d.vy, d.vz}, a}, d.n,
         LayerSchedule::NoRange{}, &finish);
   else
@@ -127,9 +127,9 @@ void SphReference(const SphPassData& d, ReferenceState& s) {
   }
   const float h = d.h, floor = (1e-6f * h) * (1e-6f * h);
   const std::array<double*, 3> a = {s.ax.data(), s.ay.data(), s.az.data()};
-  if (d.mu > 0.0f)
+  if (d.viscosity_scale > 0.0f)
     engine::reference_pass(
-        ForceKernel<true>{h * h, h, floor, d.mu},
+        ForceKernel<true>{h * h, h, floor, d.viscosity_scale},
         ReferenceColumns<5, 3>{s.x.data(),
                                s.y.data(),
                                s.z.data(),
@@ -300,7 +300,7 @@ SphPassData Sph::constants() const {
   d.pressure_scale = float(mass_ * kernels::spiky_gradient_coefficient(h_));
   d.rest_pressure = rest_pressure_, d.pressure_floor = pressure_floor_, d.gas_stiffness = gas_stiffness_,
   d.rest_density = rest_density_;
-  d.mu = float(mass_ * kernels::viscosity_laplacian_coefficient(h_)) * viscosity_;
+  d.viscosity_scale = float(mass_ * kernels::viscosity_laplacian_coefficient(h_)) * viscosity_;
   return d;
 }
 

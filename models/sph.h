@@ -33,7 +33,8 @@ struct SphPassData {
   float *density, *pressure, *ax, *ay, *az;
   float *pressure_term, *inv_density;  // pass 1 for pass 2: p_i/rho_i^2 M 45/(pi h^6), 1/rho_i
   std::size_t n;
-  float h, density_scale, pressure_scale, rest_pressure, pressure_floor, gas_stiffness, rest_density, mu;
+  float h, density_scale, pressure_scale, rest_pressure, pressure_floor, gas_stiffness, rest_density,
+      viscosity_scale;  // M 45/(pi h^6) times the viscosity mu
   // The domain box's walls as boundary particles (walls.particles): their density and pressure terms.
   bool wall_particles;
   float box_min[3], box_max[3];

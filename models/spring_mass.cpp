@@ -16,7 +16,7 @@ namespace {
 template <bool kShear, bool kAttraction>
 struct ContactKernel {
   static constexpr int kInputs = 3, kOutputs = 3;
-  static constexpr std::array<int, kOutputs> kShare = {-1, -1, -1};
+  static constexpr std::array<int, kOutputs> kShare = {Share::kOpposite, Share::kOpposite, Share::kOpposite};
   float cutoff2, min_r2;  // d0^2; pairs closer than 1e-6 d0 have no normal and are skipped
   float d0, k, c, s, alpha;
   template <class V>

@@ -22,11 +22,11 @@ struct Constants {
 HWY_BEFORE_NAMESPACE();
 namespace lennard_jones::HWY_NAMESPACE {
 using namespace forcelab::HWY_NAMESPACE;  // the engine and the vector operations of this target
-using forcelab::Pair, forcelab::PassColumns, forcelab::ReferenceColumns;
+using forcelab::Pair, forcelab::PassColumns, forcelab::ReferenceColumns, forcelab::Share;
 
 struct Kernel : Constants {
   static constexpr int kInputs = 0, kOutputs = 3;  // reads positions only, sums an acceleration
-  static constexpr std::array<int, kOutputs> kShare = {-1, -1, -1};  // equal and opposite
+  static constexpr std::array<int, kOutputs> kShare = {Share::kOpposite, Share::kOpposite, Share::kOpposite};
   template <class V>
   void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
     const V s2 = sigma2 / p.r2, s6 = s2 * s2 * s2;

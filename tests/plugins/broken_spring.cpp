@@ -20,10 +20,11 @@ struct Constants {
 HWY_BEFORE_NAMESPACE();
 namespace broken::HWY_NAMESPACE {
 using namespace forcelab::HWY_NAMESPACE;
+using forcelab::Share;
 
 struct Kernel : Constants {
   static constexpr int kInputs = 0, kOutputs = 3;
-  static constexpr std::array<int, kOutputs> kShare = {-1, -1, -1};
+  static constexpr std::array<int, kOutputs> kShare = {Share::kOpposite, Share::kOpposite, Share::kOpposite};
   template <class V>
   void operator()(const forcelab::Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
     const V r = Sqrt(p.r2);
