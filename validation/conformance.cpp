@@ -335,13 +335,16 @@ CheckResult energy_gradient(const Fixture& f) {
 
 // The largest kinetic energy of leapfrog on the test scene as it is (gravity and walls included) for
 // `duration` at a fixed dt; throws NumericalError where the run blows up.
-double largest_kinetic_energy(const Fixture& f, double duration, double dt) {
+// The largest kinetic energy of a leapfrog run at dt for `duration`, or the first that passes stop_above
+// (the run stops there: a failing check is decided, and a state blowing apart only gets dearer to step).
+double largest_kinetic_energy(const Fixture& f, double duration, double dt,
+                              double stop_above = std::numeric_limits<double>::infinity()) {
   Scene scene = f.scene;
   scene.integrator = "leapfrog";
   Simulation sim = make_simulation(scene, f.registry, make_particles(scene));
   sim.set_guard_factor(std::numeric_limits<double>::infinity());
   double largest = 0.0;
-  for (long k = 0; k < std::lround(duration / dt); ++k) {
+  for (long k = 0; k < std::lround(duration / dt) && !(largest > stop_above); ++k) {
     sim.step(dt);
     largest = std::max(largest, measure(sim.particles(), sim.model().particle_mass()).kinetic_energy);
   }
@@ -363,9 +366,10 @@ CheckResult stable_dt_honest(const Fixture& f) {
                   fmt::format("leapfrog at 1/8 of stable_dt blew up: {}", e.what()));
   }
   try {
-    const double at = largest_kinetic_energy(f, duration, 0.9 * dt0);
     // Unstable leapfrog grows exponentially: past kEscapeBound times the reference's energy within the run.
-    const bool ok = at <= kEscapeBound * std::max(reference, std::numeric_limits<double>::min());
+    const double bound = kEscapeBound * std::max(reference, std::numeric_limits<double>::min());
+    const double at = largest_kinetic_energy(f, duration, 0.9 * dt0, bound);
+    const bool ok = at <= bound;
     return result("stable_dt honest", ok,
                   fmt::format("leapfrog at 0.9 x stable_dt ({:.3g} s) for 200 steps: largest kinetic energy "
                               "{:.3g} of a run at 1/8 of the step (bound {:g})",
