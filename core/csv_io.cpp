@@ -129,20 +129,20 @@ void write_state_csv(const std::string& path, const ParticleSet& p) {
 }
 
 DiagnosticsWriter::DiagnosticsWriter(const std::string& path) : path_(path), file_(open_output(path)) {
-  fmt::print(
-      file_.get(),
-      "step,time,dt,kinetic_energy,momentum_x,momentum_y,momentum_z,max_speed,min_density,mean_density,"
-      "max_density\n");
+  for (std::size_t c = 0; c < kDiagnosticsColumns.size(); ++c)
+    fmt::print(file_.get(), "{}{}", c ? "," : "", kDiagnosticsColumns[c].name);
+  fmt::print(file_.get(), "\n");
 }
 
 void DiagnosticsWriter::write(long step, double time, double dt, const Diagnostics& d) {
-  for (double v : {time, dt, d.kinetic_energy, d.momentum[0], d.momentum[1], d.momentum[2], d.max_speed,
-                   d.min_density, d.mean_density, d.max_density})
+  const DiagnosticsRow row = diagnostics_row(step, time, dt, d);
+  for (double v : row)
     if (!std::isfinite(v))
       throw NumericalError(fmt::format("{}: step {} not written: a non-finite diagnostic", path_, step));
-  fmt::print(file_.get(), "{},{:.17g},{:.9g},{:.17g},{:.17g},{:.17g},{:.17g},{:.9g},{:.9g},{:.9g},{:.9g}\n",
-             step, time, dt, d.kinetic_energy, d.momentum[0], d.momentum[1], d.momentum[2], d.max_speed,
-             d.min_density, d.mean_density, d.max_density);
+  std::string line = fmt::format("{}", step);
+  for (std::size_t c = 1; c < row.size(); ++c)
+    line += fmt::format(",{:.{}g}", row[c], kDiagnosticsColumns[c].digits);
+  fmt::print(file_.get(), "{}\n", line);
   if (std::ferror(file_.get())) throw InputError(fmt::format("{}: write error", path_));
 }
 

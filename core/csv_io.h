@@ -33,8 +33,9 @@ void write_state_csv(const std::string& path, const ParticleSet& p);
 // or pressure is not finite: what every writer of particles calls first, so no file holds a NaN.
 void require_finite(const ParticleSet& p, const std::string& path);
 
-// step,time,dt,kinetic_energy,momentum_x,momentum_y,momentum_z,max_speed,min_density,mean_density,
-// max_density (dt: the step that led to the row; 0 on the initial row)
+// The columns of kDiagnosticsColumns (core/diagnostics.h): step,time,dt,kinetic_energy,momentum_x,
+// momentum_y,momentum_z,max_speed,min_density,mean_density,max_density (dt: the step that led to the row; 0
+// on the initial row)
 class DiagnosticsWriter {
  public:
   explicit DiagnosticsWriter(const std::string& path);

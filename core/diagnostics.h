@@ -16,4 +16,28 @@ struct Diagnostics {
 
 Diagnostics measure(const ParticleSet& p, double particle_mass);
 
+// A diagnostics row, as --diagnostics writes it and the Python module's diagnostics() returns it: its
+// columns, each with the significant digits it is written with (0: an integer), and one row's values.
+struct DiagnosticsColumn {
+  const char* name;
+  int digits;
+};
+inline constexpr std::array<DiagnosticsColumn, 11> kDiagnosticsColumns = {{{"step", 0},
+                                                                           {"time", 17},
+                                                                           {"dt", 9},
+                                                                           {"kinetic_energy", 17},
+                                                                           {"momentum_x", 17},
+                                                                           {"momentum_y", 17},
+                                                                           {"momentum_z", 17},
+                                                                           {"max_speed", 9},
+                                                                           {"min_density", 9},
+                                                                           {"mean_density", 9},
+                                                                           {"max_density", 9}}};
+using DiagnosticsRow = std::array<double, kDiagnosticsColumns.size()>;
+inline DiagnosticsRow diagnostics_row(long step, double time, double dt, const Diagnostics& d) {
+  return {double(step),  time,          dt,          d.kinetic_energy, d.momentum[0],
+          d.momentum[1], d.momentum[2], d.max_speed, d.min_density,    d.mean_density,
+          d.max_density};
+}
+
 }  // namespace forcelab

@@ -181,14 +181,11 @@ class PySimulation {
     return by_id(sim_.particles(), {sim_.particles().column(h)});
   }
   py::dict diagnostics() const {
-    static const char* names[] = {"step",        "time",         "dt",         "kinetic_energy",
-                                  "momentum_x",  "momentum_y",   "momentum_z", "max_speed",
-                                  "min_density", "mean_density", "max_density"};
     py::dict out;
-    for (std::size_t c = 0; c < std::size(names); ++c) {
+    for (std::size_t c = 0; c < kDiagnosticsColumns.size(); ++c) {
       py::array_t<double> a(py::ssize_t(rows_.size()));
       for (std::size_t r = 0; r < rows_.size(); ++r) a.mutable_data()[r] = rows_[r][c];
-      out[names[c]] = a;
+      out[kDiagnosticsColumns[c].name] = a;
     }
     return out;
   }
@@ -220,15 +217,13 @@ class PySimulation {
   void record(double dt) {
     if (rows_.empty() && sim_.steps_done() == 0) sim_.evaluate();  // densities for step 0, as run does
     const Diagnostics d = measure(sim_.particles(), sim_.model().particle_mass());
-    rows_.push_back({double(sim_.steps_done()), sim_.time(), dt, d.kinetic_energy, d.momentum[0],
-                     d.momentum[1], d.momentum[2], d.max_speed, d.min_density, d.mean_density,
-                     d.max_density});
+    rows_.push_back(diagnostics_row(sim_.steps_done(), sim_.time(), dt, d));
   }
 
   Scene scene_;
   Simulation sim_;
   int threads_ = 0;
-  std::vector<std::array<double, 11>> rows_;
+  std::vector<DiagnosticsRow> rows_;
 };
 
 SweepSelection selection_of(const std::optional<std::string>& case_name,
