@@ -53,6 +53,8 @@ struct ModelTesting {
   // The parameters that are lengths scaling with the particle spacing, for the sweep's refinements (the
   // particle mass scales with the spacing's cube).
   std::vector<std::string> lengths;
+  // The parameters that scale as 1 / length (a Morse potential's a), divided by the spacing's factor.
+  std::vector<std::string> inverse_lengths;
   // The stability map's scene where it is not `scene`: a validation scene's name, with these overrides at
   // a stiffness (the stiffness itself is set too).
   std::string stability_scene;

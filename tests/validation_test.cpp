@@ -210,3 +210,27 @@ TEST_CASE("stiff water holds together with the pressure floor and comes apart wi
   CHECK(front_error("0") < 0.2);
   CHECK(front_error(nullptr) > 1.0);
 }
+
+TEST_CASE("a refined sweep run scales lengths with the spacing and inverse lengths against it",
+          "[validation]") {
+  // sph with its viscosity declared as if it were 1 / length (a Morse potential's a), at half the spacing:
+  // the kernel length halves, that parameter doubles, the particle mass falls by 8.
+  const Registry builtin = builtin_registry();
+  Registry reg;
+  ModelEntry sph = *builtin.find_model("sph");
+  sph.testing.inverse_lengths = {"viscosity"};
+  reg.add(sph);
+  reg.add(*builtin.find_model("spring_mass"));  // the scene has its table too
+  for (const auto& i : builtin.integrators()) reg.add(i);
+  const std::string scenes = test::source_path("scenes/validation");
+  SweepRun run{"dam_break", "sph", "leapfrog", 1.0, 1.0, {}, false, {}};
+  const Scene base = sweep_scene(run, scenes, reg).scene;
+  run.spacing_factor = 0.5;
+  const Scene fine = sweep_scene(run, scenes, reg).scene;
+  CHECK(fine.blocks[0].spacing == Approx(0.5 * base.blocks[0].spacing));
+  CHECK(param(fine.model_parameters, "kernel_length") ==
+        Approx(0.5 * param(base.model_parameters, "kernel_length")));
+  CHECK(param(fine.model_parameters, "viscosity") == Approx(2.0 * param(base.model_parameters, "viscosity")));
+  CHECK(param(fine.model_parameters, "particle_mass") ==
+        Approx(param(base.model_parameters, "particle_mass") / 8.0));
+}

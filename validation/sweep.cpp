@@ -58,6 +58,8 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
     set(run.model + ".particle_mass", param(base.model_parameters, "particle_mass") * f * f * f);
     for (const auto& length : model->testing.lengths)
       set(run.model + "." + length, param(base.model_parameters, length) * f);
+    for (const auto& inverse : model->testing.inverse_lengths)
+      set(run.model + "." + inverse, param(base.model_parameters, inverse) / f);
   }
   if (run.auto_dt) {  // the scene's simulated time at a fraction of the model's stable step
     overrides.push_back("simulation.dt=\"auto\"");

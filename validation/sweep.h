@@ -9,7 +9,8 @@
 //   dt       the scene's dt times dt_factor times spacing_factor (the stable step shrinks with the spacing),
 //            with the number of steps chosen to keep the scene's simulated time;
 //   parameters  any of the model's parameters, set.
-// The model says which of its parameters are lengths (ModelTesting::lengths) and which is its stiffness.
+// The model says which of its parameters are lengths (ModelTesting::lengths), which scale as 1 / length
+// (ModelTesting::inverse_lengths) and which is its stiffness.
 #include <cstdio>
 #include <string>
 #include <utility>
