@@ -193,17 +193,17 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
   const StopOnSignals stop;
   long saved = -1;  // the step of the last checkpoint written
   try {
-    while (!run_done(scene, sim) && !stop_signal) {
-      const double dt = next_dt(scene, sim);
-      sim.step(dt);
-      const long s = sim.steps_done();
-      if (diagnostics)
-        diagnostics->write(s, sim.time(), dt, measure(sim.particles(), sim.model().particle_mass()));
-      if (vtk && s % o.every == 0) vtk->write(sim.particles(), sim.time());
-      if (!o.checkpoint.empty() && o.checkpoint_every > 0 && s % o.checkpoint_every == 0)
-        write_checkpoint(o.checkpoint, scene, sim), saved = s;
-      progress.update(s, elapsed());
-    }
+    if (!stop_signal)
+      run_to_end(scene, sim, [&](double dt) {
+        const long s = sim.steps_done();
+        if (diagnostics)
+          diagnostics->write(s, sim.time(), dt, measure(sim.particles(), sim.model().particle_mass()));
+        if (vtk && s % o.every == 0) vtk->write(sim.particles(), sim.time());
+        if (!o.checkpoint.empty() && o.checkpoint_every > 0 && s % o.checkpoint_every == 0)
+          write_checkpoint(o.checkpoint, scene, sim), saved = s;
+        progress.update(s, elapsed());
+        return !stop_signal;  // SIGINT or SIGTERM: stop after this whole step
+      });
   } catch (const NumericalError&) {
     // The failed state is never written: --dump gets the last good one, as it was before the step.
     if (!o.dump.empty() && sim.last_good()) write_state_csv(o.dump, *sim.last_good());

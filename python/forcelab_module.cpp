@@ -142,16 +142,15 @@ class PySimulation {
       Progress progress(bounds.steps, first);
       const auto start = std::chrono::steady_clock::now();
       if (rows_.empty()) record(0.0);  // the initial state's row, as --diagnostics writes it
-      while (!run_done(bounds, sim_)) {
-        const double dt = next_dt(bounds, sim_);
-        sim_.step(dt);
+      run_to_end(bounds, sim_, [&](double dt) {
         record(dt);
         progress.update(sim_.steps_done(),
                         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
         // Ctrl-C (KeyboardInterrupt) stops the run after a whole step, the state valid.
         py::gil_scoped_acquire gil;
         if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-      }
+        return true;
+      });
     }
     return sim_.steps_done() - first;
   }

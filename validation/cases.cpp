@@ -31,12 +31,10 @@ CaseResult run_scene(Simulation& sim, const Scene& scene, Observe&& observe) {
   r.particles = sim.particles().size();
   const auto start = std::chrono::steady_clock::now();
   try {
-    while (!run_done(scene, sim)) {
-      const double dt = next_dt(scene, sim);
-      sim.step(dt);
+    run_to_end(scene, sim, [&](double dt) {
       ++r.steps;
-      if (!observe(sim, dt)) break;
-    }
+      return observe(sim, dt);
+    });
   } catch (const NumericalError& e) {
     r.failure = e.what();
   }
