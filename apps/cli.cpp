@@ -267,8 +267,8 @@ struct SweepOptions {
 // Runs the work-precision sweep, a progress line per run on stderr, a CSV row per run as it finishes.
 int sweep(const SweepOptions& o, const Registry& registry) {
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  const std::vector<SweepRun> runs =
-      select_sweep(registry, {o.cases, o.models, o.sets, o.scenes, o.full, o.own});
+  const SweepSelection selection{o.cases, o.models, o.sets, o.scenes, o.full, o.own};
+  const std::vector<SweepRun> runs = select_sweep(registry, selection);
   for (const auto& name : models_without_cases(registry))
     if (o.models.empty() || std::find(o.models.begin(), o.models.end(), name) != o.models.end())
       fmt::print(
@@ -276,17 +276,13 @@ int sweep(const SweepOptions& o, const Registry& registry) {
           name);
   SweepWriter writer(o.out, o.curves);
   const auto start = std::chrono::steady_clock::now();
-  std::size_t done = 0;
-  for (std::size_t k = 0; k < runs.size(); ++k) {
-    const SweepScene s = sweep_scene(runs[k], o.scenes, registry, o.sets);
-    const CaseResult r = find_case(runs[k].case_name)->run(s.scene, registry);
+  run_sweep(runs, selection, registry, [&](std::size_t k, const SweepScene& s, const CaseResult& r) {
     writer.write(s, runs[k].case_name, r);
-    ++done;
     fmt::print(stderr, "[{}/{}] {} {} {} dt {:.3g} s, {} particles: {:.2f} s{}\n", k + 1, runs.size(),
                runs[k].case_name, s.scene.model, s.scene.integrator, s.scene.dt, r.particles, r.wall_seconds,
                r.failure.empty() ? "" : " (stopped: " + r.failure + ")");
-  }
-  fmt::print("{} runs in {:.1f} s: {}\n", done,
+  });
+  fmt::print("{} runs in {:.1f} s: {}\n", runs.size(),
              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), o.out);
   return 0;
 }

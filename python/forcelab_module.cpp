@@ -398,17 +398,15 @@ PYBIND11_MODULE(forcelab, m) {
           runs = std::move(chosen);
         }
         py::list rows;
-        for (const auto& run : runs) {
-          const SweepScene scene = sweep_scene(run, s.scenes, registry(), s.sets);
-          CaseResult r;
-          {
-            py::gil_scoped_release release;
-            r = find_case(run.case_name)->run(scene.scene, registry());
-          }
-          py::dict row;
-          for (const auto& [k, v] : sweep_row(scene, run.case_name, r)) row[py::str(k)] = v;
-          row["curve"] = r.curve;  // the case's measured curve (the dam-break front's (T, Z)), if any
-          rows.append(row);
+        {
+          py::gil_scoped_release release;  // taken again only to make each row
+          run_sweep(runs, s, registry(), [&](std::size_t k, const SweepScene& scene, const CaseResult& r) {
+            py::gil_scoped_acquire gil;
+            py::dict row;
+            for (const auto& [key, v] : sweep_row(scene, runs[k].case_name, r)) row[py::str(key)] = v;
+            row["curve"] = r.curve;  // the case's measured curve (the dam-break front's (T, Z)), if any
+            rows.append(row);
+          });
         }
         return rows;
       },

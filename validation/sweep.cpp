@@ -175,6 +175,14 @@ void SweepWriter::write(const SweepScene& run, const std::string& case_name, con
   }
 }
 
+void run_sweep(const std::vector<SweepRun>& runs, const SweepSelection& s, const Registry& registry,
+               const std::function<void(std::size_t k, const SweepScene&, const CaseResult&)>& done) {
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const SweepScene scene = sweep_scene(runs[k], s.scenes, registry, s.sets);
+    done(k, scene, find_case(runs[k].case_name)->run(scene.scene, registry));
+  }
+}
+
 std::vector<SweepRun> select_sweep(const Registry& registry, const SweepSelection& o) {
   for (const auto& name : o.cases)
     if (!find_case(name)) {

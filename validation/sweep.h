@@ -12,6 +12,7 @@
 // The model says which of its parameters are lengths (ModelTesting::lengths), which scale as 1 / length
 // (ModelTesting::inverse_lengths) and which is its stiffness.
 #include <cstdio>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -54,6 +55,11 @@ std::string setting_of(const SweepRun& run);
 // `extra` overrides (KEY=VALUE, as for forcelab run --set) are applied first, for every run.
 SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const Registry& registry,
                        const std::vector<std::string>& extra = {});
+
+// The sweep loop of the CLI and the Python module: each run's scene (sweep_scene, with the selection's
+// overrides) run by its case, in order, each result handed to done(k, scene, result) as it finishes.
+void run_sweep(const std::vector<SweepRun>& runs, const SweepSelection& s, const Registry& registry,
+               const std::function<void(std::size_t k, const SweepScene&, const CaseResult&)>& done);
 
 // One run's row: the columns SweepWriter writes, in its order, with the case's own metrics only (empty
 // where a metric could not be measured).
