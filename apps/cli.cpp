@@ -37,6 +37,7 @@
 #include "core/csv_io.h"
 #include "core/diagnostics.h"
 #include "core/error.h"
+#include "core/overrides.h"
 #include "core/plugin.h"
 #include "core/progress.h"
 #include "core/registry.h"
@@ -123,15 +124,6 @@ void list(const Registry& registry) {
   }
   fmt::print("\n");
   list_entries("integrator", registry.integrators());
-}
-
-std::string quoted(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
 }
 
 // steps: those this process ran (a resumed run's, after its checkpoint).
@@ -226,12 +218,12 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
 }
 
 int run(const RunOptions& o, const Registry& registry) {
-  std::vector<std::string> overrides = o.sets;
-  if (!o.model.empty()) overrides.push_back("simulation.model=" + quoted(o.model));
-  if (!o.integrator.empty()) overrides.push_back("simulation.integrator=" + quoted(o.integrator));
-  if (!o.steps.empty()) overrides.push_back("simulation.steps=" + o.steps);
-  if (!o.dt.empty()) overrides.push_back("simulation.dt=" + o.dt);
-  const Scene scene = load_scene(o.scene, overrides, registry);
+  Overrides overrides(o.sets);
+  if (!o.model.empty()) overrides.set("simulation.model", o.model);
+  if (!o.integrator.empty()) overrides.set("simulation.integrator", o.integrator);
+  if (!o.steps.empty()) overrides.line("simulation.steps", o.steps);  // as typed: the parser checks it
+  if (!o.dt.empty()) overrides.line("simulation.dt", o.dt);
+  const Scene scene = load_scene(o.scene, overrides.lines(), registry);
   if (!o.init.empty() && !o.checkpoint.empty())
     throw InputError("--checkpoint: not with --init (a checkpoint reads its scene's blocks again)");
   Progress(scene.steps).setup(o.init.empty() ? scene_particles(scene) : 0);

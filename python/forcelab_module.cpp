@@ -26,6 +26,7 @@
 #include "core/csv_io.h"
 #include "core/diagnostics.h"
 #include "core/error.h"
+#include "core/overrides.h"
 #include "core/plugin.h"
 #include "core/progress.h"
 #include "core/registry.h"
@@ -57,12 +58,7 @@ std::string toml_value(const py::handle& v) {
   if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
   if (py::isinstance<py::int_>(v)) return std::to_string(v.cast<long long>());
   if (py::isinstance<py::float_>(v)) return fmt::format("{:.17g}", v.cast<double>());
-  if (py::isinstance<py::str>(v)) {
-    std::string out = "\"";
-    for (char c : v.cast<std::string>())
-      out += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
-    return out + "\"";
-  }
+  if (py::isinstance<py::str>(v)) return toml_string(v.cast<std::string>());
   if (py::isinstance<py::sequence>(v)) {
     std::string out = "[";
     for (const auto& e : v.cast<py::sequence>()) out += (out.size() > 1 ? "," : "") + toml_value(e);
@@ -205,10 +201,10 @@ class PySimulation {
  private:
   static Scene load(const std::string& path, const std::string& model, const std::string& integrator,
                     const py::dict& sets) {
-    std::vector<std::string> o = overrides_of(sets);
-    if (!model.empty()) o.push_back("simulation.model=\"" + model + "\"");
-    if (!integrator.empty()) o.push_back("simulation.integrator=\"" + integrator + "\"");
-    return load_scene(path, o, registry());
+    Overrides o(overrides_of(sets));
+    if (!model.empty()) o.set("simulation.model", model);
+    if (!integrator.empty()) o.set("simulation.integrator", integrator);
+    return load_scene(path, o.lines(), registry());
   }
   void current() {
     if (sim_.steps_done() == 0 && rows_.empty()) sim_.evaluate();

@@ -16,6 +16,7 @@
 #include "core/columns.h"
 #include "core/diagnostics.h"
 #include "core/error.h"
+#include "core/overrides.h"
 #include "core/scene.h"
 #include "core/thread_count.h"
 #include "engine/simd.h"
@@ -31,10 +32,11 @@ Scene test_scene(const ModelEntry& entry, const Registry& registry) {
   if (entry.testing.scene.empty())
     throw InputError(
         fmt::format("check {}: the model declares no test scene (ModelTesting::scene)", entry.name));
-  std::vector<std::string> o = {"simulation.model=\"" + entry.name + "\""};
-  const Scene plain = parse_scene(entry.testing.scene, entry.name + " test scene", o, registry);
-  for (std::size_t b = 0; b < plain.blocks.size(); ++b) o.push_back(fmt::format("block.{}.jitter=0.05", b));
-  return parse_scene(entry.testing.scene, entry.name + " test scene", o, registry);
+  Overrides o;
+  o.set("simulation.model", entry.name);
+  const Scene plain = parse_scene(entry.testing.scene, entry.name + " test scene", o.lines(), registry);
+  for (std::size_t b = 0; b < plain.blocks.size(); ++b) o.set(fmt::format("block.{}.jitter", b), 0.05);
+  return parse_scene(entry.testing.scene, entry.name + " test scene", o.lines(), registry);
 }
 
 // What every check starts from: the test state, the model's stable step there and the box.

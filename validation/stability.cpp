@@ -9,6 +9,7 @@
 
 #include "core/diagnostics.h"
 #include "core/error.h"
+#include "core/overrides.h"
 #include "core/scene.h"
 
 namespace forcelab {
@@ -33,15 +34,13 @@ const ModelEntry& entry_of(const std::string& model, const Registry& registry) {
 Scene stability_scene_only(const ModelEntry& entry, const std::string& integrator, double stiffness,
                            const StabilitySetup& setup, const Registry& registry) {
   const ModelTesting& t = entry.testing;
-  std::vector<std::string> o = setup.overrides;
-  o.push_back("simulation.model=\"" + entry.name + "\"");
-  o.push_back("simulation.integrator=\"" + integrator + "\"");
-  if (!t.stiffness.empty()) o.push_back(fmt::format("{}.{}={:.9g}", entry.name, t.stiffness, stiffness));
-  if (!setup.scene.empty()) return load_scene(setup.scene, o, registry);
-  if (t.stability_overrides)
-    for (auto& extra : t.stability_overrides(stiffness)) o.push_back(std::move(extra));
-  if (t.stability_scene.empty()) return parse_scene(t.scene, entry.name + " test scene", o, registry);
-  return load_scene(setup.scenes_dir + "/" + t.stability_scene + ".toml", o, registry);
+  Overrides o(setup.overrides);
+  o.set("simulation.model", entry.name).set("simulation.integrator", integrator);
+  if (!t.stiffness.empty()) o.set(entry.name + "." + t.stiffness, stiffness, 9);  // the map's digits
+  if (!setup.scene.empty()) return load_scene(setup.scene, o.lines(), registry);
+  if (t.stability_overrides) o.add(t.stability_overrides(stiffness));
+  if (t.stability_scene.empty()) return parse_scene(t.scene, entry.name + " test scene", o.lines(), registry);
+  return load_scene(setup.scenes_dir + "/" + t.stability_scene + ".toml", o.lines(), registry);
 }
 
 // The model's own stable step for the scene's first state.

@@ -9,6 +9,7 @@
 
 #include "core/csv_io.h"
 #include "core/error.h"
+#include "core/overrides.h"
 
 namespace forcelab {
 
@@ -44,13 +45,11 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
   const ModelEntry* model = registry.find_model(run.model);
   if (!model) throw InputError(fmt::format("sweep: no model '{}'", run.model));
   const std::string path = scenes_dir + "/" + run.case_name + ".toml";
-  std::vector<std::string> overrides = extra;
-  overrides.push_back("simulation.model=\"" + run.model + "\"");
-  overrides.push_back("simulation.integrator=\"" + run.integrator + "\"");
-  const Scene base = load_scene(path, overrides, registry);
-  auto set = [&](const std::string& key, double value) {
-    overrides.push_back(fmt::format("{}={:.9g}", key, value));
-  };
+  Overrides overrides(extra);
+  overrides.set("simulation.model", run.model).set("simulation.integrator", run.integrator);
+  const Scene base = load_scene(path, overrides.lines(), registry);
+  // 9 significant digits: those of the committed sweeps (a float's round trip, not a double's).
+  auto set = [&](const std::string& key, double value) { overrides.set(key, value, 9); };
   const double f = run.spacing_factor;
   if (f != 1.0) {
     for (std::size_t b = 0; b < base.blocks.size(); ++b)
@@ -62,17 +61,17 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
       set(run.model + "." + inverse, param(base.model_parameters, inverse) / f);
   }
   if (run.auto_dt) {  // the scene's simulated time at a fraction of the model's stable step
-    overrides.push_back("simulation.dt=\"auto\"");
+    overrides.set("simulation.dt", "auto");
     set("simulation.dt_safety", std::min(1.0, 0.5 * run.dt_factor));
     set("simulation.time", base.end_time.value_or(double(base.steps) * base.dt));
-    overrides.push_back(fmt::format("simulation.steps={}", std::numeric_limits<long>::max()));
+    overrides.set("simulation.steps", std::numeric_limits<long>::max());
   } else if (const double dt = base.dt * run.dt_factor * f; dt != base.dt) {
     set("simulation.dt", dt);
-    overrides.push_back(fmt::format("simulation.steps={}", std::lround(double(base.steps) * base.dt / dt)));
+    overrides.set("simulation.steps", std::lround(double(base.steps) * base.dt / dt));
   }
   for (const auto& [name, value] : run.parameters) set(run.model + "." + name, value);
-  for (const auto& o : run.scene) overrides.push_back(o);
-  Scene scene = load_scene(path, overrides, registry);
+  overrides.add(run.scene);
+  Scene scene = load_scene(path, overrides.lines(), registry);
   bool own = base.integrator == load_scene(path, extra, registry).integrator && !run.auto_dt &&
              run.scene.empty() && scene.dt == base.dt && scene.model_parameters == base.model_parameters;
   for (std::size_t b = 0; b < base.blocks.size(); ++b)
@@ -209,11 +208,11 @@ std::vector<SweepRun> select_sweep(const Registry& registry, const SweepSelectio
   for (const auto& r : runs)
     if (std::none_of(own.begin(), own.end(),
                      [&](const SweepRun& q) { return q.case_name == r.case_name && q.model == r.model; })) {
-      std::vector<std::string> sets = o.sets;
-      sets.push_back("simulation.model=\"" + r.model + "\"");
+      Overrides sets(o.sets);
+      sets.set("simulation.model", r.model);
       SweepRun q;
       q.case_name = r.case_name, q.model = r.model;
-      q.integrator = load_scene(o.scenes + "/" + r.case_name + ".toml", sets, registry).integrator;
+      q.integrator = load_scene(o.scenes + "/" + r.case_name + ".toml", sets.lines(), registry).integrator;
       own.push_back(std::move(q));
     }
   return own;
