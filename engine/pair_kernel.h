@@ -22,7 +22,8 @@
 //   };
 //
 // operator() returns i's terms of one pair, out[o], from the offset p.dx = x_j - x_i (and dy, dz), its
-// square p.r2 and the inputs of both particles, p.i[q] and p.j[q]. It is written once, for any V: the
+// square p.r2 and the inputs of both particles, p.i[q] and p.j[q] (a kernel names its q with an enum, as
+// models/sph.cpp's ForceKernel does: p.j[kVx] - p.i[kVx]). It is written once, for any V: the
 // engine calls it with SIMD vectors of pairs (one lane a pair) and with float for one pair at a time. In it,
 // V supports + - * / (with V or float on either side), Sqrt, Max, Min and MulAdd(a, b, c) = a b + c rounded
 // once (a fused multiply-add on every target: use it where the kernel multiplies and adds). No branch on a

@@ -33,6 +33,8 @@ struct ForceKernel {
   static constexpr int kInputs = kViscous ? 5 : 1, kOutputs = 3;
   static constexpr std::array<int, kOutputs> kShare = {Share::kOpposite, Share::kOpposite, Share::kOpposite};
   static constexpr bool kZeroBeyondCutoff = true;
+  // The inputs, in the order the pass hands them.
+  enum Input : int { kPressureTerm, kInvDensity, kVx, kVy, kVz };
   float cutoff2, h, r2_floor;
   float viscosity_scale;  // c mu: the viscosity times M 45/(pi h^6)
   template <class V>
@@ -40,11 +42,11 @@ struct ForceKernel {
     const V rr = Sqrt(Max(p.r2, r2_floor));
     // (h - r): squared the spiky gradient's factor, alone the viscosity kernel's
     const V fall = Max(h - rr, 0.0f);
-    const V s = (p.i[0] + p.j[0]) * (fall * fall) / rr;
+    const V s = (p.i[kPressureTerm] + p.j[kPressureTerm]) * (fall * fall) / rr;
     out[0] = -s * p.dx, out[1] = -s * p.dy, out[2] = -s * p.dz;  // along x_i - x_j
     if constexpr (kViscous) {
-      const V w = viscosity_scale * p.i[1] * fall * p.j[1];  // c mu (h - r)/(rho_i rho_j)
-      for (int a = 0; a < 3; ++a) out[a] = MulAdd(w, p.j[2 + a] - p.i[2 + a], out[a]);
+      const V w = viscosity_scale * p.i[kInvDensity] * fall * p.j[kInvDensity];  // c mu (h - r)/(rho_i rho_j)
+      for (int a = 0; a < 3; ++a) out[a] = MulAdd(w, p.j[kVx + a] - p.i[kVx + a], out[a]);  // v_j - v_i
     }
   }
 };

@@ -17,14 +17,15 @@ template <bool kShear, bool kAttraction>
 struct ContactKernel {
   static constexpr int kInputs = 3, kOutputs = 3;
   static constexpr std::array<int, kOutputs> kShare = {Share::kOpposite, Share::kOpposite, Share::kOpposite};
-  float cutoff2, min_r2;  // d0^2; pairs closer than 1e-6 d0 have no normal and are skipped
+  enum Input : int { kVx, kVy, kVz };  // the inputs, in the order the pass hands them
+  float cutoff2, min_r2;               // d0^2; pairs closer than 1e-6 d0 have no normal and are skipped
   float d0, k, c, s, alpha;
   template <class V>
   void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
     const V d = Sqrt(p.r2);
     const V inv_d = 1.0f / d;
     const V nx = p.dx * inv_d, ny = p.dy * inv_d, nz = p.dz * inv_d;
-    const V rvx = p.j[0] - p.i[0], rvy = p.j[1] - p.i[1], rvz = p.j[2] - p.i[2];
+    const V rvx = p.j[kVx] - p.i[kVx], rvy = p.j[kVy] - p.i[kVy], rvz = p.j[kVz] - p.i[kVz];  // v_j - v_i
     const V spring = -k * (d0 - d);
     out[0] = MulAdd(c, rvx, spring * nx), out[1] = MulAdd(c, rvy, spring * ny),
     out[2] = MulAdd(c, rvz, spring * nz);
