@@ -115,7 +115,7 @@ def main():
     stab = stages.run("stability", "critical dt per model, integrator and stiffness, and on the seed scene",
                       [file_digest(scenes, seed_path), stability.SEED_BLOCK],
                       lambda p: stability.run(models, [i["name"] for i in fl.integrators()], seed_path,
-                                              seed["simulation"]["integrator"], python_dir, args.simd, scenes,
+                                              seed["simulation"].get("integrator", "leapfrog"), python_dir, args.simd, scenes,
                                               size["stability"], p))
     shots = stages.run("pictures", "dam break and seed scene, every model, four frames each",
                        file_digest(scenes, seed_path), lambda p: pictures.run(fl, root, size, names, p))
