@@ -7,7 +7,7 @@ import sys
 import time
 import tomllib
 
-from . import bench, machine, pictures, seedcost, stability, sweep, write
+from . import accuracy, bench, machine, pictures, seedcost, stability, sweep, write
 from .figures import pyplot
 from .stages import Stages, file_digest
 
@@ -115,8 +115,8 @@ def main():
     stab = stages.run("stability", "critical dt per model, integrator and stiffness, and on the seed scene",
                       [file_digest(scenes, seed_path), stability.SEED_BLOCK],
                       lambda p: stability.run(models, [i["name"] for i in fl.integrators()], seed_path,
-                                              seed["simulation"].get("integrator", "leapfrog"), python_dir, args.simd, scenes,
-                                              size["stability"], p))
+                                              seed["simulation"].get("integrator", "leapfrog"), python_dir,
+                                              args.simd, scenes, size["stability"], p))
     shots = stages.run("pictures", "dam break and seed scene, every model, four frames each",
                        file_digest(scenes, seed_path), lambda p: pictures.run(fl, root, size, names, p))
 
@@ -131,7 +131,7 @@ def main():
         groups = work_precision.group(table, headline)
         wp_figs = [os.path.basename(p) for p in work_precision.figures(groups, args.out, headline)]
         with open(os.path.join(args.out, "work_precision.md"), "w") as f:
-            f.write(work_precision.summarise(groups, [0.02, 0.05, 0.10], headline) + "\n")
+            f.write(work_precision.summarise(groups, accuracy.TARGETS, headline) + "\n")
         chosen = next((c for c in cases.values() if c["chooses_setting"] and c["reference"]), None)
         best = {m: min((r for r in groups.get((chosen["name"], m), []) if r["error"] == r["error"]),
                        key=lambda r: r["error"], default=None) for m in names} if chosen else {}
