@@ -38,10 +38,18 @@ class Result:
 
 def load(*paths):
     """The benchmarks of one or more JSON files of one machine (the context is the first file's)."""
-    data = {"context": None, "benchmarks": []}
+    texts = []
     for path in paths:
         with open(path) as f:
-            part = json.load(f)
+            texts.append(f.read())
+    return parse(*texts)
+
+
+def parse(*texts):
+    """load() on the JSON texts themselves."""
+    data = {"context": None, "benchmarks": []}
+    for text in texts:
+        part = json.loads(text)
         data["context"] = data["context"] or part["context"]
         data["benchmarks"] += part["benchmarks"]
     reps = {}

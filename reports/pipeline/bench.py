@@ -36,14 +36,14 @@ def run(build, simd, models, size):
 
 
 def load(texts, out, models):
-    """Writes the JSON files into the report's folder and reads them: the steps by (model, particles,
-    threads) and the thread scaling by (model, particles)."""
+    """Writes the JSON files into the report's folder, and from their texts the steps by (model,
+    particles, threads) and the thread scaling by (model, particles)."""
     for name, text in texts.items():
         with open(os.path.join(out, name), "w") as f:
             f.write(text)
-    _, rows = bench_summary.load(os.path.join(out, "bench.json"))
+    _, rows = bench_summary.parse(texts["bench.json"])
     steps = {(m, n, t): r for (kind, m, n, t), r in rows.items() if kind == "BM_Step"}
-    _, rows = bench_summary.load(os.path.join(out, "threads.json"))
+    _, rows = bench_summary.parse(texts["threads.json"])
     counts = sorted({n for (_, n, _) in steps})
     scaling = {(m, n): bench_summary.speedup(rows, m, n) for m in models for n in counts}
     return steps, scaling
