@@ -280,24 +280,22 @@ int sweep(const SweepOptions& o, const Registry& registry) {
 }
 
 struct StabilityOptions {
-  std::vector<std::string> models, integrators, sets;
+  std::vector<std::string> models, integrators;
   std::vector<double> stiffnesses;
   bool own = false;
-  std::string out = ".", scene;
-  StabilitySetup setup;
+  std::string out = ".";
+  StabilitySetup setup;  // --scenes, --scene, --set, --duration-factor
   int threads = 0;
 };
 
 // Maps every model x integrator pair over dt (log spaced around the prediction) and stiffness, finds each
 // critical dt (validation/stability.h), and writes both as CSV.
-int stability(StabilityOptions o, const Registry& registry) {
+int stability(const StabilityOptions& o, const Registry& registry) {
   // An empty filter lets everything through.
   auto wanted = [](const auto& filter, const auto& value) {
     return filter.empty() || std::find(filter.begin(), filter.end(), value) != filter.end();
   };
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  o.setup.scene = o.scene;
-  o.setup.overrides = o.sets;
   create_output_folder(o.out);
   auto map_file = open_output(o.out + "/stability_map.csv");
   auto critical_file = open_output(o.out + "/stability_critical.csv");
@@ -426,10 +424,10 @@ int cli_main(int argc, char** argv, Registry registry) {
   stability_cmd->add_option("--out", sto.out, "folder for stability_map.csv and stability_critical.csv");
   stability_cmd->add_option("--scenes", sto.setup.scenes_dir,
                             "folder of the validation scenes (default scenes/validation)");
-  stability_cmd->add_option("--scene", sto.scene,
+  stability_cmd->add_option("--scene", sto.setup.scene,
                             "run this scene file instead of each model's stability scene (at its own state: "
                             "runs of 400 estimated steps, classified by blowup and the escape bound)");
-  stability_cmd->add_option("--set", sto.sets, "KEY=VALUE override of --scene (repeatable)");
+  stability_cmd->add_option("--set", sto.setup.overrides, "KEY=VALUE override of --scene (repeatable)");
   stability_cmd
       ->add_option("--duration-factor", sto.setup.duration_factor,
                    "each run's simulated time as a fraction of the model's (default 1)")
