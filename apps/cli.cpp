@@ -114,10 +114,7 @@ void list(const Registry& registry) {
   for (const auto& m : registry.models()) {
     list_entries("model", std::vector<ModelEntry>{m});
     const ModelTesting& t = m.testing;
-    std::vector<std::string> cases;
-    if (t.sweep)
-      for (const auto& r : t.sweep(false))
-        if (std::find(cases.begin(), cases.end(), r.case_name) == cases.end()) cases.push_back(r.case_name);
+    const std::vector<std::string> cases = cases_of(m.name);
     fmt::print("  stability map: {} {}; validation cases: {}\n", t.stiffness.empty() ? "-" : t.stiffness,
                fmt::join(stability_stiffnesses(m.name, registry), ", "),
                cases.empty() ? "none" : fmt::format("{}", fmt::join(cases, ", ")));

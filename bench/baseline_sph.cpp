@@ -9,7 +9,7 @@
 namespace forcelab::bench {
 
 BaselineSph::BaselineSph(const ParamValues& v, const Vec3f& box_min, const Vec3f& box_max)
-    : limits_(v),
+    : limits_(sph_entry().make(v)),
       mass_(float(param(v, "particle_mass"))),
       rest_density_(float(param(v, "rest_density"))),
       rest_pressure_(float(param(v, "rest_pressure"))),

@@ -8,6 +8,7 @@
 // It sorts the particles itself, so it reports interaction_radius() = 0 and Simulation builds no grid for
 // it; its own sort is timed as "grid".
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/force_model.h"
@@ -26,14 +27,14 @@ class BaselineSph final : public ForceModel {
   void attach(ParticleSet& p) override;
   void compute(ParticleSet& p, const UniformGrid& unused, Profile& profile, const Finish& finish) override;
   // The same equations, so the same limits as models/sph (the run guard checks every step against them).
-  double stable_dt(const StateBounds& b) const override { return limits_.stable_dt(b); }
-  bool stable_dt_needs_acceleration() const override { return limits_.stable_dt_needs_acceleration(); }
+  double stable_dt(const StateBounds& b) const override { return limits_->stable_dt(b); }
+  bool stable_dt_needs_acceleration() const override { return limits_->stable_dt_needs_acceleration(); }
 
  private:
   int cell(float v, int axis) const;
   void sort(ParticleSet& p);
 
-  Sph limits_;
+  std::unique_ptr<ForceModel> limits_;  // an sph model of the same parameters
   float mass_, rest_density_, rest_pressure_, gas_stiffness_, h_, viscosity_;
   Vec3f min_;
   int n_[3];

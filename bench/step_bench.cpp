@@ -330,7 +330,7 @@ void BM_Phase(benchmark::State& state, const std::string& model, const std::stri
 
 void BM_BaselineStep(benchmark::State& state) {
   omp_set_num_threads(int(state.range(1)));
-  Simulation sim = baseline_simulation(seed_scene(std::string(Sph::kName), state.range(0)));
+  Simulation sim = baseline_simulation(seed_scene(std::string("sph"), state.range(0)));
   const double dt = step_dt(sim);
   for (int s = 0; s < 2; ++s) sim.step(dt);
   const Profile before = sim.profile();
@@ -344,7 +344,7 @@ void BM_BaselineStep(benchmark::State& state) {
 // core). Counters, medians over the iterations: speedup = baseline time / sph time; sph_per_<model> = sph
 // time / that model's time; ms_baseline, ms_<model>.
 void BM_Versus(benchmark::State& state) {
-  const std::string base(Sph::kName);
+  const std::string base("sph");
   std::vector<std::string> models = {base};
   for (const auto& m : registry().models())
     if (m.name != base) models.push_back(m.name);
@@ -413,8 +413,7 @@ bool has_potential_energy(const ModelEntry& m) {
 void register_benchmarks() {
   for (const auto& m : registry().models())
     configure(benchmark::RegisterBenchmark(("BM_Step/" + m.name).c_str(), BM_Step, m.name));
-  configure(
-      benchmark::RegisterBenchmark(("BM_BaselineStep/" + std::string(Sph::kName)).c_str(), BM_BaselineStep));
+  configure(benchmark::RegisterBenchmark(("BM_BaselineStep/" + std::string("sph")).c_str(), BM_BaselineStep));
   // More iterations per repetition where one takes milliseconds, fewer where it takes seconds.
   for (const auto& m : registry().models())
     for (long n : particle_counts())

@@ -1,31 +1,29 @@
 #include "core/model_testing.h"
 
+#include <fmt/core.h>
+
 namespace forcelab {
 
-std::vector<SweepRun> sweep_runs(const std::string& case_name, const std::string& model,
-                                 const std::vector<std::string>& integrators,
-                                 const std::vector<double>& dt_factors,
-                                 const std::vector<double>& spacing_factors,
-                                 const std::vector<std::pair<std::string, std::vector<double>>>& parameters,
-                                 bool auto_dt, const std::vector<std::string>& scene) {
-  // The parameters' combinations, the first parameter outermost.
-  std::vector<std::vector<std::pair<std::string, double>>> sets = {{}};
-  for (const auto& [name, values] : parameters) {
-    std::vector<std::vector<std::pair<std::string, double>>> next;
-    for (const auto& set : sets)
-      for (double v : values) {
-        next.push_back(set);
-        next.back().emplace_back(name, v);
-      }
-    sets = std::move(next);
-  }
-  std::vector<SweepRun> runs;
-  for (const auto& integrator : integrators)
-    for (double spacing : spacing_factors)
-      for (const auto& set : sets)
-        for (double dt : dt_factors)
-          runs.push_back({case_name, model, integrator, dt, spacing, set, auto_dt, scene});
-  return runs;
+std::string free_block_scene(int count, double spacing, const std::string& lattice, double jitter,
+                             double dt) {
+  const double room = 4.0 * spacing, side = (count + 8) * spacing;
+  return fmt::format(R"([simulation]
+dt = {:.17g}
+steps = 100
+[domain]
+min = [0, 0, 0]
+max = [{:.17g}, {:.17g}, {:.17g}]
+gravity = [0, 0, 0]
+[walls]
+enabled = false
+[[block]]
+min = [{:.17g}, {:.17g}, {:.17g}]
+count = [{}, {}, {}]
+spacing = {:.17g}
+lattice = "{}"
+jitter = {:.17g}
+)",
+                     dt, side, side, side, room, room, room, count, count, count, spacing, lattice, jitter);
 }
 
 }  // namespace forcelab

@@ -12,25 +12,10 @@
 
 namespace forcelab {
 
-// One run of the work-precision sweep: a validation case's scene (scenes/validation/<case_name>.toml) run
-// by `model` with `integrator`, its particle spacing times spacing_factor, these of the model's
-// parameters set, and its dt times dt_factor times spacing_factor; or with auto_dt, dt = "auto" at
-// dt_safety 0.5 times dt_factor for the scene's simulated time (its steps times its dt).
-struct SweepRun {
-  std::string case_name, model, integrator;
-  double dt_factor = 1.0, spacing_factor = 1.0;
-  std::vector<std::pair<std::string, double>> parameters;
-  bool auto_dt = false;
-  std::vector<std::string> scene;  // scene overrides (KEY=VALUE, as forcelab run --set), e.g. walls.particles
-};
-
-// Every combination of integrator x spacing factor x each parameter's values x dt factor, in that nesting.
-std::vector<SweepRun> sweep_runs(const std::string& case_name, const std::string& model,
-                                 const std::vector<std::string>& integrators,
-                                 const std::vector<double>& dt_factors,
-                                 const std::vector<double>& spacing_factors,
-                                 const std::vector<std::pair<std::string, std::vector<double>>>& parameters,
-                                 bool auto_dt = false, const std::vector<std::string>& scene = {});
+// A test scene (ModelTesting::scene): one block of count^3 cells of the lattice ("cubic" or "fcc", README
+// "Scene format") with this cell edge [m], jittered by `jitter` spacings, free in zero gravity with no
+// walls, in a box with 4 cells of room on every side; 100 steps of dt [s].
+std::string free_block_scene(int count, double spacing, const std::string& lattice, double jitter, double dt);
 
 // The stability map's bounds on energy growth (validation/stability.h).
 constexpr double kGrowthBound = 1.5, kEscapeBound = 100.0;
@@ -42,6 +27,8 @@ struct StabilityTheory {
 };
 
 struct ModelTesting {
+  explicit ModelTesting(std::string test_scene = {}) : scene(std::move(test_scene)) {}
+
   // A small scene of the model (TOML, README "Scene format", without [simulation] model): a few hundred
   // particles at the model's natural spacing. `forcelab check` jitters its blocks into the test state; the
   // stability map runs it where stability_scene is empty.
@@ -68,8 +55,6 @@ struct ModelTesting {
   // The critical dt that theory predicts for an integrator on the stability scene (duration: the run's).
   // Unset: the model's own stable_dt of the scene's first state.
   std::function<StabilityTheory(const ParamValues&, const std::string& integrator, double duration)> theory;
-  // The model's runs of the validation cases (`full`: the larger sweep). Unset: it has no validation case.
-  std::function<std::vector<SweepRun>(bool full)> sweep;
   // Scene overrides that take away a piece of work this model can skip (the skip benchmarks).
   std::vector<std::string> skips;
 };

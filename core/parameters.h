@@ -8,6 +8,9 @@
 
 namespace forcelab {
 
+// An unbounded end of a parameter's range.
+inline constexpr double kInf = std::numeric_limits<double>::infinity();
+
 struct ParamSpec {
   std::string name;
   double default_value;

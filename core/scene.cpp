@@ -20,7 +20,6 @@ namespace forcelab {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr long kMaxParticles = 1L << 31;  // ids are 32-bit
 
 // A value as TOML writes it, on one line (toml++ spreads an array over several).
@@ -162,7 +161,7 @@ class Reader {
 };
 
 Block Reader::block(const toml::table& t, const std::string& prefix) const {
-  check_keys(t, prefix, {"min", "max", "count", "spacing", "velocity", "jitter"});
+  check_keys(t, prefix, {"min", "max", "count", "spacing", "velocity", "jitter", "lattice"});
   Block b;
   const Vec3d zero{0.0, 0.0, 0.0};
   b.min = vec3(&t, prefix, "min", nullptr);
@@ -170,6 +169,10 @@ Block Reader::block(const toml::table& t, const std::string& prefix) const {
   b.velocity = vec3(&t, prefix, "velocity", &zero);
   b.jitter =
       number(&t, prefix, {"jitter", 0.0, "spacings", 0.0, 0.5, false, "random offset per axis"}, false);
+  const std::string cubic = "cubic", lattice = string(&t, prefix, "lattice", &cubic);
+  if (lattice != "cubic" && lattice != "fcc")
+    fail(prefix + "lattice", t.get("lattice"), "expected \"cubic\" or \"fcc\" (face-centred cubic)");
+  b.lattice = lattice == "fcc" ? Lattice::kFcc : Lattice::kCubic;
   const bool has_max = t.contains("max"), has_count = t.contains("count");
   if (has_max == has_count) fail(prefix + "max", nullptr, "give exactly one of 'max' and 'count'");
   if (has_max) {
@@ -193,7 +196,8 @@ Block Reader::block(const toml::table& t, const std::string& prefix) const {
     fail(prefix.substr(0, prefix.size() - 1), nullptr,
          fmt::format("the block holds no particles ({} x {} x {} at spacing {:g} m)", b.count[0], b.count[1],
                      b.count[2], b.spacing));
-  if (double(b.count[0]) * double(b.count[1]) * double(b.count[2]) > double(kMaxParticles))
+  if (double(b.count[0]) * double(b.count[1]) * double(b.count[2]) * double(b.per_cell()) >
+      double(kMaxParticles))
     fail(prefix.substr(0, prefix.size() - 1), nullptr, "the block holds more than 2^31 particles");
   return b;
 }
@@ -423,16 +427,22 @@ ParticleSet make_particles(const Scene& scene) {
     auto offset = [&] {
       return b.jitter > 0.0 ? b.jitter * (2.0 * double(rng()) / 4294967296.0 - 1.0) : 0.0;
     };
+    // The offsets of a cell's particles, in spacings (Block).
+    static constexpr double kCubic[1][3] = {{0.5, 0.5, 0.5}};
+    static constexpr double kFcc[4][3] = {
+        {0.25, 0.25, 0.25}, {0.75, 0.75, 0.25}, {0.75, 0.25, 0.75}, {0.25, 0.75, 0.75}};
+    const auto* in_cell = b.lattice == Lattice::kFcc ? kFcc : kCubic;
     for (long kz = 0; kz < b.count[2]; ++kz)
       for (long ky = 0; ky < b.count[1]; ++ky)
-        for (long kx = 0; kx < b.count[0]; ++kx, ++i) {
-          p.x[i] = float(b.min[0] + (double(kx) + 0.5 + offset()) * b.spacing);
-          p.y[i] = float(b.min[1] + (double(ky) + 0.5 + offset()) * b.spacing);
-          p.z[i] = float(b.min[2] + (double(kz) + 0.5 + offset()) * b.spacing);
-          p.vx[i] = float(b.velocity[0]);
-          p.vy[i] = float(b.velocity[1]);
-          p.vz[i] = float(b.velocity[2]);
-        }
+        for (long kx = 0; kx < b.count[0]; ++kx)
+          for (long c = 0; c < b.per_cell(); ++c, ++i) {
+            p.x[i] = float(b.min[0] + (double(kx) + in_cell[c][0] + offset()) * b.spacing);
+            p.y[i] = float(b.min[1] + (double(ky) + in_cell[c][1] + offset()) * b.spacing);
+            p.z[i] = float(b.min[2] + (double(kz) + in_cell[c][2] + offset()) * b.spacing);
+            p.vx[i] = float(b.velocity[0]);
+            p.vy[i] = float(b.velocity[1]);
+            p.vz[i] = float(b.velocity[2]);
+          }
   }
   return p;
 }

@@ -17,15 +17,21 @@ namespace forcelab {
 
 using Vec3d = std::array<double, 3>;
 
-// A lattice of count[0] x count[1] x count[2] particles at min + (i + 1/2 + u) spacing, all with one
-// velocity; u is uniform in [-jitter, jitter] on each axis (0 by default: an exact lattice).
+// A lattice of count[0] x count[1] x count[2] cells of edge `spacing`, all with one velocity. A simple cubic
+// lattice has a particle at min + (i + 1/2 + u) spacing in each cell; a face-centred cubic one (the
+// closest packing, the rest state of an attractive pair potential) four, at min + (i + 1/4 + f + u)
+// spacing with f = (0,0,0), (1/2,1/2,0), (1/2,0,1/2), (0,1/2,1/2). u is uniform in [-jitter, jitter] on each
+// axis (0 by default: an exact lattice).
+enum class Lattice { kCubic, kFcc };
 struct Block {
   Vec3d min{};
   std::array<long, 3> count{};
   double spacing = 0.0;
   Vec3d velocity{};
   double jitter = 0.0;  // in spacings, [0, 0.5]
-  long particles() const { return count[0] * count[1] * count[2]; }
+  Lattice lattice = Lattice::kCubic;
+  long per_cell() const { return lattice == Lattice::kFcc ? 4 : 1; }
+  long particles() const { return count[0] * count[1] * count[2] * per_cell(); }
 };
 
 struct Scene {

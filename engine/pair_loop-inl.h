@@ -144,6 +144,26 @@ using forcelab::engine::kBlock;
 constexpr int kHomes = 4;
 using forcelab::engine::with_flags;
 
+// Whether the kernel also returns the pair's potential energy (a third argument, V& energy): the passes
+// hand it a scratch that the compiler drops, and pair_energy sums it.
+template <class Kernel, class V>
+constexpr bool kHasEnergy = requires(const Kernel& k, const Pair<V, Kernel::kInputs>& p,
+                                     std::array<V, Kernel::kOutputs>& out, V& u) {
+  k(p, out, u);
+};
+
+// The kernel's terms of one pair, its energy (if it has one) left out.
+template <class Kernel, class V>
+HWY_INLINE void terms(const Kernel& kernel, const Pair<V, Kernel::kInputs>& p,
+                      std::array<V, Kernel::kOutputs>& out) {
+  if constexpr (kHasEnergy<Kernel, V>) {
+    V unused;
+    kernel(p, out, unused);
+  } else {
+    kernel(p, out);
+  }
+}
+
 // Whether the kernel skips pairs closer than its min_r2.
 template <class Kernel>
 constexpr bool kHasMinR2 = requires(const Kernel& k) {
@@ -226,7 +246,7 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
       p.i = hin[k];
       p.j = jin;
       std::array<Lanes<D>, kOut> out;
-      kernel(p, out);
+      terms(kernel, p, out);
       // The lanes that are not pairs of this home within the cutoff are dropped: by the range's mask in a
       // partial vector, by distance unless the kernel is 0 there, and in the homes' own row, where home
       // a + k meets only the lanes past itself.
@@ -358,7 +378,7 @@ struct ListedHome {
     if (!interacts(kernel, p.r2)) return;
     for (int q = 0; q < kIn; ++q) p.j[std::size_t(q)] = c.in[std::size_t(q)][j];
     std::array<float, kOut> out;
-    kernel(p, out);
+    terms(kernel, p, out);
     for (int o = 0; o < kOut; ++o) {
       sum[std::size_t(o)] += out[std::size_t(o)];
       if (Kernel::kShare[std::size_t(o)] > 0)  // a constant: the branch folds away
@@ -493,9 +513,80 @@ void reference_pass(const Kernel& kernel, const ReferenceColumns<Kernel::kInputs
         if (p.r2 < double(kernel.min_r2)) continue;
       for (int q = 0; q < kIn; ++q) p.i[q] = c.in[q][i], p.j[q] = c.in[q][j];
       std::array<double, kOut> t;
-      kernel(p, t);
+      terms(kernel, p, t);
       for (int o = 0; o < kOut; ++o) c.out[o][i] += t[o], c.out[o][j] += Kernel::kShare[o] * t[o];
     }
+}
+
+// The columns of a pass that sums accelerations from the positions and, for a kernel with three inputs,
+// the velocities (vx, vy, vz in that order): the pass of most models.
+template <int kInputs>
+PassColumns<kInputs, 3> acceleration_columns(ParticleSet& p) {
+  static_assert(kInputs == 0 || kInputs == 3, "acceleration_columns: inputs are none or the velocity");
+  std::array<const float*, kInputs> in{};
+  if constexpr (kInputs == 3) in = {p.vx.data(), p.vy.data(), p.vz.data()};
+  return {p.x.data(), p.y.data(), p.z.data(), in, {p.ax.data(), p.ay.data(), p.az.data()}};
+}
+
+// block_pass of such a kernel, with finish called after it.
+template <class Kernel>
+void acceleration_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& kernel, ParticleSet& p,
+                       const Finish& finish) {
+  block_pass(grid, schedule, kernel, acceleration_columns<Kernel::kInputs>(p), p.size(),
+             LayerSchedule::NoRange{}, &finish);
+}
+
+// reference_pass of such a kernel: the accelerations in double precision, in memory order.
+template <class Kernel>
+std::vector<std::array<double, 3>> reference_accelerations(const Kernel& kernel, const ParticleSet& p) {
+  static_assert(Kernel::kInputs == 0 || Kernel::kInputs == 3,
+                "reference_accelerations: inputs are the velocity");
+  ReferenceState s(p);
+  std::array<const double*, Kernel::kInputs> in{};
+  if constexpr (Kernel::kInputs == 3) in = {s.vx.data(), s.vy.data(), s.vz.data()};
+  reference_pass(kernel, {s.x.data(), s.y.data(), s.z.data(), in, {s.ax.data(), s.ay.data(), s.az.data()}},
+                 p.size());
+  return s.accelerations();
+}
+
+// The sum of a kernel's pair energies (kHasEnergy) over every pair it interacts with, in double precision
+// (the kernel called with V = double on the float positions widened; the inputs, if any, the velocities):
+// a model's ForceModel::potential_energy. The pairs are those of the passes (r^2 in float against the
+// cutoff), each met once by the earlier particle in memory order, whose partial sum takes it; the partial
+// sums are added in memory order, so the total is the same for any thread count. The grid must be built on
+// these positions, or within its skin of them.
+template <class Kernel>
+double pair_energy(const Kernel& kernel, const ParticleSet& p, const UniformGrid& grid) {
+  constexpr int kIn = Kernel::kInputs;
+  static_assert(kHasEnergy<Kernel, double>, "pair_energy: the kernel returns no energy");
+  static_assert(kIn == 0 || kIn == 3, "pair_energy: inputs are the velocity");
+  const std::array<const float*, 3> v = {p.vx.data(), p.vy.data(), p.vz.data()};
+  std::vector<double> partial(p.size(), 0.0);
+  LayerSchedule schedule;
+  schedule.for_each_cell_in_layers(grid, [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
+    for (std::uint32_t i = begin; i < end; ++i) {
+      const float xi = p.x[i], yi = p.y[i], zi = p.z[i];
+      double sum = 0.0;
+      grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+        for (std::uint32_t j = jb; j < je; ++j) {
+          const float dx = p.x[j] - xi, dy = p.y[j] - yi, dz = p.z[j] - zi;
+          if (!interacts(kernel, MulAdd(dz, dz, MulAdd(dy, dy, dx * dx)))) continue;
+          Pair<double, kIn> q;
+          q.dx = double(p.x[j]) - xi, q.dy = double(p.y[j]) - yi, q.dz = double(p.z[j]) - zi;
+          q.r2 = q.dx * q.dx + q.dy * q.dy + q.dz * q.dz;
+          for (int k = 0; k < kIn; ++k) q.i[k] = v[k][i], q.j[k] = v[k][j];
+          std::array<double, Kernel::kOutputs> out;
+          double u;
+          kernel(q, out, u);
+          sum += u;
+        }
+      });
+      partial[i] = sum;
+    }
+  });
+  double total = 0.0;
+  for (double u : partial) total += u;
+  return total;
 }
 
 }  // namespace engine

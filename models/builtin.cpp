@@ -1,4 +1,4 @@
-// The models forcelab ships, added to a registry by name.
+// The models forcelab ships, in the order `forcelab list` shows them.
 #include "core/registry.h"
 #include "models/sph.h"
 #include "models/spring_mass.h"
@@ -6,11 +6,8 @@
 namespace forcelab {
 
 void add_builtin_models(Registry& registry) {
-  registry.add(model_entry<SpringMass>("single-pass spring-mass contact model (the seed's spring-force pass)",
-                                       SpringMass::testing()));
-  registry.add(
-      model_entry<Sph>("two-pass SPH water: density and pressure, then pressure and viscosity (Algorithm 12)",
-                       Sph::testing()));
+  registry.add(spring_mass_entry());
+  registry.add(sph_entry());
 }
 
 }  // namespace forcelab

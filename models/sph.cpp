@@ -1,16 +1,26 @@
-// sph's two passes as pair kernels of the engine, compiled once per SIMD target (Highway), and the model
-// around them.
-#undef HWY_TARGET_INCLUDE
-#define HWY_TARGET_INCLUDE "models/sph.cpp"
-#include <hwy/foreach_target.h>  // IWYU pragma: keep
+// sph (models/sph.h): its two passes as pair kernels of the engine, and the model.
+#include <algorithm>
+#include <cmath>
+#include <limits>
 
-#include "engine/pair_loop-inl.h"
+#include "engine/model.h"  // compiles this file once per SIMD target
 #include "models/sph.h"
 #include "models/sph_kernels.h"
 
-HWY_BEFORE_NAMESPACE();
-namespace forcelab::HWY_NAMESPACE {
-namespace {
+FORCELAB_MODEL_BEGIN(sph)
+
+// What the two passes read and write.
+struct SphPassData {
+  const float *x, *y, *z, *vx, *vy, *vz;
+  float *density, *pressure, *ax, *ay, *az;
+  float *pressure_term, *inv_density;  // pass 1 for pass 2: p_i/rho_i^2 M 45/(pi h^6), 1/rho_i
+  std::size_t n;
+  float h, density_scale, pressure_scale, rest_pressure, pressure_floor, gas_stiffness, rest_density,
+      viscosity_scale;  // M 45/(pi h^6) times the viscosity mu
+  // The domain box's walls as boundary particles (walls.particles): their density and pressure terms.
+  bool wall_particles;
+  float box_min[3], box_max[3];
+};
 
 // Pass 1: the poly6 factor (h^2 - r^2)^3 of every pair, on both particles. Per pair: 3 subtractions and 5
 // multiplications on the positions.
@@ -51,8 +61,6 @@ struct ForceKernel {
   }
 };
 
-}  // namespace
-
 // The walls' share of particle i: calls f(t, axis, sign) for each face of the box within h of it, t its
 // distance over h (0 past the face), sign +1 where the fluid lies above the face along the axis.
 template <class F>
@@ -67,7 +75,7 @@ void for_each_near_face(const SphPassData& d, std::uint32_t i, F&& f) {
 
 // Pass 1, then each particle's density (its own term added, and the walls' with walls.particles),
 // pressure, and pass 2's inputs, as soon as its sum is final.
-void SphDensityPass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassData& d) {
+void density_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassData& d) {
   const float h2 = d.h * d.h;
   auto finish = [&](std::uint32_t begin, std::uint32_t end) {
     for (std::uint32_t i = begin; i < end; ++i) {
@@ -87,8 +95,7 @@ void SphDensityPass(const UniformGrid& grid, LayerSchedule& schedule, const SphP
                      d.n, finish);
 }
 
-void SphForcePass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassData& d,
-                  const Finish& outer) {
+void force_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassData& d, const Finish& outer) {
   const float h = d.h, floor = (1e-6f * h) * (1e-6f * h);
   const std::array<float*, 3> a = {d.ax, d.ay, d.az};
   // With walls.particles, the walls' pressure on each particle before it is finished.
@@ -114,7 +121,7 @@ void SphForcePass(const UniformGrid& grid, LayerSchedule& schedule, const SphPas
 
 // Both passes' kernels over every pair in double precision, with each particle's density, pressure and
 // pass 2's inputs in double between them (d: the passes' constants, Sph::constants).
-void SphReference(const SphPassData& d, ReferenceState& s) {
+void reference(const SphPassData& d, ReferenceState& s) {
   const std::size_t n = s.x.size();
   std::vector<double> sum(n), term(n), inv(n);
   const double h2 = double(d.h) * d.h;
@@ -143,212 +150,161 @@ void SphReference(const SphPassData& d, ReferenceState& s) {
                            ReferenceColumns<1, 3>{s.x.data(), s.y.data(), s.z.data(), {term.data()}, a}, n);
 }
 
-}  // namespace forcelab::HWY_NAMESPACE
-HWY_AFTER_NAMESPACE();
-
-#if HWY_ONCE
-#include <algorithm>
-#include <cmath>
-#include <limits>
-
-#include "models/sph_kernels.h"
-
-namespace forcelab {
-
-HWY_EXPORT(SphDensityPass);
-HWY_EXPORT(SphForcePass);
-HWY_EXPORT(SphReference);
-
-ModelTesting Sph::testing() {
-  ModelTesting t;
-  // 512 particles of the seed's water (Table 6.2) at its rest spacing, in zero gravity with no walls.
-  t.scene = R"(
-[simulation]
-dt = 0.0005
-steps = 100
-[domain]
-min = [-0.05, -0.05, -0.05]
-max = [0.05, 0.05, 0.05]
-gravity = [0, 0, 0]
-[walls]
-enabled = false
-[[block]]
-min = [-0.014614, -0.014614, -0.014614]
-count = [8, 8, 8]
-spacing = 0.0036535
-)";
-  t.stiffness = "gas_stiffness";
-  t.stability_stiffnesses = {1.5, 6.0, 24.0, 96.0, 384.0};
-  t.lengths = {"kernel_length"};
-  // The resting block for 0.2 s; the prediction is the CFL step at rest, 0.15 h / sqrt(k_gas).
-  t.stability_scene = "resting_block";
-  // The resting block barely moves while stable: its runs below the critical step stay within 1.9 times
-  // the reference's largest kinetic energy (every stiffness and integrator, measured), while above it, at
-  // k_gas 96 and 384, a run blows apart early and coasts at 28 to 100 times it, which the default bound
-  // of 100 let through.
-  t.stability_escape_bound = 3.0;
-  // 0.2 s: just above their limit the symplectic schemes' energy grows slowly, and shorter runs move the
-  // limit up (leapfrog at k_gas 96: 1.15e-4 s over 0.2 s, 1.40e-4 over 0.05 s, 2.15e-4 over 0.025 s,
-  // measured). Explicit Euler's energy grows at every dt, so its limit is where the growth passes the
-  // bound within the run, inversely as long as the run: it runs 255 CFL steps (0.2 s at the seed's k_gas
-  // 1.5, a sixteenth of that at 384), or its runs at the stiffest would take 300,000 steps each.
-  auto cfl = [](const ParamValues& v) {
-    return 0.15 * param(v, "kernel_length") / std::sqrt(param(v, "gas_stiffness"));
-  };
-  t.stability_duration = [cfl](const ParamValues& v, const std::string& integrator) {
-    return integrator == "explicit_euler" ? 255.0 * cfl(v) : 0.2;
-  };
-  t.theory = [cfl](const ParamValues& v, const std::string&, double) -> StabilityTheory {
-    return {cfl(v), "CFL 0.15 h / c"};
-  };
-  t.sweep = [](bool full) {
-    const auto fluid = full ? std::vector<std::string>{"symplectic_euler", "leapfrog", "rk4"}
-                            : std::vector<std::string>{"leapfrog"};
-    const auto spacings = full ? std::vector<double>{1.0, 0.5, 0.35} : std::vector<double>{1.0, 0.5};
-    std::vector<SweepRun> runs;
-    auto add = [&](std::vector<SweepRun> more) {
-      for (auto& r : more) runs.push_back(std::move(r));
+class Sph final : public ForceModel {
+ public:
+  static constexpr std::string_view
+      kName = "sph",
+      kDescription = "two-pass SPH water: density and pressure, then pressure and viscosity (Algorithm 12)";
+  static std::vector<ParamSpec> parameters() {
+    return {
+        {"particle_mass", 0.00005, "kg", 0.0, kInf, true, "mass M of every particle (Table 6.2)"},
+        {"rest_density", 1000.0, "kg/m^3", 0.0, kInf, true, "rest density rho_rest (Table 6.2)"},
+        {"rest_pressure", 0.0, "Pa", -kInf, kInf, false, "pressure p_rest at rest density (Table 6.2)"},
+        {"gas_stiffness", 1.5, "m^2/s^2", 0.0, kInf, false,
+         "k_gas in p = p_rest + k_gas (rho - rho_rest); sound speed sqrt(k_gas) (Table 6.2)"},
+        {"pressure_floor", -kInf, "Pa", -kInf, kInf, false,
+         "least pressure: 0 stops pressure pulling particles together (tensile instability); default none"},
+        {"kernel_length", 0.00641, "m", 0.0, kInf, true, "smoothing kernel support h (Table 6.2)"},
+        {"viscosity", 0.1, "Pa s", 0.0, kInf, false,
+         "dynamic viscosity mu (not in Table 6.2; see README for the choice); 0 skips the viscosity term"},
     };
-    // Fixed dt, for the integrators' comparison, at the stiffnesses stable at the scene's dt. The default
-    // sweep leaves out what costs most and adds least (half the step on the hydrostatic column, the finer
-    // spacing but at the scene's dt, the stiffer water at the finer spacing), so that `make compare` takes
-    // ten minutes on two cores; `full` runs every combination.
-    add(sweep_runs("hydrostatic", "sph", fluid, full ? std::vector<double>{1, 0.5} : std::vector<double>{1},
-                   full ? std::vector<double>{1.0, 0.7} : std::vector<double>{1.0},
-                   {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
-    add(sweep_runs("dam_break", "sph", fluid, {1, 0.5, 0.25}, full ? spacings : std::vector<double>{1.0},
-                   {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
-    if (!full) add(sweep_runs("dam_break", "sph", fluid, {1}, {0.5}, {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
-    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, {1.0},
-                   {{"gas_stiffness", {1.5}}, {"viscosity", {0.02, 0.5}}}));
-    add(sweep_runs("resting_block", "sph", fluid, {1, 0.5}, {1.0}, {{"gas_stiffness", {1.5, 6.0, 24.0}}}));
-    // dt = "auto" at each stiffness, up to a sound speed c = sqrt(k_gas) of 21 m/s: 10 times the dam
-    // break's fastest flow, about 2 sqrt(g 2a) = 2.1 m/s, so that its density varies by about 1% (Monaghan
-    // 1994). With sph.pressure_floor = 0: without it, from k_gas 96 on the free surface's tension pulls the
-    // column apart (dam-break front error 1.65 at 96 against 0.030 with the floor; docs/validation.md), so
-    // the runs without it are at the scene's spacing only, to show that.
-    const std::vector<double> stiffnesses = {1.5, 6.0, 24.0, 96.0, 450.0};
-    const std::vector<std::string> floor = {"sph.pressure_floor=0"};
-    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", stiffnesses}}, true));
-    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, full ? spacings : std::vector<double>{1.0},
-                   {{"gas_stiffness", stiffnesses}}, true, floor));
-    if (!full)  // the finer spacing at the stiffness the setting is chosen at (measured: docs/validation.md)
-      add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, {0.5}, {{"gas_stiffness", {96.0}}}, true, floor));
-    add(sweep_runs("hydrostatic", "sph", {"leapfrog"}, {1}, {1.0},
-                   {{"gas_stiffness",
-                     full ? std::vector<double>{1.5, 6.0, 24.0, 96.0} : std::vector<double>{1.5, 6.0, 96.0}}},
-                   true, floor));
-    add(sweep_runs("resting_block", "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", stiffnesses}}, true,
-                   floor));
-    // The walls as boundary particles (walls.particles), at dt = "auto", at the stiffnesses where they hold:
-    // from k_gas 24 on the column heats up under them (hydrostatic pressure error 0.52 at 24 and 5.8 at 96,
-    // measured, the step shrinking to a fifth; docs/validation.md).
-    const std::vector<std::string> walls = {"walls.particles=true", "sph.pressure_floor=0"};
-    add(sweep_runs("hydrostatic", "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {1.5, 6.0}}}, true,
-                   walls));
-    add(sweep_runs("dam_break", "sph", {"leapfrog"}, {1}, full ? spacings : std::vector<double>{1.0},
-                   {{"gas_stiffness", {1.5, 6.0}}}, true, walls));
-    // The other dam breaks, at their own setting (the seed's) and at dt = "auto" over the stiffnesses.
-    for (const char* c : {"dam_break_small", "dam_break_ko"}) {
-      add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {}));
-      add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", stiffnesses}}, true, floor));
-      add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {1.5, 6.0}}}, true, walls));
-    }
-    return runs;
-  };
-  t.skips = {"sph.viscosity=0", "walls.enabled=false", "domain.gravity=[0,0,0]", "grid.skin=0.1"};
-  return t;
-}
-
-std::vector<ParamSpec> Sph::parameters() {
-  constexpr double inf = std::numeric_limits<double>::infinity();
-  return {
-      {"particle_mass", 0.00005, "kg", 0.0, inf, true, "mass M of every particle (Table 6.2)"},
-      {"rest_density", 1000.0, "kg/m^3", 0.0, inf, true, "rest density rho_rest (Table 6.2)"},
-      {"rest_pressure", 0.0, "Pa", -inf, inf, false, "pressure p_rest at rest density (Table 6.2)"},
-      {"gas_stiffness", 1.5, "m^2/s^2", 0.0, inf, false,
-       "k_gas in p = p_rest + k_gas (rho - rho_rest); sound speed sqrt(k_gas) (Table 6.2)"},
-      {"pressure_floor", -inf, "Pa", -inf, inf, false,
-       "least pressure: 0 stops pressure pulling particles together (tensile instability); default none"},
-      {"kernel_length", 0.00641, "m", 0.0, inf, true, "smoothing kernel support h (Table 6.2)"},
-      {"viscosity", 0.1, "Pa s", 0.0, inf, false,
-       "dynamic viscosity mu (not in Table 6.2; see README for the choice); 0 skips the viscosity term"},
-  };
-}
-
-Sph::Sph(const ParamValues& v)
-    : mass_(float(param(v, "particle_mass"))),
-      rest_density_(float(param(v, "rest_density"))),
-      rest_pressure_(float(param(v, "rest_pressure"))),
-      pressure_floor_(float(param(v, "pressure_floor"))),
-      gas_stiffness_(float(param(v, "gas_stiffness"))),
-      h_(float(param(v, "kernel_length"))),
-      viscosity_(float(param(v, "viscosity"))) {}
-
-void Sph::attach_walls(const External& e) {
-  wall_particles_ = e.wall_particles;
-  box_min_ = e.box_min, box_max_ = e.box_max;
-}
-
-void Sph::attach(ParticleSet& p) {
-  density_ = p.add_column("density", true);
-  pressure_ = p.add_column("pressure", true);
-}
-
-SphPassData Sph::constants() const {
-  SphPassData d{};
-  d.h = h_;
-  d.density_scale = float(mass_ * kernels::poly6_coefficient(h_));
-  d.pressure_scale = float(mass_ * kernels::spiky_gradient_coefficient(h_));
-  d.rest_pressure = rest_pressure_, d.pressure_floor = pressure_floor_, d.gas_stiffness = gas_stiffness_,
-  d.rest_density = rest_density_;
-  d.viscosity_scale = float(mass_ * kernels::viscosity_laplacian_coefficient(h_)) * viscosity_;
-  return d;
-}
-
-void Sph::compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) {
-  const std::size_t n = p.size();
-  pressure_term_.resize(n + ParticleSet::kSlack);
-  inv_density_.resize(n + ParticleSet::kSlack);
-  SphPassData d = constants();
-  d.x = p.x.data(), d.y = p.y.data(), d.z = p.z.data(), d.vx = p.vx.data(), d.vy = p.vy.data(),
-  d.vz = p.vz.data();
-  d.density = p.column(density_).data(), d.pressure = p.column(pressure_).data();
-  d.ax = p.ax.data(), d.ay = p.ay.data(), d.az = p.az.data();
-  d.pressure_term = pressure_term_.data(), d.inv_density = inv_density_.data(), d.n = n;
-  d.wall_particles = wall_particles_;
-  for (int k = 0; k < 3; ++k) d.box_min[k] = box_min_[k], d.box_max[k] = box_max_[k];
-  {
-    ScopedTimer t(profile, "sph.density");
-    HWY_DYNAMIC_DISPATCH(SphDensityPass)(grid, schedule_, d);
   }
-  // Viscosity 0 is another instantiation of the kernel, chosen once per evaluation.
-  ScopedTimer t(profile, "sph.force");
-  HWY_DYNAMIC_DISPATCH(SphForcePass)(grid, schedule_, d, finish);
-}
 
-std::vector<std::array<double, 3>> Sph::reference_accelerations(const ParticleSet& p) const {
-  ReferenceState s(p);
-  HWY_DYNAMIC_DISPATCH(SphReference)(constants(), s);
-  return s.accelerations();
-}
+  static ModelTesting testing() {
+    ModelTesting t;
+    // 512 particles of the seed's water (Table 6.2) at its rest spacing, in zero gravity with no walls.
+    t.scene = R"(
+  [simulation]
+  dt = 0.0005
+  steps = 100
+  [domain]
+  min = [-0.05, -0.05, -0.05]
+  max = [0.05, 0.05, 0.05]
+  gravity = [0, 0, 0]
+  [walls]
+  enabled = false
+  [[block]]
+  min = [-0.014614, -0.014614, -0.014614]
+  count = [8, 8, 8]
+  spacing = 0.0036535
+  )";
+    t.stiffness = "gas_stiffness";
+    t.stability_stiffnesses = {1.5, 6.0, 24.0, 96.0, 384.0};
+    t.lengths = {"kernel_length"};
+    // The resting block for 0.2 s; the prediction is the CFL step at rest, 0.15 h / sqrt(k_gas).
+    t.stability_scene = "resting_block";
+    // The resting block barely moves while stable: its runs below the critical step stay within 1.9 times
+    // the reference's largest kinetic energy (every stiffness and integrator, measured), while above it, at
+    // k_gas 96 and 384, a run blows apart early and coasts at 28 to 100 times it, which the default bound
+    // of 100 let through.
+    t.stability_escape_bound = 3.0;
+    // 0.2 s: just above their limit the symplectic schemes' energy grows slowly, and shorter runs move the
+    // limit up (leapfrog at k_gas 96: 1.15e-4 s over 0.2 s, 1.40e-4 over 0.05 s, 2.15e-4 over 0.025 s,
+    // measured). Explicit Euler's energy grows at every dt, so its limit is where the growth passes the
+    // bound within the run, inversely as long as the run: it runs 255 CFL steps (0.2 s at the seed's k_gas
+    // 1.5, a sixteenth of that at 384), or its runs at the stiffest would take 300,000 steps each.
+    auto cfl = [](const ParamValues& v) {
+      return 0.15 * param(v, "kernel_length") / std::sqrt(param(v, "gas_stiffness"));
+    };
+    t.stability_duration = [cfl](const ParamValues& v, const std::string& integrator) {
+      return integrator == "explicit_euler" ? 255.0 * cfl(v) : 0.2;
+    };
+    t.theory = [cfl](const ParamValues& v, const std::string&, double) -> StabilityTheory {
+      return {cfl(v), "CFL 0.15 h / c"};
+    };
+    t.skips = {"sph.viscosity=0", "walls.enabled=false", "domain.gravity=[0,0,0]", "grid.skin=0.1"};
+    return t;
+  }
 
-// Three explicit limits, the smallest wins: Monaghan's (1994), dt = 0.3 min(h_M / (c + |v|max),
-// sqrt(h_M / |a|max)), where h_M is his smoothing length, half the support radius of his cubic spline, while
-// this model's h (Mueller et al. 2003) is the support radius itself: h_M = h / 2. So
-//   CFL       0.15 h / (c + |v|max),  c = sqrt(dp/drho) = sqrt(k_gas)
-//   force     0.3 sqrt(h / (2 |a|max))
-//   viscous   0.125 h^2 rho_rest / mu
-// The stability map measures leapfrog's and symplectic Euler's critical dt at 1.2 to 3.2 times this on the
-// resting block, k_gas 1.5 to 384 m^2/s^2 (0.4 h / c, the coefficient used before with the support radius,
-// sat at up to 2.2 times their critical dt).
-double Sph::stable_dt(const StateBounds& b) const {
-  const double h = h_;
-  double dt = 0.15 * h / (std::sqrt(double(gas_stiffness_)) + b.max_speed);
-  if (b.max_acceleration > 0.0) dt = std::min(dt, 0.3 * std::sqrt(0.5 * h / b.max_acceleration));
-  if (viscosity_ > 0.0f) dt = std::min(dt, 0.125 * h * h * rest_density_ / viscosity_);
-  return dt;
-}
+  explicit Sph(const ParamValues& v)
+      : mass_(float(param(v, "particle_mass"))),
+        rest_density_(float(param(v, "rest_density"))),
+        rest_pressure_(float(param(v, "rest_pressure"))),
+        pressure_floor_(float(param(v, "pressure_floor"))),
+        gas_stiffness_(float(param(v, "gas_stiffness"))),
+        h_(float(param(v, "kernel_length"))),
+        viscosity_(float(param(v, "viscosity"))) {}
 
-}  // namespace forcelab
-#endif  // HWY_ONCE
+  std::string_view name() const override { return kName; }
+  double particle_mass() const override { return mass_; }
+  float interaction_radius() const override { return h_; }
+  int grid_split_x() const override { return 3; }  // rows of 2.33 h: measured faster than 1, 2 or 4
+  // walls.particles: the box's walls count in density and pressure (sph.h's "Walls").
+  void attach_walls(const External& e) override {
+    wall_particles_ = e.wall_particles;
+    box_min_ = e.box_min, box_max_ = e.box_max;
+  }
+
+  void attach(ParticleSet& p) override {
+    density_ = p.add_column("density", true);
+    pressure_ = p.add_column("pressure", true);
+  }
+
+  // The passes' constants (their columns unset).
+  SphPassData constants() const {
+    SphPassData d{};
+    d.h = h_;
+    d.density_scale = float(mass_ * kernels::poly6_coefficient(h_));
+    d.pressure_scale = float(mass_ * kernels::spiky_gradient_coefficient(h_));
+    d.rest_pressure = rest_pressure_, d.pressure_floor = pressure_floor_, d.gas_stiffness = gas_stiffness_,
+    d.rest_density = rest_density_;
+    d.viscosity_scale = float(mass_ * kernels::viscosity_laplacian_coefficient(h_)) * viscosity_;
+    return d;
+  }
+
+  void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) override {
+    const std::size_t n = p.size();
+    pressure_term_.resize(n + ParticleSet::kSlack);
+    inv_density_.resize(n + ParticleSet::kSlack);
+    SphPassData d = constants();
+    d.x = p.x.data(), d.y = p.y.data(), d.z = p.z.data(), d.vx = p.vx.data(), d.vy = p.vy.data(),
+    d.vz = p.vz.data();
+    d.density = p.column(density_).data(), d.pressure = p.column(pressure_).data();
+    d.ax = p.ax.data(), d.ay = p.ay.data(), d.az = p.az.data();
+    d.pressure_term = pressure_term_.data(), d.inv_density = inv_density_.data(), d.n = n;
+    d.wall_particles = wall_particles_;
+    for (int k = 0; k < 3; ++k) d.box_min[k] = box_min_[k], d.box_max[k] = box_max_[k];
+    {
+      ScopedTimer t(profile, "sph.density");
+      density_pass(grid, schedule_, d);
+    }
+    // Viscosity 0 is another instantiation of the kernel, chosen once per evaluation.
+    ScopedTimer t(profile, "sph.force");
+    force_pass(grid, schedule_, d, finish);
+  }
+
+  std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p) const override {
+    ReferenceState s(p);
+    reference(constants(), s);
+    return s.accelerations();
+  }
+
+  // Three explicit limits, the smallest wins: Monaghan's (1994), dt = 0.3 min(h_M / (c + |v|max),
+  // sqrt(h_M / |a|max)), where h_M is his smoothing length, half the support radius of his cubic spline,
+  // while this model's h (Mueller et al. 2003) is the support radius itself: h_M = h / 2. So
+  //   CFL       0.15 h / (c + |v|max),  c = sqrt(dp/drho) = sqrt(k_gas)
+  //   force     0.3 sqrt(h / (2 |a|max))
+  //   viscous   0.125 h^2 rho_rest / mu
+  // The stability map measures leapfrog's and symplectic Euler's critical dt at 1.2 to 3.2 times this on the
+  // resting block, k_gas 1.5 to 384 m^2/s^2 (0.4 h / c, the coefficient used before with the support radius,
+  // sat at up to 2.2 times their critical dt).
+  double stable_dt(const StateBounds& b) const override {
+    const double h = h_;
+    double dt = 0.15 * h / (std::sqrt(double(gas_stiffness_)) + b.max_speed);
+    if (b.max_acceleration > 0.0) dt = std::min(dt, 0.3 * std::sqrt(0.5 * h / b.max_acceleration));
+    if (viscosity_ > 0.0f) dt = std::min(dt, 0.125 * h * h * rest_density_ / viscosity_);
+    return dt;
+  }
+
+ private:
+  float mass_, rest_density_, rest_pressure_, pressure_floor_, gas_stiffness_, h_, viscosity_;
+  std::size_t density_ = ParticleSet::npos, pressure_ = ParticleSet::npos;
+  bool wall_particles_ = false;
+  Vec3f box_min_{}, box_max_{};
+  // Written by pass 1 for pass 2, in the particles' order (4 bytes per particle each, plus the slack).
+  std::vector<float> pressure_term_;  // p_i / rho_i^2 times M 45/(pi h^6)
+  std::vector<float> inv_density_;    // 1 / rho_i
+  LayerSchedule schedule_;            // both passes': they spread over the layers alike
+};
+
+FORCELAB_MODEL_END(sph, Sph)

@@ -315,9 +315,7 @@ PYBIND11_MODULE(forcelab, m) {
         for (std::size_t k = 0; k < registry().models().size(); ++k) {
           const ModelEntry& e = registry().models()[k];
           py::list cases;
-          if (e.testing.sweep)
-            for (const auto& r : e.testing.sweep(false))
-              if (!cases.contains(py::str(r.case_name))) cases.append(r.case_name);
+          for (const auto& c : cases_of(e.name)) cases.append(c);
           py::dict d = out[k].cast<py::dict>();
           d["stiffness"] =
               e.testing.stiffness.empty() ? py::object(py::none()) : py::str(e.testing.stiffness);

@@ -11,7 +11,6 @@ endforeach()
 # so that the report pipeline's test runs with a plug-in loaded.
 add_library(lennard_jones_plugin MODULE ${PROJECT_SOURCE_DIR}/examples/lennard_jones/lennard_jones.cpp)
 target_link_libraries(lennard_jones_plugin PRIVATE forcelab_lib)
-target_include_directories(lennard_jones_plugin PRIVATE ${PROJECT_SOURCE_DIR}/examples/lennard_jones)
 
 add_executable(forcelab_tests
   main.cpp

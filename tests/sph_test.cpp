@@ -31,12 +31,12 @@ struct Evaluated {
 };
 
 Evaluated evaluate(ParticleSet p, const ParamValues& values) {
-  Sph model(values);
-  model.attach(p);
-  UniformGrid grid({-0.02f, -0.02f, -0.02f}, {0.05f, 0.05f, 0.05f}, model.interaction_radius());
+  const auto model = sph_entry().make(values);
+  model->attach(p);
+  UniformGrid grid({-0.02f, -0.02f, -0.02f}, {0.05f, 0.05f, 0.05f}, model->interaction_radius());
   grid.build(p);
   Profile profile;
-  model.compute(p, grid, profile, finish_nothing);
+  model->compute(p, grid, profile, finish_nothing);
   const auto at = p.index_by_id();
   const std::size_t density = p.find_column("density"), pressure = p.find_column("pressure");
   return {std::move(p), density, pressure, at};
@@ -46,7 +46,7 @@ Evaluated evaluate(ParticleSet p, const ParamValues& values) {
 
 TEST_CASE("an isolated SPH particle has the self-density M 315/(64 pi h^3)", "[sph]") {
   ParticleSet p(1);
-  const auto e = evaluate(std::move(p), defaults_of(Sph::parameters()));
+  const auto e = evaluate(std::move(p), defaults_of(sph_entry().parameters));
   // By hand: 315/(64 pi) = 1.566681, h^3 = 2.633747e-7 m^3, so rho = 5e-5 * 5.948495e6 = 297.4247 kg/m^3,
   // p = 1.5 * (297.4247 - 1000) = -1053.863 Pa.
   CHECK(e.p.column(e.density)[0] == Approx(297.4247).epsilon(1e-6));
@@ -79,7 +79,7 @@ TEST_CASE("SPH density, pressure and acceleration of three particles match the e
       p.x[i] = float(x[i][0]), p.y[i] = float(x[i][1]), p.z[i] = float(x[i][2]);
       p.vx[i] = float(v[i][0]), p.vy[i] = float(v[i][1]), p.vz[i] = float(v[i][2]);
     }
-    ParamValues values = defaults_of(Sph::parameters());
+    ParamValues values = defaults_of(sph_entry().parameters);
     values["viscosity"] = kMu;
     values["pressure_floor"] = floor;
     const auto e = evaluate(std::move(p), values);
@@ -120,7 +120,7 @@ TEST_CASE("the seed water's lattice spacing gives the rest density inside the bl
   for (int i = 0, k = 0; i < n; ++i)
     for (int j = 0; j < n; ++j)
       for (int l = 0; l < n; ++l, ++k) p.x[k] = float(i) * s, p.y[k] = float(j) * s, p.z[k] = float(l) * s;
-  const auto e = evaluate(std::move(p), defaults_of(Sph::parameters()));
+  const auto e = evaluate(std::move(p), defaults_of(sph_entry().parameters));
   const std::uint32_t centre = e.at[(3 * n + 3) * n + 3];
   CHECK(e.p.column(e.density)[centre] == Approx(1000.0).epsilon(1e-4));
 }
@@ -131,7 +131,7 @@ TEST_CASE("SPH on a random cloud matches a brute-force double-precision evaluati
   // vanish at the kernel's support, which a set with every pair inside h cannot.
   ParticleSet p = test::random_cloud(500, 0.0f, 5.0f * float(kH), 0.05f, 23);
   const ParticleSet initial = p;
-  ParamValues values = defaults_of(Sph::parameters());
+  ParamValues values = defaults_of(sph_entry().parameters);
   const auto e = evaluate(std::move(p), values);
   const std::size_t n = initial.size();
   std::vector<double> rho(n), pr(n);
@@ -175,7 +175,7 @@ TEST_CASE("SPH on a random cloud matches a brute-force double-precision evaluati
 TEST_CASE("the benchmarks' straightforward baseline computes the same SPH accelerations", "[sph][bench]") {
   // bench/ measures every optimisation against it, so it must do the same work.
   const ParticleSet cloud = test::random_cloud(500, 0.0f, 5.0f * float(kH), 0.05f, 29);
-  const ParamValues values = defaults_of(Sph::parameters());
+  const ParamValues values = defaults_of(sph_entry().parameters);
   const auto fast = evaluate(cloud, values);
   const Registry reg = builtin_registry();
   External box;

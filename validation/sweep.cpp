@@ -15,16 +15,23 @@ namespace forcelab {
 
 std::vector<SweepRun> default_sweep(const Registry& registry, bool full) {
   std::vector<SweepRun> runs;
-  for (const auto& m : registry.models())
-    if (m.testing.sweep)
-      for (auto& r : m.testing.sweep(full)) runs.push_back(std::move(r));
+  for (auto& r : study_plan(full))
+    if (registry.find_model(r.model)) runs.push_back(std::move(r));
   return runs;
+}
+
+std::vector<std::string> cases_of(const std::string& model) {
+  std::vector<std::string> cases;
+  for (const auto& r : study_plan(false))
+    if (r.model == model && std::find(cases.begin(), cases.end(), r.case_name) == cases.end())
+      cases.push_back(r.case_name);
+  return cases;
 }
 
 std::vector<std::string> models_without_cases(const Registry& registry) {
   std::vector<std::string> names;
   for (const auto& m : registry.models())
-    if (!m.testing.sweep || m.testing.sweep(false).empty()) names.push_back(m.name);
+    if (cases_of(m.name).empty()) names.push_back(m.name);
   return names;
 }
 

@@ -19,12 +19,15 @@
 
 #include "core/csv_io.h"
 #include "core/registry.h"
+#include "validation/plans.h"
 #include "validation/validation.h"
 
 namespace forcelab {
 
-// The sweep: every registered model's runs (ModelTesting::sweep), default or `full`, in registry order.
+// The sweep: the study's runs (validation/plans.h) of the registered models, default or `full`.
 std::vector<SweepRun> default_sweep(const Registry& registry, bool full);
+// The validation cases the study runs a model on, in the plan's order.
+std::vector<std::string> cases_of(const std::string& model);
 
 // Which runs of the sweep: those of these cases and models (all where empty), of the default or the full
 // sweep, or (own) each case and model's scene once as it is, with the overrides, at its own integrator.

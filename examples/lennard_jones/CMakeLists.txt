@@ -7,7 +7,6 @@ find_package(forcelab REQUIRED)
 
 add_library(lennard_jones MODULE lennard_jones.cpp)
 target_link_libraries(lennard_jones PRIVATE forcelab::forcelab)
-target_include_directories(lennard_jones PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # for HWY_TARGET_INCLUDE
 
 enable_testing()
 add_test(NAME check COMMAND forcelab::cli --plugin $<TARGET_FILE:lennard_jones> check lennard_jones)

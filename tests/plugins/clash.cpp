@@ -3,5 +3,5 @@
 #include "models/sph.h"
 
 FORCELAB_PLUGIN(registry) {
-  registry.add(forcelab::model_entry<forcelab::Sph>("another sph", forcelab::Sph::testing()));
+  registry.add(forcelab::sph_entry());
 }
