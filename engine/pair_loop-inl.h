@@ -26,6 +26,7 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <type_traits>
 #include <utility>
@@ -133,6 +134,115 @@ template <class A, class B, class = std::enable_if_t<std::is_arithmetic_v<A> && 
 HWY_INLINE std::common_type_t<A, B> Min(A a, B b) {
   using T = std::common_type_t<A, B>;
   return T(b) < T(a) ? T(b) : T(a);
+}
+
+// Exp, Log and Pow for kernels: the same bits on every target and for V = float, since they are built
+// only from operations that every target rounds alike (+ - * /, the fused MulAdd, and exact bit and
+// integer steps), in one order; for V = double (the reference), the standard library's. Against the
+// double-precision functions (tests/kernel_math_test.cpp): Exp and Log within 2 ulp (measured: 0.89 and
+// 1.89 at most); Pow(x, y) = Exp(y Log(x)), whose error grows with |y log x|: within 2 + 3 |y log x| ulp.
+//   Exp(x): x in [-87, 88]; outside it, the value at the nearer end (e^-87 = 1.6e-38, e^88 = 1.7e38).
+//   Log(x): x a positive normal float; any other x gives an unspecified value (never a trap).
+//   Pow(x, y): x > 0.
+namespace kernel_math {
+
+// x rounded to the nearest integer, ties to even, for |x| < 2^22: by adding and taking away 1.5 2^23.
+template <class V>
+HWY_INLINE V round_even(V x) {
+  return (x + 12582912.0f) - 12582912.0f;
+}
+// 2^n for an integral n in [-126, 127], built in the exponent's bits.
+template <class D>
+HWY_INLINE Lanes<D> pow2(Lanes<D> n) {
+  const hn::RebindToSigned<D> di;
+  return hn::BitCast(D(), hn::ShiftLeft<23>(hn::Add(hn::ConvertTo(di, n.v), hn::Set(di, 127))));
+}
+HWY_INLINE float pow2(float n) {
+  return std::bit_cast<float>((std::int32_t(n) + 127) << 23);
+}
+// x = m 2^e with m in [1, 2) (x a positive normal float): m and e.
+template <class D>
+HWY_INLINE void split(Lanes<D> x, Lanes<D>& m, Lanes<D>& e) {
+  const hn::RebindToSigned<D> di;
+  const auto bits = hn::BitCast(di, x.v);
+  e = hn::ConvertTo(D(), hn::Sub(hn::ShiftRight<23>(bits), hn::Set(di, 127)));
+  m = hn::BitCast(D(), hn::Or(hn::And(bits, hn::Set(di, 0x7fffff)), hn::Set(di, 0x3f800000)));
+}
+HWY_INLINE void split(float x, float& m, float& e) {
+  const std::int32_t bits = std::bit_cast<std::int32_t>(x);
+  e = float((bits >> 23) - 127);
+  m = std::bit_cast<float>((bits & 0x7fffff) | 0x3f800000);
+}
+template <class D>
+HWY_INLINE Lanes<D> if_above(Lanes<D> a, float b, Lanes<D> yes, Lanes<D> no) {
+  return hn::IfThenElse(hn::Gt(a.v, hn::Set(D(), b)), yes.v, no.v);
+}
+HWY_INLINE float if_above(float a, float b, float yes, float no) {
+  return a > b ? yes : no;
+}
+
+// ln 2 in two parts, the first with 16 bits, so that n ln2_hi is exact for |n| <= 256.
+constexpr float kLn2Hi = 0.693145751953125f, kLn2Lo = 1.428606765330187e-6f;
+
+template <class V>
+HWY_INLINE V exp(V x) {
+  x = Min(Max(x, -87.0f), 88.0f);
+  const V n = round_even(x * 1.44269504088896341f);       // x / ln 2, rounded
+  const V r = MulAdd(n, -kLn2Lo, MulAdd(n, -kLn2Hi, x));  // x - n ln 2, |r| <= ln 2 / 2
+  // e^r by its Taylor series to r^7 (the next term at most 5e-9 of it)
+  V p = MulAdd(r, 1.0f / 5040.0f, 1.0f / 720.0f);
+  p = MulAdd(p, r, 1.0f / 120.0f), p = MulAdd(p, r, 1.0f / 24.0f), p = MulAdd(p, r, 1.0f / 6.0f);
+  p = MulAdd(p, r, 0.5f), p = MulAdd(p, r, 1.0f), p = MulAdd(p, r, 1.0f);
+  return p * pow2(n);
+}
+
+template <class V>
+HWY_INLINE V log(V x) {
+  V m, e;
+  split(x, m, e);
+  // m in [sqrt(1/2), sqrt(2)): halved above sqrt(2)
+  const V big = if_above(m, 1.41421356f, V(1.0f), V(0.0f));
+  m = m * (1.0f - 0.5f * big), e = e + big;
+  // log m = 2 atanh(s), s = (m - 1)/(m + 1), |s| <= 0.172: its series to s^11 (the next term at most
+  // 1e-10 of it)
+  const V s = (m - 1.0f) / (m + 1.0f), s2 = s * s;
+  V q = MulAdd(s2, 2.0f / 11.0f, 2.0f / 9.0f);
+  q = MulAdd(q, s2, 2.0f / 7.0f), q = MulAdd(q, s2, 2.0f / 5.0f), q = MulAdd(q, s2, 2.0f / 3.0f);
+  const V log_m = MulAdd(q * s2, s, 2.0f * s);
+  return MulAdd(e, kLn2Hi, MulAdd(e, kLn2Lo, log_m));
+}
+
+}  // namespace kernel_math
+
+template <class D>
+HWY_INLINE Lanes<D> Exp(Lanes<D> x) {
+  return kernel_math::exp(x);
+}
+template <class D>
+HWY_INLINE Lanes<D> Log(Lanes<D> x) {
+  return kernel_math::log(x);
+}
+template <class D, class B>
+HWY_INLINE Lanes<D> Pow(Lanes<D> x, B y) {
+  return kernel_math::exp(Lanes<D>(y) * kernel_math::log(x));
+}
+HWY_INLINE float Exp(float x) {
+  return kernel_math::exp(x);
+}
+HWY_INLINE float Log(float x) {
+  return kernel_math::log(x);
+}
+HWY_INLINE float Pow(float x, float y) {
+  return kernel_math::exp(y * kernel_math::log(x));
+}
+HWY_INLINE double Exp(double x) {
+  return std::exp(x);
+}
+HWY_INLINE double Log(double x) {
+  return std::log(x);
+}
+HWY_INLINE double Pow(double x, double y) {
+  return std::pow(x, y);
 }
 
 namespace engine {

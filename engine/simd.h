@@ -20,4 +20,11 @@ void choose_simd_target(std::string_view name);
 // The target the pair loops run on now.
 std::string chosen_simd_target();
 
+// The kernels' math functions (engine/pair_loop-inl.h) on the chosen target, for tests: f(x[i]) or, for
+// Pow, x[i]^y[i], computed in that target's vectors (in_vectors) or one value at a time as a kernel with
+// V = float computes them. x and y have one length (y is read by Pow only).
+enum class KernelMath { kExp, kLog, kPow };
+std::vector<float> kernel_math(KernelMath f, const std::vector<float>& x, const std::vector<float>& y,
+                               bool in_vectors);
+
 }  // namespace forcelab

@@ -20,6 +20,7 @@ add_executable(forcelab_tests
   grid_test.cpp
   integrator_test.cpp
   kernel_test.cpp
+  kernel_math_test.cpp
   conformance_test.cpp
   plugin_test.cpp
   scene_test.cpp
