@@ -45,28 +45,53 @@ if(FORCELAB_FUZZ)  # coverage for libFuzzer in everything forcelab compiles
   target_compile_options(forcelab_flags INTERFACE -fsanitize=fuzzer-no-link -Wno-pass-failed)
 endif()
 
-# The library, libforcelab.so: core, grid, engine, models, integrators, the validation cases and the CLI
-# (apps/cli.h); each folder adds its own sources. Shared, so that plug-ins (core/plugin.h) and the
-# executables that load them use one copy of it. Its users get the include paths, C++20, and
+# What the library's parts compile with, and its users with them: the include paths, C++20, and
 # -ffp-contract=off, so that no a * b + c becomes a fused multiply-add on a target that has one and not
 # on another: every SIMD target rounds the same operations, and results are the same bits on all of them
 # (README "SIMD"), in a plug-in's kernels too.
-add_library(forcelab_lib SHARED)
-set_target_properties(forcelab_lib PROPERTIES OUTPUT_NAME forcelab EXPORT_NAME forcelab)
-target_compile_features(forcelab_lib PUBLIC cxx_std_20)
-target_compile_options(forcelab_lib PUBLIC -ffp-contract=off)
-target_include_directories(forcelab_lib PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
-                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/forcelab>)
-target_link_libraries(forcelab_lib PUBLIC Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX hwy::hwy
-                                   PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11 ZLIB::ZLIB ${CMAKE_DL_LIBS} forcelab_flags)
+add_library(forcelab_usage INTERFACE)
+target_compile_features(forcelab_usage INTERFACE cxx_std_20)
+target_compile_options(forcelab_usage INTERFACE -ffp-contract=off)
+target_include_directories(forcelab_usage INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                                    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/forcelab>)
+target_link_libraries(forcelab_usage INTERFACE Eigen3::Eigen fmt::fmt OpenMP::OpenMP_CXX hwy::hwy)
 # The pair loops' SIMD targets (Highway, chosen at run time): AVX-512, AVX2, SSE4 and scalar on x86; SSSE3
 # adds nothing over SSE4 for this code, and AVX3_DL (AVX-512 with VNNI and friends) is not compiled since
 # float arithmetic gains nothing from it. SVE is left out because the kernels hold vectors in structs,
 # which SVE's sizeless types cannot be; NEON is compiled where the compiler targets Arm.
-target_compile_definitions(forcelab_lib PUBLIC "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SVE|HWY_SVE2|HWY_SVE_256|HWY_SVE2_128)")
+target_compile_definitions(forcelab_usage INTERFACE "HWY_DISABLED_TARGETS=(HWY_SSSE3|HWY_SVE|HWY_SVE2|HWY_SVE_256|HWY_SVE2_128)")
 if(FORCELAB_NATIVE)  # the build machine's own target only
-  target_compile_definitions(forcelab_lib PUBLIC HWY_COMPILE_ONLY_STATIC)
+  target_compile_definitions(forcelab_usage INTERFACE HWY_COMPILE_ONLY_STATIC)
 endif()
+
+# The layers, each folder a target that links only the layers below it (README "Architecture"; the
+# `layering` test checks every #include against the same order):
+#   core <- grid <- engine <- integrators, models <- validation <- apps
+# forcelab_layer(NAME BELOW...) makes the folder NAME's object library; each folder adds its sources.
+function(forcelab_layer name)
+  add_library(forcelab_${name} OBJECT)
+  set_target_properties(forcelab_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(forcelab_${name} PUBLIC forcelab_usage PRIVATE forcelab_flags)
+  foreach(below ${ARGN})
+    target_link_libraries(forcelab_${name} PUBLIC forcelab_${below})
+  endforeach()
+endfunction()
+forcelab_layer(core)
+forcelab_layer(grid core)
+forcelab_layer(engine grid)
+forcelab_layer(integrators core)
+forcelab_layer(models engine)
+forcelab_layer(validation models integrators)
+forcelab_layer(apps validation)
+# The version: `git describe` of the source at configure time, else the project's version.
+execute_process(COMMAND git describe --tags --always --dirty WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE FORCELAB_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT FORCELAB_GIT_DESCRIBE)
+  set(FORCELAB_GIT_DESCRIBE ${PROJECT_VERSION})
+endif()
+# Said by --version and written into checkpoints (engine/checkpoint.cpp).
+target_compile_definitions(forcelab_engine PRIVATE FORCELAB_VERSION="${FORCELAB_GIT_DESCRIBE}")
+target_compile_definitions(forcelab_apps PRIVATE FORCELAB_VERSION="${FORCELAB_GIT_DESCRIBE}")
 
 add_subdirectory(core)
 add_subdirectory(grid)
@@ -76,9 +101,16 @@ add_subdirectory(integrators)
 add_subdirectory(validation)
 add_subdirectory(apps)
 
+# The library, libforcelab.so: every layer's objects. Shared, so that plug-ins (core/plugin.h) and the
+# executables that load them use one copy of it.
+add_library(forcelab_lib SHARED)
+set_target_properties(forcelab_lib PROPERTIES OUTPUT_NAME forcelab EXPORT_NAME forcelab)
+target_link_libraries(forcelab_lib PUBLIC forcelab_usage PRIVATE forcelab_core forcelab_grid forcelab_engine
+                                   forcelab_integrators forcelab_models forcelab_validation forcelab_apps)
+
 # The package: cmake --install BUILD --prefix P installs the headers (P/include/forcelab), the library, the
 # forcelab command line and P/lib/cmake/forcelab, for find_package(forcelab) (cmake/forcelabConfig.cmake.in).
-install(TARGETS forcelab_lib forcelab EXPORT forcelabTargets)
+install(TARGETS forcelab_lib forcelab_usage forcelab EXPORT forcelabTargets)
 install(DIRECTORY apps core engine grid integrators models validation
         DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/forcelab FILES_MATCHING PATTERN "*.h")
 install(EXPORT forcelabTargets NAMESPACE forcelab:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/forcelab)

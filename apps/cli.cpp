@@ -33,7 +33,6 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/cli.h"
-#include "core/checkpoint.h"
 #include "core/csv_io.h"
 #include "core/diagnostics.h"
 #include "core/error.h"
@@ -43,7 +42,9 @@
 #include "core/registry.h"
 #include "core/scene.h"
 #include "core/vtk_io.h"
+#include "engine/checkpoint.h"
 #include "engine/simd.h"
+#include "engine/simulation.h"
 #include "validation/conformance.h"
 #include "validation/stability.h"
 #include "validation/sweep.h"

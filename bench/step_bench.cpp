@@ -31,6 +31,7 @@
 #include "core/plugin.h"
 #include "engine/pair_kernel.h"
 #include "engine/simd.h"
+#include "engine/simulation.h"
 #include "seed_scene.h"
 
 using namespace forcelab;

@@ -4,7 +4,6 @@
 //   a = k_w d - c_w v_n       (k_w: stiffness [1/s^2], c_w: damping [1/s], v_n: velocity along the normal)
 // Only the terms a scene enables do any work.
 #include "core/particle_set.h"
-#include "grid/uniform_grid.h"
 
 namespace forcelab {
 

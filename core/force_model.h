@@ -1,7 +1,7 @@
 #pragma once
 // ForceModel: the interface every force model implements. It is called once per evaluation (a virtual call
 // per step or stage, never per pair); compute() runs the model's pair kernels on the engine's passes, which
-// are compiled once per SIMD target and chosen at start-up (engine/pair_loop-inl.h).
+// are compiled once per SIMD target (engine/model.h).
 #include <array>
 #include <optional>
 #include <string>
@@ -14,9 +14,10 @@
 #include "core/particle_set.h"
 #include "core/profile.h"
 #include "core/state_scan.h"
-#include "grid/uniform_grid.h"
 
 namespace forcelab {
+
+class UniformGrid;  // grid/uniform_grid.h, a layer above
 
 class ForceModel {
  public:

@@ -15,6 +15,9 @@
 
 namespace forcelab {
 
+// A point or a vector in space [m, m/s, m/s^2].
+using Vec3f = std::array<float, 3>;
+
 class StateWriter;
 class StateReader;
 

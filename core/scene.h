@@ -11,7 +11,6 @@
 #include "core/parameters.h"
 #include "core/particle_set.h"
 #include "core/registry.h"
-#include "core/simulation.h"
 
 namespace forcelab {
 
@@ -85,27 +84,6 @@ double run_memory_estimate(long particles);
 double machine_memory();
 
 External external_of(const Scene& scene);
-
-Simulation make_simulation(const Scene& scene, const Registry& registry, ParticleSet particles);
-
-// The dt of the simulation's next step: the scene's, or with dt = "auto" dt_safety times the model's
-// stable step for the current state; shortened to end on the scene's end_time.
-double next_dt(const Scene& scene, Simulation& sim);
-
-// Whether the run is over: the scene's steps taken, or its end_time reached.
-bool run_done(const Scene& scene, const Simulation& sim);
-
-// The run loop of every tool (forcelab run and resume, the Python module, the validation cases): steps the
-// simulation to the scene's end, each step's dt from next_dt, calling after_step(dt) after each; stops
-// early where after_step returns false. A NumericalError of the run guard propagates.
-template <class AfterStep>
-void run_to_end(const Scene& scene, Simulation& sim, AfterStep&& after_step) {
-  while (!run_done(scene, sim)) {
-    const double dt = next_dt(scene, sim);
-    sim.step(dt);
-    if (!after_step(dt)) return;
-  }
-}
 
 // The name in `candidates` closest to `name` by edit distance ("" when there are none).
 std::string nearest_name(const std::string& name, const std::vector<std::string>& candidates);

@@ -1,8 +1,8 @@
 #pragma once
-// StateWriter and StateReader: the binary form of a simulation's state, for checkpoints (core/checkpoint.h).
-// Values are written as their bytes (this machine's byte order: little-endian on every target forcelab
-// builds for); vectors and strings with their length first. A reader that runs out of bytes, or finds a
-// length that cannot be, throws InputError naming its source.
+// StateWriter and StateReader: the binary form of a simulation's state, for checkpoints
+// (engine/checkpoint.h). Values are written as their bytes (this machine's byte order: little-endian on every
+// target forcelab builds for); vectors and strings with their length first. A reader that runs out of bytes,
+// or finds a length that cannot be, throws InputError naming its source.
 #include <cstdint>
 #include <cstring>
 #include <string>

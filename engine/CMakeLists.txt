@@ -1,1 +1,2 @@
-target_sources(forcelab_lib PRIVATE pair_list.cpp simd.cpp)
+target_sources(forcelab_engine PRIVATE checkpoint.cpp pair_list.cpp simd.cpp simulation.cpp)
+target_link_libraries(forcelab_engine PRIVATE ZLIB::ZLIB)

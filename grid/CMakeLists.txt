@@ -1,1 +1,1 @@
-target_sources(forcelab_lib PRIVATE uniform_grid.cpp)
+target_sources(forcelab_grid PRIVATE uniform_grid.cpp)

@@ -30,8 +30,6 @@
 
 namespace forcelab {
 
-using Vec3f = std::array<float, 3>;
-
 class UniformGrid {
  public:
   // split_x: cells are (radius + skin) / split_x long along x and a row spans split_x cells either side, so a

@@ -22,7 +22,6 @@
 #include <fmt/core.h>
 
 #include "apps/cli.h"
-#include "core/checkpoint.h"
 #include "core/csv_io.h"
 #include "core/diagnostics.h"
 #include "core/error.h"
@@ -31,9 +30,10 @@
 #include "core/progress.h"
 #include "core/registry.h"
 #include "core/scene.h"
-#include "core/simulation.h"
 #include "core/thread_count.h"
+#include "engine/checkpoint.h"
 #include "engine/simd.h"
+#include "engine/simulation.h"
 #include "validation/stability.h"
 #include "validation/sweep.h"
 

@@ -57,6 +57,9 @@ add_test(NAME work_precision_summary
                  --sweep ${PROJECT_SOURCE_DIR}/reports/results/amd-epyc-2core-avx512/sweep.csv
                  --out ${CMAKE_CURRENT_BINARY_DIR}/work_precision --build ${PROJECT_BINARY_DIR})
 # forcelab run --vtk, read back with VTK's own reader (Debian's python3-vtk9) and checked against --dump.
+# Every #include in the library's folders against the layers' order, and the CMake targets' links with it.
+add_test(NAME layering COMMAND ${FORCELAB_MODULE_PYTHON} ${PROJECT_SOURCE_DIR}/tests/layering_check.py
+                               ${PROJECT_SOURCE_DIR})
 add_test(NAME vtk_output
          COMMAND ${FORCELAB_MODULE_PYTHON} ${PROJECT_SOURCE_DIR}/tests/vtk_check.py --forcelab $<TARGET_FILE:forcelab>
                  --scene ${PROJECT_SOURCE_DIR}/scenes/validation/dam_break.toml

@@ -15,6 +15,7 @@
 #include "core/error.h"
 #include "core/registry.h"
 #include "core/scene.h"
+#include "engine/simulation.h"
 #include "helpers.h"
 #include "validation/stability.h"
 

@@ -6,7 +6,7 @@
 #include <catch2/catch.hpp>
 
 #include "core/registry.h"
-#include "core/simulation.h"
+#include "engine/simulation.h"
 
 using namespace forcelab;
 

@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 #include "core/scene.h"
-#include "core/simulation.h"
+#include "engine/simulation.h"
 #include "helpers.h"
 
 using namespace forcelab;

@@ -14,7 +14,7 @@
 #include "core/profile.h"
 #include "core/registry.h"
 #include "core/scene.h"
-#include "core/simulation.h"
+#include "engine/simulation.h"
 #include "helpers.h"
 #include "models/sph.h"
 

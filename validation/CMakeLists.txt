@@ -1,1 +1,1 @@
-target_sources(forcelab_lib PRIVATE cases.cpp conformance.cpp plans.cpp stability.cpp sweep.cpp)
+target_sources(forcelab_validation PRIVATE cases.cpp conformance.cpp plans.cpp stability.cpp sweep.cpp)

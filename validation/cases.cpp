@@ -13,6 +13,7 @@
 #include <fmt/core.h>
 
 #include "core/error.h"
+#include "engine/simulation.h"
 #include "validation/validation.h"
 
 namespace forcelab {

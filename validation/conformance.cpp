@@ -20,6 +20,7 @@
 #include "core/scene.h"
 #include "core/thread_count.h"
 #include "engine/simd.h"
+#include "engine/simulation.h"
 
 namespace forcelab {
 

@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/overrides.h"
 #include "core/scene.h"
+#include "engine/simulation.h"
 
 namespace forcelab {
 

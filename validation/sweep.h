@@ -19,6 +19,7 @@
 
 #include "core/csv_io.h"
 #include "core/registry.h"
+#include "engine/simulation.h"
 #include "validation/plans.h"
 #include "validation/validation.h"
 

@@ -1,4 +1,4 @@
-#include "core/checkpoint.h"
+#include "engine/checkpoint.h"
 
 #include <unistd.h>
 #include <zlib.h>

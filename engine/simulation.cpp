@@ -1,5 +1,6 @@
-#include "core/simulation.h"
+#include "engine/simulation.h"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -205,6 +206,27 @@ void Simulation::guard_energy(double dt) {
             steps_, time_, e0.total(), now, energy_limit_, in_play, integrator_->name(), dt,
             model_->stable_dt(last_bounds_)),
         steps_);
+}
+
+Simulation make_simulation(const Scene& scene, const Registry& registry, ParticleSet particles) {
+  const ModelEntry* model = registry.find_model(scene.model);
+  const IntegratorEntry* integrator = registry.find_integrator(scene.integrator);
+  if (!model || !integrator)
+    throw InputError(fmt::format("{}: model or integrator not registered", scene.source));
+  std::optional<float> skin;
+  if (scene.skin) skin = float(*scene.skin);
+  return Simulation(std::move(particles), model->make(scene.model_parameters),
+                    integrator->make(scene.integrator_parameters), external_of(scene), skin);
+}
+
+double next_dt(const Scene& scene, Simulation& sim) {
+  const double dt = scene.auto_dt ? scene.dt_safety * sim.stable_dt() : scene.dt;
+  return scene.end_time ? std::min(dt, *scene.end_time - sim.time()) : dt;
+}
+
+bool run_done(const Scene& scene, const Simulation& sim) {
+  // Within 1e-12 of end_time is on it: the time is a sum of doubles.
+  return sim.steps_done() >= scene.steps || (scene.end_time && sim.time() >= *scene.end_time * (1.0 - 1e-12));
 }
 
 }  // namespace forcelab

@@ -11,7 +11,7 @@
 
 #include "core/registry.h"
 #include "core/scene.h"
-#include "core/simulation.h"
+#include "engine/simulation.h"
 
 namespace forcelab {
 
