@@ -37,7 +37,9 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/finish.h"
 #include "core/particle_set.h"
+#include "engine/layer_schedule.h"
 
 namespace forcelab {
 
@@ -45,6 +47,14 @@ namespace forcelab {
 struct Share {
   static constexpr int kOpposite = -1;   // equal and opposite: a force
   static constexpr int kSymmetric = +1;  // the same on both: a density sum
+};
+
+// What a pass (engine::block_pass) calls on the particles besides the kernel, named by its phase: each
+// takes a range [begin, end).
+template <class WhenFinal = LayerSchedule::NoRange>
+struct PassPhases {
+  WhenFinal when_final = {};           // once a particle's sums are final, from inside the pass
+  const Finish* after_pass = nullptr;  // on every particle once the pass is over (ForceModel::compute's)
 };
 
 // One pair as a kernel sees it: the offset x_j - x_i, its square, and the inputs of i and j.

@@ -439,16 +439,17 @@ HWY_INLINE void block_group(std::uint32_t count, const Kernel& kernel,
 
 // Every pair of particles closer than the kernel's cutoff, once: the out columns are cleared and receive
 // the kernel's terms of every pair on both particles, i's and j's (kShare times i's). Each cell's
-// particles go up to kHomes at a time against their forward ranges, sharing each block's loads. last(begin,
-// end) is called once on every particle, as soon as no pair adds to its sums any more (from inside the
-// pass: it must not write what the pass reads, the positions and inputs, nor the out columns of particles
-// other than its own; it may write their out columns and any other column); finish, if given, once after
-// the pass, on every particle in chunks (a block loads up to kBlock - 1 lanes past its range, which may
-// be particles another thread has passed to last). Requires the grid built on these positions.
-template <class Kernel, class Last = LayerSchedule::NoRange>
+// particles go up to kHomes at a time against their forward ranges, sharing each block's loads. Then the
+// phases (PassPhases): when_final(begin, end) once on every particle, as soon as no pair adds to its sums
+// any more (from inside the pass: it must not write what the pass reads, the positions and inputs, nor
+// the out columns of particles other than its own; it may write their out columns and any other column);
+// after_pass, if given, once after the pass, on every particle in chunks (a block loads up to kBlock - 1
+// lanes past its range, which may be particles another thread has passed to when_final). Requires the
+// grid built on these positions.
+template <class Kernel, class WhenFinal = LayerSchedule::NoRange>
 void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& kernel,
-                const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n, Last&& last = {},
-                const Finish* finish = nullptr) {
+                const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n,
+                const PassPhases<WhenFinal>& phases = {}) {
   auto clear = [&](std::uint32_t begin, std::uint32_t end) {
     for (float* column : c.out) zero_range(begin, end, column);
   };
@@ -459,8 +460,8 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
           block_group<kHomes>(std::min<std::uint32_t>(end - a, kHomes), kernel, c,
                               forward_ranges(grid, cell, a + 1), a);
       },
-      clear, last);
-  if (finish) finish_in_chunks(n, *finish);
+      clear, phases.when_final);
+  if (phases.after_pass) finish_in_chunks(n, *phases.after_pass);
 }
 
 // One home particle i of a listed pass: its position and inputs, its sums, and each pair it meets, whose
@@ -506,12 +507,12 @@ struct ListedHome {
 // candidates meet. The visit of a layer of cells adds its pairs within the layer to the out columns and
 // those with the next layer to that layer's own sums (list.below), which the layer's last step adds in;
 // so no two visits write the same value and the layers go to the threads in any order
-// (LayerSchedule::for_each_layer_apart). finish is called on each layer once its sums are final. Per
-// candidate: its position loaded and r^2 compared; per pair met: the kernel once, in float.
+// (LayerSchedule::for_each_layer_apart). when_final (its only phase) is called on each layer once its sums
+// are final. Per candidate: its position loaded and r^2 compared; per pair met: the kernel once, in float.
 template <PairList::Source kFrom, class Kernel>
 void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
                  const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n,
-                 const Finish& finish) {
+                 const Finish& when_final) {
   constexpr int kOut = Kernel::kOutputs;
   constexpr bool kListing = kFrom == PairList::Source::kRangesListed;
   const float listed2 = list.reach() * list.reach();
@@ -535,7 +536,7 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
       const float* __restrict from_below = below[std::size_t(o)];
       for (std::uint32_t i = begin; i < end; ++i) out[i] += from_below[i];
     }
-    finish(begin, end);
+    when_final(begin, end);
   };
   if constexpr (kListing) {
     list.layers.resize(std::size_t(grid.dims()[2]));
@@ -589,18 +590,18 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
 template <class Kernel>
 PairList::Source listed_pass(const ParticleSet& p, const UniformGrid& grid, PairList& list,
                              const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
-                             const Finish& finish) {
+                             const Finish& when_final) {
   const PairList::Source source = list.source(p, grid);
   switch (source) {
     case PairList::Source::kList:
-      listed_pass<PairList::Source::kList>(grid, list, kernel, c, p.size(), finish);
+      listed_pass<PairList::Source::kList>(grid, list, kernel, c, p.size(), when_final);
       break;
     case PairList::Source::kRangesListed:
-      listed_pass<PairList::Source::kRangesListed>(grid, list, kernel, c, p.size(), finish);
+      listed_pass<PairList::Source::kRangesListed>(grid, list, kernel, c, p.size(), when_final);
       list.listed(p, grid);
       break;
     case PairList::Source::kRanges:
-      listed_pass<PairList::Source::kRanges>(grid, list, kernel, c, p.size(), finish);
+      listed_pass<PairList::Source::kRanges>(grid, list, kernel, c, p.size(), when_final);
       break;
   }
   return source;
@@ -643,7 +644,7 @@ template <class Kernel>
 void acceleration_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& kernel, ParticleSet& p,
                        const Finish& finish) {
   block_pass(grid, schedule, kernel, acceleration_columns<Kernel::kInputs>(p), p.size(),
-             LayerSchedule::NoRange{}, &finish);
+             PassPhases{.after_pass = &finish});
 }
 
 // reference_pass of such a kernel: the accelerations in double precision, in memory order.

@@ -92,7 +92,7 @@ void density_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPas
     }
   };
   engine::block_pass(grid, schedule, DensityKernel{h2}, PassColumns<0, 1>{d.x, d.y, d.z, {}, {d.density}},
-                     d.n, finish);
+                     d.n, PassPhases{.when_final = finish});
 }
 
 void force_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassData& d, const Finish& outer) {
@@ -112,11 +112,11 @@ void force_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassD
     engine::block_pass(
         grid, schedule, ForceKernel<true>{h * h, h, floor, d.viscosity_scale},
         PassColumns<5, 3>{d.x, d.y, d.z, {d.pressure_term, d.inv_density, d.vx, d.vy, d.vz}, a}, d.n,
-        LayerSchedule::NoRange{}, &finish);
+        PassPhases{.after_pass = &finish});
   else
     engine::block_pass(grid, schedule, ForceKernel<false>{h * h, h, floor, 0.0f},
-                       PassColumns<1, 3>{d.x, d.y, d.z, {d.pressure_term}, a}, d.n, LayerSchedule::NoRange{},
-                       &finish);
+                       PassColumns<1, 3>{d.x, d.y, d.z, {d.pressure_term}, a}, d.n,
+                       PassPhases{.after_pass = &finish});
 }
 
 // Both passes' kernels over every pair in double precision, with each particle's density, pressure and
