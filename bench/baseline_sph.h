@@ -5,6 +5,12 @@
 // parameters and OpenMP parallel loops over particles as models/sph; none of its tricks (no tiles, no
 // vectorised pair loop, no parallel sort).
 //
+// Its loops are compiled once per SIMD target with that target's compiler flags (Highway's
+// foreach_target.h, as the engine's pair loops are), and each step runs them on the target the engine runs
+// on (choose_simd_target, `--simd`), so that a target's engine is compared with code the compiler made for
+// the same instructions. Portable::kYes runs them as compiled for the build's own flags instead, the code a
+// plain build of this loop would give (SSE2 on x86-64 unless FORCELAB_NATIVE).
+//
 // It sorts the particles itself, so it reports interaction_radius() = 0 and Simulation builds no grid for
 // it; its own sort is timed as "grid".
 #include <cstdint>
@@ -19,10 +25,12 @@ namespace forcelab::bench {
 
 class BaselineSph final : public ForceModel {
  public:
-  BaselineSph(const ParamValues& sph_parameters, const Vec3f& box_min, const Vec3f& box_max);
+  enum class Portable { kNo, kYes };
+  BaselineSph(const ParamValues& sph_parameters, const Vec3f& box_min, const Vec3f& box_max,
+              Portable portable = Portable::kNo);
 
   std::string_view name() const override { return "sph_baseline"; }
-  double particle_mass() const override { return mass_; }
+  double particle_mass() const override { return s_.mass; }
   float interaction_radius() const override { return 0.0f; }
   void attach(ParticleSet& p) override;
   void compute(ParticleSet& p, const UniformGrid& unused, Profile& profile, const Finish& finish) override;
@@ -30,17 +38,20 @@ class BaselineSph final : public ForceModel {
   double stable_dt(const StateBounds& b) const override { return limits_->stable_dt(b); }
   bool stable_dt_needs_acceleration() const override { return limits_->stable_dt_needs_acceleration(); }
 
- private:
-  int cell(float v, int axis) const;
-  void sort(ParticleSet& p);
+  // What the loops read and write (baseline_sph.cpp).
+  struct State {
+    float mass, rest_density, rest_pressure, gas_stiffness, h, viscosity;
+    Vec3f min;
+    int n[3];
+    std::vector<std::int32_t> first, last;  // the seed's F and L; an empty cell has last < first
+    std::vector<std::uint32_t> cell, order;
+    std::size_t density = 0, pressure = 0;  // the columns
+  };
 
+ private:
   std::unique_ptr<ForceModel> limits_;  // an sph model of the same parameters
-  float mass_, rest_density_, rest_pressure_, gas_stiffness_, h_, viscosity_;
-  Vec3f min_;
-  int n_[3];
-  std::vector<std::int32_t> first_, last_;  // the seed's F and L; an empty cell has last < first
-  std::vector<std::uint32_t> cell_, order_;
-  std::size_t density_ = 0, pressure_ = 0;
+  State s_;
+  Portable portable_;
 };
 
 }  // namespace forcelab::bench

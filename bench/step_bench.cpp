@@ -110,11 +110,13 @@ void BM_Step(benchmark::State& state, const std::string& model) {
   report(state, sim, before, 0.0, count_work(sim), stable_dt);
 }
 
-// The seed scene run by the straightforward Algorithm 12 (bench/baseline_sph.h).
-Simulation baseline_simulation(const Scene& scene) {
+// The seed scene run by the straightforward Algorithm 12 (bench/baseline_sph.h), compiled for the chosen
+// SIMD target or, with Portable::kYes, for the build's own flags.
+Simulation baseline_simulation(const Scene& scene,
+                               BaselineSph::Portable portable = BaselineSph::Portable::kNo) {
   const External e = external_of(scene);
   return Simulation(make_particles(scene),
-                    std::make_unique<BaselineSph>(scene.model_parameters, e.box_min, e.box_max),
+                    std::make_unique<BaselineSph>(scene.model_parameters, e.box_min, e.box_max, portable),
                     registry().find_integrator("leapfrog")->make({}), e);
 }
 
@@ -340,10 +342,12 @@ void BM_BaselineStep(benchmark::State& state) {
 }
 
 // The seed's comparison, measured in pairs (see time_in_pairs): each iteration times the same 10 steps
-// (3 to 12, from a fresh simulation) with the baseline, the model it reimplements (sph) and every other
-// model, one right after the other, on the same cores (thread t pinned to core t; on 1 thread, the same
-// core). Counters, medians over the iterations: speedup = baseline time / sph time; sph_per_<model> = sph
-// time / that model's time; ms_baseline, ms_<model>.
+// (3 to 12, from a fresh simulation) with the baseline compiled for the chosen SIMD target, the baseline
+// compiled portably, the model it reimplements (sph) and every other model, one right after the other, on
+// the same cores (thread t pinned to core t; on 1 thread, the same core). Counters, medians over the
+// iterations: speedup = the own target's baseline time / sph time; speedup_portable = the portable
+// baseline's time / sph time; sph_per_<model> = sph time / that model's time; ms_baseline,
+// ms_baseline_portable, ms_<model>.
 void BM_Versus(benchmark::State& state) {
   const std::string base("sph");
   std::vector<std::string> models = {base};
@@ -353,14 +357,20 @@ void BM_Versus(benchmark::State& state) {
   for (const auto& m : models) scenes.push_back(seed_scene(m, state.range(0)));
   const int threads = int(state.range(1));
   const std::vector<int> cores = two_cores();  // on 1 thread, the idle worker's core is the second
-  std::vector<Run> runs = {{threads, cores, [&] { return baseline_simulation(scenes[0]); }}};
+  std::vector<Run> runs = {
+      {threads, cores, [&] { return baseline_simulation(scenes[0]); }},
+      {threads, cores, [&] { return baseline_simulation(scenes[0], BaselineSph::Portable::kYes); }}};
+  const std::size_t first_model = runs.size();
   for (const auto& scene : scenes) runs.push_back({threads, cores, maker(scene)});
   const auto t = time_in_pairs(state, runs);
-  state.counters["speedup"] = median_ratio(t[0], t[1]);
+  const auto& sph = t[first_model];
+  state.counters["speedup"] = median_ratio(t[0], sph);
+  state.counters["speedup_portable"] = median_ratio(t[1], sph);
   state.counters["ms_baseline"] = 1e3 * median(t[0]);
+  state.counters["ms_baseline_portable"] = 1e3 * median(t[1]);
   for (std::size_t m = 0; m < models.size(); ++m) {
-    state.counters["ms_" + models[m]] = 1e3 * median(t[m + 1]);
-    if (m > 0) state.counters[base + "_per_" + models[m]] = median_ratio(t[1], t[m + 1]);
+    state.counters["ms_" + models[m]] = 1e3 * median(t[first_model + m]);
+    if (m > 0) state.counters[base + "_per_" + models[m]] = median_ratio(sph, t[first_model + m]);
   }
 }
 

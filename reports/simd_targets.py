@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""The speed of every SIMD target this CPU runs, side by side: BM_Versus (the straightforward baseline, sph
-and spring_mass, timed one right after the other) at 524,288 particles on 2 threads, once per target and
+"""The speed of every SIMD target this CPU runs, side by side: BM_Versus (the straightforward baseline
+compiled for that target and compiled portably, sph and spring_mass, timed one right after the other) at 524,288 particles on 2 threads, once per target and
 repetition, the targets interleaved so that each repetition sees them in one machine state. Optionally the
 same benchmark of another build (--before: forcelab_bench of an earlier commit) in the same rounds.
 
@@ -15,7 +15,8 @@ import statistics
 import subprocess
 
 FILTER = "^BM_Versus/seed/particles:524288/threads:2/"
-COUNTERS = ["ms_baseline", "ms_sph", "ms_spring_mass", "speedup", "sph_per_spring_mass"]
+COUNTERS = ["ms_baseline", "ms_baseline_portable", "ms_sph", "ms_spring_mass", "speedup", "speedup_portable",
+            "sph_per_spring_mass"]
 
 
 def targets(forcelab):
@@ -29,7 +30,7 @@ def versus(command):
                          capture_output=True, text=True, check=True).stdout
     doc = json.loads(out)
     run = doc["benchmarks"][0]
-    return {k: run[k] for k in COUNTERS}, doc["context"]
+    return {k: run[k] for k in COUNTERS if k in run}, doc["context"]  # an older build has fewer
 
 
 def main():
@@ -58,13 +59,16 @@ def main():
     lines = [f"Machine: {context.get('cpu_model', '?')}, {context.get('num_cpus', '?')} logical cores, "
              f"{context.get('date', '')}. BM_Versus at 524,288 particles on 2 threads, "
              f"{args.repetitions} rounds with every build and target in turn: median (min to max).", "",
-             "| target | baseline ms | sph ms | spring_mass ms | baseline ÷ sph, paired | sph ÷ spring_mass, paired |",
-             "|---|---|---|---|---|---|"]
+             "| target | baseline ms, its target | baseline ms, portable | sph ms | spring_mass ms "
+             "| its baseline ÷ sph, paired | portable baseline ÷ sph, paired | sph ÷ spring_mass, paired |",
+             "|---|---|---|---|---|---|---|---|"]
     def spread(values):
+        if not values:
+            return "–"
         return f"{statistics.median(values):.3g} ({min(values):.3g} to {max(values):.3g})"
 
     for name, rows in results.items():
-        lines.append(f"| {name} | " + " | ".join(spread([r[k] for r in rows]) for k in COUNTERS) + " |")
+        lines.append(f"| {name} | " + " | ".join(spread([r[k] for r in rows if k in r]) for k in COUNTERS) + " |")
     if args.before:
         # Each target against the other build within a round (minutes apart, not paired within a run).
         lines += ["", f"Against {args.before_name}, round by round: median (min to max) of the ratios.", "",

@@ -173,14 +173,16 @@ TEST_CASE("SPH on a random cloud matches a brute-force double-precision evaluati
 }
 
 TEST_CASE("the benchmarks' straightforward baseline computes the same SPH accelerations", "[sph][bench]") {
-  // bench/ measures every optimisation against it, so it must do the same work.
+  // bench/ measures every optimisation against it, so it must do the same work: compiled for the chosen
+  // SIMD target and compiled portably.
+  const auto portable = GENERATE(bench::BaselineSph::Portable::kNo, bench::BaselineSph::Portable::kYes);
   const ParticleSet cloud = test::random_cloud(500, 0.0f, 5.0f * float(kH), 0.05f, 29);
   const ParamValues values = defaults_of(sph_entry().parameters);
   const auto fast = evaluate(cloud, values);
   const Registry reg = builtin_registry();
   External box;
   box.box_max = {5.0f * float(kH), 5.0f * float(kH), 5.0f * float(kH)};
-  Simulation slow(cloud, std::make_unique<bench::BaselineSph>(values, box.box_min, box.box_max),
+  Simulation slow(cloud, std::make_unique<bench::BaselineSph>(values, box.box_min, box.box_max, portable),
                   reg.find_integrator("leapfrog")->make({}), box);
   slow.evaluate();
   const auto at = slow.particles().index_by_id();
