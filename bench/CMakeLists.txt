@@ -1,4 +1,4 @@
-add_executable(forcelab_bench step_bench.cpp baseline_sph.cpp)
+add_executable(forcelab_bench step_bench.cpp baseline_sph.cpp vector_peak.cpp)
 target_link_libraries(forcelab_bench PRIVATE forcelab_lib benchmark::benchmark forcelab_flags)
 target_include_directories(forcelab_bench PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(forcelab_bench PRIVATE FORCELAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
