@@ -71,6 +71,10 @@ add_test(NAME checkpoint_resume
                  --forcelab $<TARGET_FILE:forcelab>
                  --scene ${PROJECT_SOURCE_DIR}/scenes/validation/dam_break.toml
                  --work ${CMAKE_CURRENT_BINARY_DIR}/checkpoint_check)
+# The seed's two models give the same bits as the committed dumps of tests/data/bits/.
+add_test(NAME same_bits
+         COMMAND ${FORCELAB_MODULE_PYTHON} ${PROJECT_SOURCE_DIR}/tests/bits_check.py --forcelab $<TARGET_FILE:forcelab>
+                 --scenes ${PROJECT_SOURCE_DIR}/scenes/validation --work ${CMAKE_CURRENT_BINARY_DIR}/bits_check)
 # Hostile scenes and command lines, generated: exit 0, 2 (one line) or 3, finite output, no hang.
 add_test(NAME property_cli
          COMMAND ${FORCELAB_MODULE_PYTHON} ${PROJECT_SOURCE_DIR}/tests/property_check.py --forcelab $<TARGET_FILE:forcelab>
