@@ -27,7 +27,8 @@ ParticleSet read_particles_csv(const std::string& path);
 // least one; source names them in a message.
 ParticleSet particles_from_rows(const std::vector<std::array<double, 6>>& rows, const std::string& source);
 
-// One row per particle in id order: id,x,y,z,vx,vy,vz,ax,ay,az,density,pressure (0 where the model has none).
+// One row per particle in id order: id,x,y,z,vx,vy,vz,ax,ay,az,density,pressure (0 where the model has
+// none),kind (0 fluid, 1 boundary: Kind).
 void write_state_csv(const std::string& path, const ParticleSet& p);
 // Throws NumericalError naming the file and the particle if any position, velocity, acceleration, density
 // or pressure is not finite: what every writer of particles calls first, so no file holds a NaN.

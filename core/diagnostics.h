@@ -1,6 +1,6 @@
 #pragma once
-// Whole-system observables, summed in double in memory order (the grid's canonical order), so they too are
-// identical for any thread count.
+// Whole-system observables of the fluid particles (boundary particles do not move: Kind), summed in double
+// in memory order (the grid's canonical order), so they too are identical for any thread count.
 #include <array>
 
 #include "core/particle_set.h"

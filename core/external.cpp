@@ -69,8 +69,11 @@ double external_potential_energy(const ParticleSet& p, const External& e, double
   for (int k = 0; k < 3; ++k) c[k] = e.gravity[k] < 0.0f ? e.box_min[k] : e.box_max[k];
   const float* x[3] = {p.x.data(), p.y.data(), p.z.data()};
   double gravity = 0.0, walls = 0.0;
+  const std::size_t kinds = p.kinds();
+  const float* kind = kinds == ParticleSet::npos ? nullptr : p.column(kinds).data();
   for (std::size_t i = 0; i < p.size(); ++i)
     for (int k = 0; k < 3; ++k) {
+      if (kind && kind[i] != float(std::uint8_t(Kind::kFluid))) break;  // held in place: no energy in play
       const double xi = x[k][i];
       gravity -= double(e.gravity[k]) * (xi - c[k]);
       if (e.walls) {

@@ -25,7 +25,8 @@ void add_external(ParticleSet& p, const External& e, std::size_t begin, std::siz
 
 // Potential energy [J] of these accelerations for particles of this mass: M k_w d^2 / 2 per wall crossed
 // by d, and -M g . (x - c) for gravity, with c the corner of the domain box furthest along g, so that it is
-// positive inside the box. Summed in memory order. (The walls' damping only dissipates.)
+// positive inside the box. Summed in memory order, over the fluid particles (Kind: the others do not
+// move). (The walls' damping only dissipates.)
 double external_potential_energy(const ParticleSet& p, const External& e, double mass);
 
 }  // namespace forcelab

@@ -34,6 +34,11 @@ class ForceModel {
   // The grid's Verlet skin, as a fraction of interaction_radius(), for a scene that sets none (grid.skin):
   // the one this model's passes were measured fastest with.
   virtual float default_skin() const { return 0.0f; }
+  // Whether the model takes particles of this kind. Every model takes fluid; one that takes boundary
+  // particles says what their pairs with fluid do: as particles that do not move (sph, spring_mass), or
+  // otherwise, its kernels reading the kind column (ParticleSet::kinds()) as an input. Simulation refuses a
+  // set with a kind its model does not take.
+  virtual bool supports(Kind k) const { return k == Kind::kFluid; }
   // Registers the model's extra columns (density, pressure, ...) on the particle set.
   virtual void attach(ParticleSet&) {}
   // The scene's external accelerations, for a model whose terms depend on the walls (walls.particles:

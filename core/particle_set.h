@@ -18,6 +18,15 @@ namespace forcelab {
 // A point or a vector in space [m, m/s, m/s^2].
 using Vec3f = std::array<float, 3>;
 
+// What a particle is. Fluid particles move under the model's forces; fixed boundary particles (walls and
+// obstacles made of particles, [[box]] and [[block]] kind = "boundary") take part in the model's sums but
+// never move: every evaluation sets their acceleration to 0 and they start at rest, so no integrator moves
+// them. A particle set holds kinds only when some particle is not fluid (ParticleSet::kinds()).
+enum class Kind : std::uint8_t { kFluid = 0, kBoundary = 1 };  // room for moving boundaries: 2
+inline const char* kind_name(Kind k) {
+  return k == Kind::kFluid ? "fluid" : "boundary";
+}
+
 class StateWriter;
 class StateReader;
 
@@ -58,6 +67,15 @@ class ParticleSet {
   // The same for the state only: position, velocity, id and the extras not registered as derived. The
   // acceleration and derived extras keep their old order, stale until the next evaluation fills them.
   void reorder_state(std::span<const std::uint32_t> order);
+
+  // The kind column ("kind": each particle's Kind as a float, so that pair kernels can read it as an input
+  // like any column), or npos when every particle is fluid; add_column(kKindColumn) registers it.
+  static constexpr std::string_view kKindColumn = "kind";
+  std::size_t kinds() const { return find_column(kKindColumn); }
+  Kind kind(std::size_t i) const {
+    const std::size_t h = kinds();
+    return h == npos ? Kind::kFluid : Kind(std::uint8_t(column(h)[i]));
+  }
 
   // Index of every particle by id (inverse of the id column).
   std::vector<std::uint32_t> index_by_id() const;

@@ -154,6 +154,8 @@ class Reader {
 
  private:
   Block block(const toml::table& t, const std::string& prefix) const;
+  void box(const toml::table& t, const std::string& prefix, double radius, Scene& s) const;
+  void check_overlaps(const Scene& s) const;
 
   std::string source_;
   std::set<std::string> overridden_;
@@ -161,7 +163,7 @@ class Reader {
 };
 
 Block Reader::block(const toml::table& t, const std::string& prefix) const {
-  check_keys(t, prefix, {"min", "max", "count", "spacing", "velocity", "jitter", "lattice"});
+  check_keys(t, prefix, {"min", "max", "count", "spacing", "velocity", "jitter", "lattice", "kind"});
   Block b;
   const Vec3d zero{0.0, 0.0, 0.0};
   b.min = vec3(&t, prefix, "min", nullptr);
@@ -173,6 +175,12 @@ Block Reader::block(const toml::table& t, const std::string& prefix) const {
   if (lattice != "cubic" && lattice != "fcc")
     fail(prefix + "lattice", t.get("lattice"), "expected \"cubic\" or \"fcc\" (face-centred cubic)");
   b.lattice = lattice == "fcc" ? Lattice::kFcc : Lattice::kCubic;
+  const std::string fluid = "fluid", kind = string(&t, prefix, "kind", &fluid);
+  if (kind != "fluid" && kind != "boundary")
+    fail(prefix + "kind", t.get("kind"), "expected \"fluid\" or \"boundary\"");
+  b.kind = kind == "boundary" ? Kind::kBoundary : Kind::kFluid;
+  if (b.kind == Kind::kBoundary && b.velocity != zero)
+    fail(prefix + "velocity", t.get("velocity"), "a boundary block stays at rest: expected [0, 0, 0]");
   const bool has_max = t.contains("max"), has_count = t.contains("count");
   if (has_max == has_count) fail(prefix + "max", nullptr, "give exactly one of 'max' and 'count'");
   if (has_max) {
@@ -202,8 +210,104 @@ Block Reader::block(const toml::table& t, const std::string& prefix) const {
   return b;
 }
 
+// [[box]]: boundary particles on a simple cubic lattice of `spacing`, at min + (i + 1/2) spacing. Solid:
+// filling [min, max]. Hollow: `layers` layers just outside [min, max] (a tank whose inside is [min, max]),
+// without the faces that `open` names ("x-", "x+", "y-", "y+", "z-", "z+"); by default as many layers as
+// the model's interaction radius takes, so that a particle at the wall sees a full kernel of them. Each
+// side must be a whole number of spacings, so that the lattice meets [min, max] exactly.
+void Reader::box(const toml::table& t, const std::string& prefix, double radius, Scene& s) const {
+  check_keys(t, prefix, {"min", "max", "spacing", "hollow", "open", "layers"});
+  const Vec3d min = vec3(&t, prefix, "min", nullptr), max = vec3(&t, prefix, "max", nullptr);
+  const double spacing = number(&t, prefix, {"spacing", 0.0, "m", 0.0, kInf, true, "lattice spacing"}, true);
+  std::array<long, 3> n{};
+  for (int k = 0; k < 3; ++k) {
+    const double cells = (max[k] - min[k]) / spacing;
+    n[k] = std::lround(std::min(cells, double(kMaxParticles)));
+    if (!(cells >= 0.5) || std::abs(cells - double(n[k])) > 1e-6 * std::max(1.0, cells))
+      fail(prefix + "max", t.get("max"),
+           fmt::format("along {}, max - min must be a positive whole number of spacings ({:g} of {:g} m)",
+                       "xyz"[k], cells, spacing));
+  }
+  const bool hollow = boolean(&t, prefix, "hollow", false);
+  std::array<bool, 6> open{};  // x-, x+, y-, y+, z-, z+
+  if (const toml::node* o = t.get("open")) {
+    static constexpr const char* kFaces[6] = {"x-", "x+", "y-", "y+", "z-", "z+"};
+    const toml::array* a = o->as_array();
+    if (!a || (!a->empty() && !a->is_homogeneous(toml::node_type::string)))
+      fail(prefix + "open", o, "expected an array of faces such as [\"z+\"]");
+    for (const auto& face : *a) {
+      const auto it = std::find(std::begin(kFaces), std::end(kFaces), face.value<std::string>().value());
+      if (it == std::end(kFaces))
+        fail(prefix + "open", o, "expected faces among \"x-\", \"x+\", \"y-\", \"y+\", \"z-\", \"z+\"");
+      open[std::size_t(it - std::begin(kFaces))] = true;
+    }
+    if (!hollow && !a->empty()) fail(prefix + "open", o, "only a hollow box (hollow = true) has open faces");
+  }
+  if (t.contains("layers") && !hollow)
+    fail(prefix + "layers", t.get("layers"), "only a hollow box has layers");
+  const long layers =
+      integer(&t, prefix, "layers", std::max(1L, long(std::ceil(radius / spacing * (1.0 - 1e-9)))), 1, 1000);
+  auto add = [&](std::array<long, 3> lo, std::array<long, 3> hi) {  // the cells [lo, hi) of the lattice
+    Block b;
+    for (int k = 0; k < 3; ++k) {
+      b.min[k] = min[k] + double(lo[k]) * spacing;
+      b.count[k] = hi[k] - lo[k];
+    }
+    if (b.count[0] <= 0 || b.count[1] <= 0 || b.count[2] <= 0) return;
+    b.spacing = spacing;
+    b.kind = Kind::kBoundary;
+    s.blocks.push_back(b);
+    s.block_origin.push_back(prefix.substr(0, prefix.size() - 1));
+  };
+  if (!hollow) return add({0, 0, 0}, n);
+  // A slab per closed face: those across x first, then y over the x walls' extent, then z over both.
+  std::array<long, 3> lo{}, hi{};
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = open[2 * k] ? 0 : -layers;
+    hi[k] = n[k] + (open[2 * k + 1] ? 0 : layers);
+  }
+  for (int k = 0; k < 3; ++k) {
+    std::array<long, 3> a{}, b{};
+    for (int m = 0; m < 3; ++m) a[m] = m < k ? lo[m] : 0, b[m] = m < k ? hi[m] : n[m];
+    if (!open[2 * k]) {
+      auto a0 = a, b0 = b;
+      a0[k] = -layers, b0[k] = 0;
+      add(a0, b0);
+    }
+    if (!open[2 * k + 1]) {
+      auto a1 = a, b1 = b;
+      a1[k] = n[k], b1[k] = n[k] + layers;
+      add(a1, b1);
+    }
+  }
+}
+
+// No boundary block may overlap another block: a box's particles would sit on the fluid's, or on another
+// box's. (Fluid blocks may overlap each other, as they always could.)
+void Reader::check_overlaps(const Scene& s) const {
+  auto extent = [](const Block& b, int k) { return double(b.count[std::size_t(k)]) * b.spacing; };
+  for (std::size_t a = 0; a < s.blocks.size(); ++a)
+    for (std::size_t b = 0; b < a; ++b) {
+      const Block &A = s.blocks[a], &B = s.blocks[b];
+      if (A.kind == Kind::kFluid && B.kind == Kind::kFluid) continue;
+      if (s.block_origin[a] == s.block_origin[b]) continue;  // one box's own slabs
+      bool apart = false;
+      for (int k = 0; k < 3; ++k) {
+        const double tol = 1e-6 * std::min(A.spacing, B.spacing);
+        apart =
+            apart || A.min[k] + extent(A, k) <= B.min[k] + tol || B.min[k] + extent(B, k) <= A.min[k] + tol;
+      }
+      if (!apart) {
+        const std::string& key = s.block_origin[a];
+        fail(key, nullptr,
+             fmt::format("overlaps {}: boundary particles must not overlap other particles",
+                         s.block_origin[b]));
+      }
+    }
+}
+
 Scene Reader::read(const toml::table& root) const {
-  std::vector<std::string> tables = {"simulation", "domain", "walls", "grid", "block"};
+  std::vector<std::string> tables = {"simulation", "domain", "walls", "grid", "block", "box"};
   for (const auto& m : registry_.models()) tables.push_back(m.name);
   for (const auto& i : registry_.integrators()) tables.push_back(i.name);
   check_keys(root, "", tables);
@@ -288,10 +392,22 @@ Scene Reader::read(const toml::table& root) const {
     long total = 0;
     for (std::size_t b = 0; b < a->size(); ++b) {
       s.blocks.push_back(block(*a->get(b)->as_table(), fmt::format("block.{}.", b)));
+      s.block_origin.push_back(fmt::format("block.{}", b));
       total += s.blocks.back().particles();
       if (total > kMaxParticles) fail("block", nullptr, "the blocks hold more than 2^31 particles");
     }
   }
+  if (const toml::node* boxes = root.get("box")) {
+    const toml::array* a = boxes->as_array();
+    if (!a || !a->is_array_of_tables()) fail("box", boxes, "expected [[box]] tables");
+    const double radius = model->make(s.model_parameters)->interaction_radius();
+    for (std::size_t b = 0; b < a->size(); ++b)
+      box(*a->get(b)->as_table(), fmt::format("box.{}.", b), radius, s);
+    long total = 0;
+    for (const Block& b : s.blocks) total += b.particles();
+    if (total > kMaxParticles) fail("box", nullptr, "the blocks and boxes hold more than 2^31 particles");
+  }
+  check_overlaps(s);
   return s;
 }
 
@@ -417,6 +533,11 @@ ParticleSet make_particles(const Scene& scene) {
                     "{:.1f} GiB of memory",
                     scene.source, total, need / double(1L << 30), have / double(1L << 30)));
   ParticleSet p(static_cast<std::size_t>(total));
+  // The kind column only where some particle is not fluid (ParticleSet::kinds()).
+  float* kind = std::any_of(scene.blocks.begin(), scene.blocks.end(),
+                            [](const Block& b) { return b.kind != Kind::kFluid; })
+                    ? p.column(p.add_column(ParticleSet::kKindColumn)).data()
+                    : nullptr;
   std::size_t i = 0;
   for (std::size_t n = 0; n < scene.blocks.size(); ++n) {
     const Block& b = scene.blocks[n];
@@ -442,6 +563,7 @@ ParticleSet make_particles(const Scene& scene) {
             p.vx[i] = float(b.velocity[0]);
             p.vy[i] = float(b.velocity[1]);
             p.vz[i] = float(b.velocity[2]);
+            if (kind) kind[i] = float(std::uint8_t(b.kind));
           }
   }
   return p;

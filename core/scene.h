@@ -29,6 +29,7 @@ struct Block {
   Vec3d velocity{};
   double jitter = 0.0;  // in spacings, [0, 0.5]
   Lattice lattice = Lattice::kCubic;
+  Kind kind = Kind::kFluid;  // a boundary block stays at rest (velocity 0)
   long per_cell() const { return lattice == Lattice::kFcc ? 4 : 1; }
   long particles() const { return count[0] * count[1] * count[2] * per_cell(); }
 };
@@ -57,7 +58,11 @@ struct Scene {
   // The grid's Verlet skin, as a fraction of the model's interaction radius; unset: the model's own
   // (ForceModel::default_skin).
   std::optional<double> skin;
+  // The [[block]] tables, then each [[box]] as the blocks of boundary particles that make it up (a solid box
+  // one, a hollow one a slab per closed face); block_origin[k] names the table block k came from
+  // ("block.0", "box.1"), for messages.
   std::vector<Block> blocks;
+  std::vector<std::string> block_origin;
   ParamValues model_parameters;       // the selected model's, defaults filled in
   ParamValues integrator_parameters;  // the selected integrator's
 };

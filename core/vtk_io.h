@@ -1,8 +1,9 @@
 #pragma once
 // VTK output for seeing a run: one XML PolyData file (.vtp, binary appended) per frame, each particle a
-// vertex with its velocity, density, pressure and id (in id order, density and pressure 0 for a model without
-// them), and a ParaView collection (run.pvd) that lists the frames with their times. The collection is
-// rewritten after every frame, so a run that stops early still leaves a readable series.
+// vertex with its velocity, density, pressure, id and kind (0 fluid, 1 boundary; in id order, density and
+// pressure 0 for a model without them), and a ParaView collection (run.pvd) that lists the frames with their
+// times. The collection is rewritten after every frame, so a run that stops early still leaves a readable
+// series.
 #include <string>
 #include <vector>
 

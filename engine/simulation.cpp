@@ -16,6 +16,14 @@
 namespace forcelab {
 
 namespace {
+// Sets the acceleration of every particle of [begin, end) that is not fluid to 0, so that no integrator
+// moves it (Kind).
+void hold_boundary(ParticleSet& p, std::size_t kinds, std::uint32_t begin, std::uint32_t end) {
+  const float* kind = p.column(kinds).data();
+  for (std::uint32_t i = begin; i < end; ++i)
+    if (kind[i] != float(std::uint8_t(Kind::kFluid))) p.ax[i] = p.ay[i] = p.az[i] = 0.0f;
+}
+
 // A grid over an empty box (never searched) keeps compute()'s signature uniform for grid-free models.
 UniformGrid make_grid(const External& e, const ForceModel& m, float skin) {
   const float radius = m.interaction_radius();
@@ -32,6 +40,11 @@ Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
       integrator_(std::move(integrator)),
       external_(external),
       grid_(make_grid(external, *model_, skin.value_or(model_->default_skin()))) {
+  if (const std::size_t kinds = particles_.kinds(); kinds != ParticleSet::npos)
+    for (float k : particles_.column(kinds))
+      if (!model_->supports(Kind(std::uint8_t(k))))
+        throw InputError(fmt::format("model {} does not take {} particles ([[box]], [[block]] kind)",
+                                     model_->name(), kind_name(Kind(std::uint8_t(k)))));
   model_->attach(particles_);
   model_->attach_walls(external_);
   integrator_->attach(particles_);
@@ -52,9 +65,11 @@ void Simulation::evaluate_into(ParticleSet& p, const Finish& before, const Finis
     before ? grid_.update(p, moved.load()) : grid_.update(p);
   }
   const bool external = external_.active(), acceleration = model_->stable_dt_needs_acceleration();
+  const std::size_t kinds = p.kinds();
   if (scan) scan_parts_.assign(std::size_t(omp_get_max_threads()), {});
   model_->compute(p, grid_, profile_, [&](std::uint32_t begin, std::uint32_t end) {
     if (external) add_external(p, external_, begin, end);
+    if (kinds != ParticleSet::npos) hold_boundary(p, kinds, begin, end);
     if (then) then(begin, end);
     if (scan) scan_parts_[std::size_t(omp_get_thread_num())].part.add(scan_part(p, acceleration, begin, end));
   });

@@ -125,6 +125,7 @@ spacing = 0.0034708
   // until some particle has moved margin/2), where without a skin they go stale, and take the list with
   // them, as soon as one particle crosses a cell face, which on a lattice at rest is within a few steps.
   float default_skin() const override { return kListMargin; }
+  bool supports(Kind) const override { return true; }  // boundary particles: contacts that do not move
   bool stable_dt_needs_acceleration() const override { return false; }
   void save_state(StateWriter& w, const UniformGrid& grid) const override { contacts_.save(w, grid); }
   void load_state(StateReader& r, const UniformGrid& grid) override { contacts_.load(r, grid); }

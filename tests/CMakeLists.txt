@@ -21,6 +21,8 @@ add_executable(forcelab_tests
   integrator_test.cpp
   kernel_test.cpp
   kernel_math_test.cpp
+  kinds_model.cpp
+  kinds_test.cpp
   conformance_test.cpp
   plugin_test.cpp
   scene_test.cpp

@@ -134,7 +134,7 @@ TEST_CASE("cli: --steps 0 --dump writes the model's output for the initial state
   const auto rows = read_csv(dump);
   REQUIRE(rows.size() == 1 + 216);
   CHECK(rows[0] == std::vector<std::string>{"id", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
-                                            "density", "pressure"});
+                                            "density", "pressure", "kind"});
   for (std::size_t i = 1; i < rows.size(); ++i) CHECK(std::stoul(rows[i][0]) == i - 1);
   // The corner particle of the block sees fewer neighbours than the centre: lower density, tension pulls it
   // in.

@@ -3,7 +3,7 @@
 
 Runs `forcelab run SCENE --steps 6 --vtk DIR --every 3 --dump DUMP`, then checks: run.pvd (parsed as XML,
 as ParaView reads it) lists the frames 0, 3 and 6 at their times; VTK's vtkXMLPolyDataReader reads
-every frame as one vertex per particle with the arrays velocity (3 components), density, pressure and id,
+every frame as one vertex per particle with the arrays velocity (3 components), density, pressure, id and kind,
 each with one finite value per particle and component; ids are 0..n-1 in order; and the last frame equals
 the dump (same state, same id order) value for value. Needs VTK's Python bindings (Debian: python3-vtk9). Exits non-zero with a message on the first failure.
 """
@@ -51,7 +51,7 @@ def main():
     with open(dump, newline="") as f:
         rows = list(csv.DictReader(f))
     n = len(rows)
-    expected = {"velocity": 3, "density": 1, "pressure": 1, "id": 1}
+    expected = {"velocity": 3, "density": 1, "pressure": 1, "id": 1, "kind": 1}
     for d in datasets:
         path = os.path.join(frames, d.get("file"))
         reader = vtk.vtkXMLPolyDataReader()
@@ -86,7 +86,7 @@ def main():
             for c, col in enumerate(columns):
                 if float(frame[name][i][c]) != f32(r[col]):
                     fail(f"particle {i}: {name}[{c}] = {frame[name][i][c]} in the last frame, {r[col]} dumped")
-        for name in ("density", "pressure"):
+        for name in ("density", "pressure", "kind"):
             if float(frame[name][i]) != f32(r[name]):
                 fail(f"particle {i}: {name} = {frame[name][i]} in the last frame, {r[name]} dumped")
     print(f"vtk_check: 3 frames of {n} particles read by VTK, every field checked against the dump")

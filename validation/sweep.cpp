@@ -59,8 +59,10 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
   auto set = [&](const std::string& key, double value) { overrides.set(key, value, 9); };
   const double f = run.spacing_factor;
   if (f != 1.0) {
+    // Each [[block]]'s and [[box]]'s spacing once (a box is several blocks of one origin).
     for (std::size_t b = 0; b < base.blocks.size(); ++b)
-      set(fmt::format("block.{}.spacing", b), base.blocks[b].spacing * f);
+      if (b == 0 || base.block_origin[b] != base.block_origin[b - 1])
+        set(base.block_origin[b] + ".spacing", base.blocks[b].spacing * f);
     set(run.model + ".particle_mass", param(base.model_parameters, "particle_mass") * f * f * f);
     for (const auto& length : model->testing.lengths)
       set(run.model + "." + length, param(base.model_parameters, length) * f);
