@@ -39,7 +39,12 @@ class ForceModel {
   // otherwise, its kernels reading the kind column (ParticleSet::kinds()) as an input. Simulation refuses a
   // set with a kind its model does not take.
   virtual bool supports(Kind k) const { return k == Kind::kFluid; }
-  // Registers the model's extra columns (density, pressure, ...) on the particle set.
+  // The integrated columns (ParticleSet::integrated()) whose total over the particles the model's exact
+  // dynamics conserve: `forcelab check` verifies that their rates sum to zero (the total mass, for a
+  // continuity equation whose terms are equal and opposite).
+  virtual std::vector<std::string> conserved() const { return {}; }
+  // Registers the model's extra columns (density, pressure, ...) on the particle set, and its integrated
+  // state (ParticleSet::add_integrated), whose initial values it sets where the columns are new.
   virtual void attach(ParticleSet&) {}
   // The scene's external accelerations, for a model whose terms depend on the walls (walls.particles:
   // the box's walls count as boundary particles). A model that has no such terms refuses walls.particles.

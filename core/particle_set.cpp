@@ -80,6 +80,7 @@ void ParticleSet::load(StateReader& r) {
     if (c->size() != n + kSlack) r.fail();
   }
   extra_.clear();
+  integrated_.clear();
   const std::uint64_t extras = r.value<std::uint64_t>();
   for (std::uint64_t k = 0; k < extras; ++k) {
     Column c;
@@ -112,6 +113,14 @@ std::size_t ParticleSet::add_column(std::string_view name, bool derived) {
   }
   extra_.push_back({std::string(name), std::vector<float>(size() + kSlack, 0.0f), derived});
   return extra_.size() - 1;
+}
+
+ParticleSet::Integrated ParticleSet::add_integrated(std::string_view name) {
+  const Integrated pair{add_column(name), add_column(std::string(name) + ".rate", true)};
+  for (const Integrated& known : integrated_)
+    if (known.value == pair.value) return known;
+  integrated_.push_back(pair);
+  return pair;
 }
 
 std::size_t ParticleSet::find_column(std::string_view name) const {

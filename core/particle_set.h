@@ -58,6 +58,20 @@ class ParticleSet {
   std::size_t find_column(std::string_view name) const;
   static constexpr std::size_t npos = static_cast<std::size_t>(-1);
 
+  // The name a column was registered with.
+  const std::string& column_name(std::size_t handle) const { return extra_[handle].name; }
+
+  // Integrated state: a column that the integrators advance from a rate the model writes at every
+  // evaluation, each in its own scheme, as they advance the velocity from the acceleration (density by the
+  // continuity equation, say). The rate is a derived column, name + ".rate".
+  struct Integrated {
+    std::size_t value, rate;
+  };
+  // Registers the state column `name` and its rate as an integrated pair (again: the same pair).
+  Integrated add_integrated(std::string_view name);
+  // In the order registered.
+  const std::vector<Integrated>& integrated() const { return integrated_; }
+
   // An extra column's size() values (its slack follows them in memory).
   std::span<float> column(std::size_t handle) { return {extra_[handle].data.data(), size()}; }
   std::span<const float> column(std::size_t handle) const { return {extra_[handle].data.data(), size()}; }
@@ -80,7 +94,8 @@ class ParticleSet {
   // Index of every particle by id (inverse of the id column).
   std::vector<std::uint32_t> index_by_id() const;
 
-  // Every column in memory order, the extras with their names (a checkpoint); load replaces the whole set.
+  // Every column in memory order, the extras with their names (a checkpoint); load replaces the whole set,
+  // and its integrated pairs are registered again by whoever registered them (ForceModel::attach).
   void save(StateWriter& w) const;
   void load(StateReader& r);
 
@@ -92,6 +107,7 @@ class ParticleSet {
   };
   void permute(std::span<const std::uint32_t> order, bool derived_too);
   std::vector<Column> extra_;
+  std::vector<Integrated> integrated_;
   std::vector<float> scratch_;
   std::vector<std::uint32_t> scratch_id_;
 };

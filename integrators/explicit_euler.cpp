@@ -11,6 +11,8 @@ void ExplicitEuler::advance(ParticleSet& p, float dt, const Evaluate&) {
       segment(x[k], b, m) += dt * segment(v[k], b, m);
       segment(v[k], b, m) += dt * segment(a[k], b, m);
     }
+    for (const auto& q : p.integrated())
+      segment(p.column(q.value).data(), b, m) += dt * segment(p.column(q.rate).data(), b, m);
   });
 }
 

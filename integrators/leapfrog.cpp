@@ -11,7 +11,9 @@
 HWY_BEFORE_NAMESPACE();
 namespace forcelab::HWY_NAMESPACE {
 
-// v += a dt/2, then (kDrift) x += v dt, on [b, e).
+// v += a dt/2, then (kDrift) x += v dt, on [b, e); integrated state q += q' dt/2 with the velocity, so that
+// a rate of the positions and velocities alone is integrated to second order, as a velocity-dependent
+// force is.
 template <bool kDrift>
 void kick(ParticleSet& p, float half, float dt, std::uint32_t b, std::uint32_t e) {
   const auto x = p.position(), v = p.velocity(), a = p.acceleration();
@@ -22,6 +24,11 @@ void kick(ParticleSet& p, float half, float dt, std::uint32_t b, std::uint32_t e
       vk[i] += half * ak[i];
       if constexpr (kDrift) xk[i] += dt * vk[i];
     }
+  }
+  for (const auto& q : p.integrated()) {
+    float* value = p.column(q.value).data();
+    const float* rate = p.column(q.rate).data();
+    for (std::uint32_t i = b; i < e; ++i) value[i] += half * rate[i];
   }
 }
 

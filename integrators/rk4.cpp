@@ -1,45 +1,55 @@
 #include "integrators/rk4.h"
 
+#include <string>
+
 #include "core/columns.h"
 
 namespace forcelab {
 
 void Rk4::attach(ParticleSet& p) {
+  saved_.clear();
+  std::array<Saved, 3> x, v;
   for (int k = 0; k < 3; ++k) {
-    const char axis = "xyz"[k];
-    x0_[k] = p.add_column(std::string("rk4.x0.") + axis);
-    v0_[k] = p.add_column(std::string("rk4.v0.") + axis);
-    sum_x_[k] = p.add_column(std::string("rk4.sum_x.") + axis);
-    sum_v_[k] = p.add_column(std::string("rk4.sum_v.") + axis);
+    const std::string axis(1, "xyz"[k]);
+    x[k].y0 = p.add_column("rk4.x0." + axis), v[k].y0 = p.add_column("rk4.v0." + axis);
+    x[k].sum = p.add_column("rk4.sum_x." + axis), v[k].sum = p.add_column("rk4.sum_v." + axis);
+  }
+  saved_.insert(saved_.end(), x.begin(), x.end());
+  saved_.insert(saved_.end(), v.begin(), v.end());
+  for (const auto& q : p.integrated()) {
+    const std::string& name = p.column_name(q.value);
+    saved_.push_back({p.add_column("rk4.q0." + name), p.add_column("rk4.sum_q." + name)});
   }
 }
 
-Rk4::Saved Rk4::saved(ParticleSet& p, int k) const {
-  return {p.column(x0_[k]).data(), p.column(v0_[k]).data(), p.column(sum_x_[k]).data(),
-          p.column(sum_v_[k]).data()};
+// y = (x, v, q) and y' = (v, a, q'), component by component; the positions come first, so that a stage
+// moves them with the stage's own velocity before it changes.
+std::vector<Rk4::Component> Rk4::components(ParticleSet& p) const {
+  const auto x = p.position(), v = p.velocity(), a = p.acceleration();
+  std::vector<Component> c;
+  for (int k = 0; k < 3; ++k) c.push_back({x[k], v[k]});
+  for (int k = 0; k < 3; ++k) c.push_back({v[k], a[k]});
+  for (const auto& q : p.integrated()) c.push_back({p.column(q.value).data(), p.column(q.rate).data()});
+  for (std::size_t n = 0; n < c.size(); ++n)
+    c[n].y0 = p.column(saved_[n].y0).data(), c[n].sum = p.column(saved_[n].sum).data();
+  return c;
 }
 
 void Rk4::stage(ParticleSet& p, float w, float c, bool first) const {
-  const auto x = p.position(), v = p.velocity(), a = p.acceleration();
-  for (int k = 0; k < 3; ++k) {
-    const Saved s = saved(p, k);
-    for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
-      auto X = segment(x[k], b, m), V = segment(v[k], b, m), A = segment(a[k], b, m);
-      auto X0 = segment(s.x0, b, m), V0 = segment(s.v0, b, m), SX = segment(s.sum_x, b, m),
-           SV = segment(s.sum_v, b, m);
+  const std::vector<Component> components = this->components(p);
+  for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
+    for (const Component& k : components) {
+      auto Y = segment(k.y, b, m), Y0 = segment(k.y0, b, m), S = segment(k.sum, b, m);
+      const auto R = segment(k.rate, b, m);
       if (first) {
-        X0 = X;
-        V0 = V;
-        SX = V;
-        SV = A;
+        Y0 = Y;
+        S = R;
       } else {
-        SX += w * V;
-        SV += w * A;
+        S += w * R;
       }
-      X = X0 + c * V;  // before V changes: the stage's position uses the stage's velocity
-      V = V0 + c * A;
-    });
-  }
+      Y = Y0 + c * R;
+    }
+  });
 }
 
 void Rk4::advance(ParticleSet& p, float dt, const Evaluate& evaluate) {
@@ -52,14 +62,11 @@ void Rk4::advance(ParticleSet& p, float dt, const Evaluate& evaluate) {
   evaluate(p, {}, {});
   // y1 = y0 + dt/6 (sums + k4)
   const float sixth = dt / 6.0f;
-  const auto x = p.position(), v = p.velocity(), a = p.acceleration();
-  for (int k = 0; k < 3; ++k) {
-    const Saved s = saved(p, k);
-    for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
-      segment(x[k], b, m) = segment(s.x0, b, m) + sixth * (segment(s.sum_x, b, m) + segment(v[k], b, m));
-      segment(v[k], b, m) = segment(s.v0, b, m) + sixth * (segment(s.sum_v, b, m) + segment(a[k], b, m));
-    });
-  }
+  const std::vector<Component> components = this->components(p);
+  for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
+    for (const Component& k : components)
+      segment(k.y, b, m) = segment(k.y0, b, m) + sixth * (segment(k.sum, b, m) + segment(k.rate, b, m));
+  });
 }
 
 }  // namespace forcelab

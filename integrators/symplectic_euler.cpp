@@ -11,6 +11,9 @@ void SymplecticEuler::advance(ParticleSet& p, float dt, const Evaluate&) {
       segment(v[k], b, m) += dt * segment(a[k], b, m);
       segment(x[k], b, m) += dt * segment(v[k], b, m);
     }
+    // Integrated state with the velocity, from its rate at the step's start.
+    for (const auto& q : p.integrated())
+      segment(p.column(q.value).data(), b, m) += dt * segment(p.column(q.rate).data(), b, m);
   });
 }
 

@@ -21,8 +21,9 @@ add_executable(forcelab_tests
   integrator_test.cpp
   kernel_test.cpp
   kernel_math_test.cpp
-  kinds_model.cpp
+  test_models.cpp
   kinds_test.cpp
+  integrated_test.cpp
   conformance_test.cpp
   plugin_test.cpp
   scene_test.cpp

@@ -1,5 +1,6 @@
 // The conformance suite (validation/conformance.h) on every model forcelab ships: each check passes, and
-// none is skipped, since both models offer a reference evaluation and spring_mass a potential energy.
+// none is skipped but those of what a model has not: both offer a reference evaluation, spring_mass a
+// potential energy, and neither has integrated state to conserve.
 #include <catch2/catch.hpp>
 
 #include "core/registry.h"
@@ -11,10 +12,10 @@ namespace {
 void conforms(const std::string& model, bool has_potential) {
   const Registry reg = builtin_registry();
   const auto results = run_conformance(model, reg);
-  CHECK(results.size() == 10);
+  CHECK(results.size() == 11);
   for (const auto& r : results) {
     INFO(model << ": " << r.name << ": " << r.detail);
-    if (r.name == "energy gradient" && !has_potential)
+    if ((r.name == "energy gradient" && !has_potential) || r.name == "conserved totals")
       CHECK(r.status == CheckResult::Status::skipped);
     else
       CHECK(r.status == CheckResult::Status::passed);

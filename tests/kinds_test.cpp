@@ -16,7 +16,7 @@
 #include "helpers.h"
 
 namespace forcelab {
-ModelEntry kind_count_entry();  // tests/kinds_model.cpp
+ModelEntry kind_count_entry();  // tests/test_models.cpp
 }
 
 using namespace forcelab;

@@ -5,9 +5,12 @@
 // random velocities of 2% of a spacing per stable step, with no gravity and no walls, so that only the
 // model acts. The checks:
 //   forces sum to zero       the internal forces' total, against the float rounding of the sums
+//   conserved totals         the rates of each integrated column the model conserves (ForceModel::
+//                            conserved) sum to zero, against the same rounding
 //   permutation              results follow the particles when they are shuffled in memory
 //   threads                  bitwise the same results on 1, 2 and 3 threads, with every integrator
 //   simd targets             bitwise the same results on every SIMD target this CPU runs
+//                            (both: the core columns and the integrated state with its rates)
 //   reused grid              a grid reused under a Verlet skin gives the accelerations of a fresh one
 //   finish once              Finish is called once per particle, with its final acceleration, and no
 //                            velocity is read after it
