@@ -4,7 +4,8 @@
 //   forcelab check MODEL
 //   forcelab run SCENE.toml [--model NAME] [--integrator NAME] [--steps N] [--dt S] [--threads N]
 //                [--set KEY=VALUE]... [--init FILE.csv] [--diagnostics FILE.csv] [--dump FILE.csv]
-//                [--timing FILE.csv] [--vtk DIR [--every K]] [--checkpoint FILE [--checkpoint-every K]]
+//                [--timing FILE.csv] [--vtk DIR [--every K]] [--probes FILE.csv [--probe-every K]]
+//                [--checkpoint FILE [--checkpoint-every K]]
 //   forcelab resume FILE [--steps N] [--allow-different-build] [the output options of run]
 //   forcelab sweep [--case NAME]... [--model NAME]... [--full] [--own] [--set KEY=VALUE]...
 //                  [--out FILE.csv] [--curves FILE.csv] [--scenes DIR] [--threads N]
@@ -43,6 +44,7 @@
 #include "core/scene.h"
 #include "core/vtk_io.h"
 #include "engine/checkpoint.h"
+#include "engine/probes.h"
 #include "engine/simd.h"
 #include "engine/simulation.h"
 #include "validation/conformance.h"
@@ -62,8 +64,9 @@ struct RunOptions {
   std::string model, integrator, steps, dt;
   int threads = 0;
   std::vector<std::string> sets;
-  std::string init, diagnostics, dump, timing, vtk;
+  std::string init, diagnostics, dump, timing, vtk, probes;
   long every = 1;
+  long probe_every = 1;
   std::string checkpoint;     // write the state here at the end, and every checkpoint_every steps
   long checkpoint_every = 0;  // 0: at the end (and on an interrupt) only
   // resume: the checkpoint to continue from, and whether one from another build may be.
@@ -174,10 +177,17 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
   std::optional<VtkWriter> vtk;
   if (!o.vtk.empty()) vtk.emplace(o.vtk);
   if (!o.diagnostics.empty()) diagnostics.emplace(o.diagnostics);
+  std::optional<ProbeWriter> probes;
+  if (!o.probes.empty()) {
+    if (scene.probes.empty()) throw InputError(fmt::format("--probes: {} has no [[probe]]", scene.source));
+    require_probes(sim, scene.probes);
+    probes.emplace(o.probes, scene.probes);
+  }
   if (fresh) {
     if (diagnostics || vtk) sim.evaluate();  // densities for step 0; the first step reuses this evaluation
     if (diagnostics) diagnostics->write(0, 0.0, 0.0, measure(sim.particles(), sim.model().particle_mass()));
     if (vtk) vtk->write(sim.particles(), 0.0);
+    if (probes) probes->write(0, 0.0, measure_probes(sim, scene.probes));
   }
   if (!o.dump.empty()) sim.keep_last_good(true);
   const StopOnSignals stop;
@@ -189,6 +199,7 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
         if (diagnostics)
           diagnostics->write(s, sim.time(), dt, measure(sim.particles(), sim.model().particle_mass()));
         if (vtk && s % o.every == 0) vtk->write(sim.particles(), sim.time());
+        if (probes && s % o.probe_every == 0) probes->write(s, sim.time(), measure_probes(sim, scene.probes));
         if (!o.checkpoint.empty() && o.checkpoint_every > 0 && s % o.checkpoint_every == 0)
           write_checkpoint(o.checkpoint, scene, sim), saved = s;
         progress.update(s, elapsed());
@@ -385,6 +396,11 @@ int cli_main(int argc, char** argv, Registry registry) {
     cmd->add_option("--vtk", o.vtk, "write VTK frames (DIR/frame_NNNNN.vtp) and their index DIR/run.pvd");
     cmd->add_option("--every", o.every,
                     "with --vtk: a frame every K steps (default 1; and a fresh run's step 0)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option(
+        "--probes", o.probes,
+        "write the scene's [[probe]] values as CSV, a row at step 0 and every --probe-every steps");
+    cmd->add_option("--probe-every", o.probe_every, "with --probes: a row every K steps (default 1)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--checkpoint", o.checkpoint,
                     "write the run's state to this file at its end, on SIGINT or SIGTERM, and every "

@@ -19,6 +19,16 @@ namespace forcelab {
 
 class UniformGrid;  // grid/uniform_grid.h, a layer above
 
+// The fluid's fields at a point, interpolated from the fluid particles j near it with the model's own
+// kernel W and each particle's volume V_j = M / rho_j: fraction = sum_j V_j W(x - x_j), and each field
+// f = sum_j f_j V_j W(x - x_j) / fraction (Shepard's normalisation; all 0 where fraction is 0).
+struct FieldSample {
+  double fraction = 0.0;  // 1 inside the fluid, falling to 0 across its surface
+  double density = 0.0;   // kg/m^3
+  double pressure = 0.0;  // Pa
+  std::array<double, 3> velocity{};
+};
+
 class ForceModel {
  public:
   virtual ~ForceModel() = default;
@@ -39,6 +49,13 @@ class ForceModel {
   // otherwise, its kernels reading the kind column (ParticleSet::kinds()) as an input. Simulation refuses a
   // set with a kind its model does not take.
   virtual bool supports(Kind k) const { return k == Kind::kFluid; }
+  // Probes (engine/probes.h): the fields at x, from the state the grid was built from and the last
+  // evaluation's columns; nullopt for a model that offers no interpolation (a scene with probes is then
+  // refused).
+  virtual std::optional<FieldSample> sample(const ParticleSet&, const UniformGrid&,
+                                            const Vec3f& /*x*/) const {
+    return std::nullopt;
+  }
   // The integrated columns (ParticleSet::integrated()) whose total over the particles the model's exact
   // dynamics conserve: `forcelab check` verifies that their rates sum to zero (the total mass, for a
   // continuity equation whose terms are equal and opposite).

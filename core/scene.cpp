@@ -156,6 +156,7 @@ class Reader {
   Block block(const toml::table& t, const std::string& prefix) const;
   void box(const toml::table& t, const std::string& prefix, double radius, Scene& s) const;
   void check_overlaps(const Scene& s) const;
+  Probe probe(const toml::table& t, const std::string& prefix, std::size_t index, const Scene& s) const;
 
   std::string source_;
   std::set<std::string> overridden_;
@@ -306,8 +307,45 @@ void Reader::check_overlaps(const Scene& s) const {
     }
 }
 
+// [[probe]]: kind "point" (default) at [x, y, z], or "height" on the vertical line through [x, y] (and
+// floor, default the domain's bottom); named by `name` (default probe<index>), inside the domain.
+Probe Reader::probe(const toml::table& t, const std::string& prefix, std::size_t index,
+                    const Scene& s) const {
+  check_keys(t, prefix, {"name", "kind", "at", "floor"});
+  Probe p;
+  const std::string fallback = fmt::format("probe{}", index), point = "point";
+  p.name = string(&t, prefix, "name", &fallback);
+  if (p.name.empty() || p.name.find_first_of(",\"\n\r") != std::string::npos)
+    fail(prefix + "name", t.get("name"), "expected a name without commas, quotes or line breaks");
+  const std::string kind = string(&t, prefix, "kind", &point);
+  if (kind != "point" && kind != "height")
+    fail(prefix + "kind", t.get("kind"), "expected \"point\" or \"height\"");
+  p.kind = kind == "height" ? Probe::Kind::kHeight : Probe::Kind::kPoint;
+  const toml::node* at = t.get("at");
+  const std::size_t axes = p.kind == Probe::Kind::kHeight ? 2 : 3;
+  const toml::array* a = at ? at->as_array() : nullptr;
+  if (!a || a->size() != axes ||
+      !std::all_of(a->begin(), a->end(), [](const toml::node& n) { return n.is_number(); }))
+    fail(prefix + "at", at,
+         axes == 2 ? "expected [x, y] in m (a height probe's vertical line)" : "expected [x, y, z] in m");
+  for (std::size_t k = 0; k < axes; ++k) {
+    p.at[k] = a->get(k)->value<double>().value();
+    if (!(p.at[k] >= s.domain_min[k] && p.at[k] <= s.domain_max[k]))
+      fail(prefix + "at", at, fmt::format("outside the domain along {}", "xyz"[k]));
+  }
+  if (t.contains("floor") && p.kind != Probe::Kind::kHeight)
+    fail(prefix + "floor", t.get("floor"), "only a height probe has a floor");
+  p.floor =
+      number(&t, prefix, {"floor", s.domain_min[2], "m", -kInf, kInf, false, "height measured from"}, false);
+  if (p.kind == Probe::Kind::kHeight && !(p.floor >= s.domain_min[2] && p.floor < s.domain_max[2]))
+    fail(prefix + "floor", t.get("floor"), "outside the domain along z");
+  for (const Probe& other : s.probes)
+    if (other.name == p.name) fail(prefix + "name", t.get("name"), "another probe has this name");
+  return p;
+}
+
 Scene Reader::read(const toml::table& root) const {
-  std::vector<std::string> tables = {"simulation", "domain", "walls", "grid", "block", "box"};
+  std::vector<std::string> tables = {"simulation", "domain", "walls", "grid", "block", "box", "probe"};
   for (const auto& m : registry_.models()) tables.push_back(m.name);
   for (const auto& i : registry_.integrators()) tables.push_back(i.name);
   check_keys(root, "", tables);
@@ -408,6 +446,12 @@ Scene Reader::read(const toml::table& root) const {
     if (total > kMaxParticles) fail("box", nullptr, "the blocks and boxes hold more than 2^31 particles");
   }
   check_overlaps(s);
+  if (const toml::node* probes = root.get("probe")) {
+    const toml::array* a = probes->as_array();
+    if (!a || !a->is_array_of_tables()) fail("probe", probes, "expected [[probe]] tables");
+    for (std::size_t k = 0; k < a->size(); ++k)
+      s.probes.push_back(probe(*a->get(k)->as_table(), fmt::format("probe.{}.", k), k, s));
+  }
   return s;
 }
 

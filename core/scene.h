@@ -34,6 +34,18 @@ struct Block {
   long particles() const { return count[0] * count[1] * count[2] * per_cell(); }
 };
 
+// A probe ([[probe]]): where a run measures the model's fields (engine/probes.h). A point probe gives the
+// pressure, density and velocity at `at`, interpolated from the fluid particles with the model's own
+// kernel; a height probe gives the free surface's height above `floor` on the vertical line through
+// at[0], at[1].
+struct Probe {
+  enum class Kind { kPoint, kHeight };
+  std::string name;
+  Kind kind = Kind::kPoint;
+  Vec3d at{};
+  double floor = 0.0;  // m, height probes: what the height is measured from
+};
+
 struct Scene {
   std::string source;  // the file it came from, for messages
   // What it was read from: the file's text and the overrides applied to it (for a checkpoint to read it
@@ -63,6 +75,7 @@ struct Scene {
   // ("block.0", "box.1"), for messages.
   std::vector<Block> blocks;
   std::vector<std::string> block_origin;
+  std::vector<Probe> probes;
   ParamValues model_parameters;       // the selected model's, defaults filled in
   ParamValues integrator_parameters;  // the selected integrator's
 };

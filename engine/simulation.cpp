@@ -135,6 +135,11 @@ std::optional<Simulation::Energy> Simulation::energy() {
                 external_potential_energy(particles_, external_, mass)};
 }
 
+std::optional<FieldSample> Simulation::sample(const Vec3f& x) {
+  if (!acceleration_current_) evaluate();
+  return model_->sample(particles_, grid_, x);
+}
+
 double Simulation::stable_dt() {
   prepare();
   return model_->stable_dt(last_bounds_);

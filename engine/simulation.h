@@ -79,12 +79,15 @@ class Simulation {
     double total() const { return kinetic + model + external; }
   };
   std::optional<Energy> energy();
+  // The model's fields at x (ForceModel::sample) at the current state, evaluating first if needed.
+  std::optional<FieldSample> sample(const Vec3f& x);
 
   const ParticleSet& particles() const { return particles_; }
   const ForceModel& model() const { return *model_; }
   const Integrator& integrator() const { return *integrator_; }
   const Profile& profile() const { return profile_; }
   const UniformGrid& grid() const { return grid_; }
+  const External& external() const { return external_; }
   double time() const { return time_; }
   long steps_done() const { return steps_; }
 

@@ -150,6 +150,19 @@ class UniformGrid {
       if (cell_start_[c] < cell_start_[c + 1]) visit(c, cell_start_[c], cell_start_[c + 1]);
   }
 
+  // Calls f(j, dx, dy, dz, r2) for every particle j with r2 = |x_j - x|^2 < radius2 (radius2 no larger
+  // than the interaction radius squared), where (dx, dy, dz) = x_j - x: a search around a point.
+  template <class F>
+  inline void for_each_near(const ParticleSet& p, const Vec3f& x, float radius2, F&& f) const {
+    for_each_row(cell_of(x[0], x[1], x[2]), [&](int, int, std::uint32_t begin, std::uint32_t end) {
+      for (std::uint32_t j = begin; j < end; ++j) {
+        const float dx = p.x[j] - x[0], dy = p.y[j] - x[1], dz = p.z[j] - x[2];
+        const float r2 = dx * dx + dy * dy + dz * dz;
+        if (r2 < radius2) f(j, dx, dy, dz, r2);
+      }
+    });
+  }
+
   // Calls f(j, dx, dy, dz, r2) for every particle j (i itself included) with r2 = |x_j - x_i|^2 < radius2,
   // where (dx, dy, dz) = x_j - x_i. Inlined into the caller: no indirect call per pair.
   template <class F>

@@ -286,6 +286,28 @@ class Sph final : public ForceModel {
     force_pass(grid, schedule_, d, finish);
   }
 
+  // The fields at x from the fluid particles with the density pass's kernel, poly6: V_j W = M K (h^2 -
+  // r^2)^3 / rho_j, K = 315 / (64 pi h^9).
+  std::optional<FieldSample> sample(const ParticleSet& p, const UniformGrid& grid,
+                                    const Vec3f& x) const override {
+    const float h2 = h_ * h_;
+    const double scale = mass_ * kernels::poly6_coefficient(h_);
+    const auto rho = p.column(density_), pr = p.column(pressure_);
+    const float* kind = p.kinds() == ParticleSet::npos ? nullptr : p.column(p.kinds()).data();
+    FieldSample s;
+    grid.for_each_near(p, x, h2, [&](std::uint32_t j, float, float, float, float r2) {
+      if (kind && kind[j] != float(std::uint8_t(Kind::kFluid))) return;
+      const double d = double(h2) - double(r2), w = scale * d * d * d / rho[j];
+      s.fraction += w, s.density += w * rho[j], s.pressure += w * pr[j];
+      s.velocity[0] += w * p.vx[j], s.velocity[1] += w * p.vy[j], s.velocity[2] += w * p.vz[j];
+    });
+    if (s.fraction > 0.0) {
+      s.density /= s.fraction, s.pressure /= s.fraction;
+      for (double& v : s.velocity) v /= s.fraction;
+    }
+    return s;
+  }
+
   std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p) const override {
     ReferenceState s(p);
     SphPassData d = constants();

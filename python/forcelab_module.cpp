@@ -32,6 +32,7 @@
 #include "core/scene.h"
 #include "core/thread_count.h"
 #include "engine/checkpoint.h"
+#include "engine/probes.h"
 #include "engine/simd.h"
 #include "engine/simulation.h"
 #include "validation/stability.h"
@@ -190,6 +191,15 @@ class PySimulation {
     write_state_csv(path, sim_.particles());
   }
   void checkpoint(const std::string& path) const { write_checkpoint(path, scene_, sim_); }
+  // The scene's probes at the current state (engine/probes.h): each column of --probes, a float.
+  py::dict probes() {
+    require_probes(sim_, scene_.probes);
+    const std::vector<std::string> names = probe_columns(scene_.probes);
+    const std::vector<double> values = measure_probes(sim_, scene_.probes);
+    py::dict out;
+    for (std::size_t k = 0; k < names.size(); ++k) out[py::str(names[k])] = values[k];
+    return out;
+  }
 
   double time() const { return sim_.time(); }
   long scene_steps() const { return scene_.steps; }
@@ -292,6 +302,8 @@ PYBIND11_MODULE(forcelab, m) {
           "The rows --diagnostics writes (the state the first run() started from, then one per step run), as "
           "numpy arrays")
       .def("dump", &PySimulation::dump, py::arg("path"), "Write the state as forcelab run --dump does")
+      .def("probes", &PySimulation::probes,
+           "The scene's [[probe]] values at the current state, {column: value} as --probes names them")
       .def("checkpoint", &PySimulation::checkpoint, py::arg("path"),
            "Write a checkpoint (forcelab.resume, forcelab resume)")
       .def_property_readonly("time", &PySimulation::time, "simulated time in s")

@@ -24,6 +24,7 @@ add_executable(forcelab_tests
   test_models.cpp
   kinds_test.cpp
   integrated_test.cpp
+  probes_test.cpp
   conformance_test.cpp
   plugin_test.cpp
   scene_test.cpp
