@@ -14,7 +14,6 @@ struct SphPassData {
   const float *x, *y, *z, *vx, *vy, *vz;
   float *density, *pressure, *ax, *ay, *az;
   float *pressure_term, *inv_density;  // pass 1 for pass 2: p_i/rho_i^2 M 45/(pi h^6), 1/rho_i
-  const float* kind;                   // ParticleSet::kinds(), or null when all are fluid
   std::size_t n;
   float h, density_scale, pressure_scale, rest_pressure, pressure_floor, gas_stiffness, rest_density,
       viscosity_scale;  // M 45/(pi h^6) times the viscosity mu
@@ -74,14 +73,10 @@ void for_each_near_face(const SphPassData& d, std::uint32_t i, F&& f) {
   }
 }
 
-// A particle's pressure from its density: the equation of state, at least pressure_floor, and for a
-// boundary particle at least 0: a wall of particles pushes when the fluid compresses it and never pulls
-// (its kernel lies half outside the fluid, so its summed density is below the rest density at rest).
+// A particle's pressure from its density: the equation of state, at least pressure_floor.
 template <class T>
-T pressure_of(const SphPassData& d, T rho, bool boundary) {
-  const T p =
-      std::max(T(d.pressure_floor), T(d.rest_pressure) + T(d.gas_stiffness) * (rho - T(d.rest_density)));
-  return boundary ? std::max(p, T(0)) : p;
+T pressure_of(const SphPassData& d, T rho) {
+  return std::max(T(d.pressure_floor), T(d.rest_pressure) + T(d.gas_stiffness) * (rho - T(d.rest_density)));
 }
 
 // Pass 1, then each particle's density (its own term added, and the walls' with walls.particles),
@@ -95,7 +90,7 @@ void density_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPas
         for_each_near_face(d, i, [&](float t, int, float) { wall += kernels::wall_density_share(t); });
       const float rho =
           std::max(1.0f, d.density_scale * (d.density[i] + h2 * h2 * h2) + d.rest_density * wall);
-      const float pi = pressure_of(d, rho, d.kind && d.kind[i] != float(std::uint8_t(Kind::kFluid)));
+      const float pi = pressure_of(d, rho);
       d.density[i] = rho;
       d.pressure[i] = pi;
       d.pressure_term[i] = d.pressure_scale * pi / (rho * rho);
@@ -131,7 +126,7 @@ void force_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassD
 }
 
 // Both passes' kernels over every pair in double precision, with each particle's density, pressure and
-// pass 2's inputs in double between them (d: the passes' constants, Sph::constants, and the kinds).
+// pass 2's inputs in double between them (d: the passes' constants, Sph::constants).
 void reference(const SphPassData& d, ReferenceState& s) {
   const std::size_t n = s.x.size();
   std::vector<double> sum(n), term(n), inv(n);
@@ -140,7 +135,7 @@ void reference(const SphPassData& d, ReferenceState& s) {
                          ReferenceColumns<0, 1>{s.x.data(), s.y.data(), s.z.data(), {}, {sum.data()}}, n);
   for (std::size_t i = 0; i < n; ++i) {
     const double rho = std::max(1.0, double(d.density_scale) * (sum[i] + h2 * h2 * h2));
-    const double p = pressure_of(d, rho, d.kind && d.kind[i] != float(std::uint8_t(Kind::kFluid)));
+    const double p = pressure_of(d, rho);
     term[i] = double(d.pressure_scale) * p / (rho * rho), inv[i] = 1.0 / rho;
   }
   const float h = d.h, floor = (1e-6f * h) * (1e-6f * h);
@@ -238,8 +233,9 @@ class Sph final : public ForceModel {
   double particle_mass() const override { return mass_; }
   float interaction_radius() const override { return h_; }
   int grid_split_x() const override { return 3; }  // rows of 2.33 h: measured faster than 1, 2 or 4
-  // Boundary particles count in the density and push with their pressure, and do not move (the dynamic
-  // boundary of Crespo et al. 2007, as DualSPHysics has it).
+  // Boundary particles count in the density and push with their pressure like fluid, and do not move (the
+  // dynamic boundary of Crespo et al. 2007, as DualSPHysics has it). They hold stiff water only with
+  // pressure_floor = 0 (docs/validation.md).
   bool supports(Kind) const override { return true; }
   // walls.particles: the box's walls count in density and pressure (sph.h's "Walls").
   void attach_walls(const External& e) override {
@@ -275,7 +271,6 @@ class Sph final : public ForceModel {
     d.ax = p.ax.data(), d.ay = p.ay.data(), d.az = p.az.data();
     d.pressure_term = pressure_term_.data(), d.inv_density = inv_density_.data(), d.n = n;
     d.wall_particles = wall_particles_;
-    d.kind = p.kinds() == ParticleSet::npos ? nullptr : p.column(p.kinds()).data();
     for (int k = 0; k < 3; ++k) d.box_min[k] = box_min_[k], d.box_max[k] = box_max_[k];
     {
       ScopedTimer t(profile, "sph.density");
@@ -310,9 +305,7 @@ class Sph final : public ForceModel {
 
   std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p) const override {
     ReferenceState s(p);
-    SphPassData d = constants();
-    d.kind = p.kinds() == ParticleSet::npos ? nullptr : p.column(p.kinds()).data();
-    reference(d, s);
+    reference(constants(), s);
     return s.accelerations();
   }
 
