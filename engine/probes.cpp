@@ -36,14 +36,15 @@ double surface_height(Simulation& sim, const Probe& probe) {
   auto fraction = [&](double z) {
     return sim.sample({float(probe.at[0]), float(probe.at[1]), float(z)})->fraction;
   };
-  double above = top, f_above = fraction(top);
-  if (f_above >= 0.5) return top - probe.floor;
-  for (double z = top - step; z > probe.floor - 0.5 * step; z -= step) {
-    const double at = std::max(z, probe.floor), f = fraction(at);
-    if (f >= 0.5) return at + (above - at) * (f - 0.5) / (f - f_above) - probe.floor;
-    above = at, f_above = f;
+  // From a step above the floor: at the floor's face itself half the kernel lies in the wall.
+  double below = std::min(probe.floor + step, top), f_below = fraction(below);
+  if (f_below < 0.5) return 0.0;
+  for (double z = below + step; z < top + 0.5 * step; z += step) {
+    const double at = std::min(z, top), f = fraction(at);
+    if (f < 0.5) return below + (at - below) * (f_below - 0.5) / (f_below - f) - probe.floor;
+    below = at, f_below = f;
   }
-  return 0.0;
+  return top - probe.floor;
 }
 
 }  // namespace

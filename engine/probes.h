@@ -4,10 +4,12 @@
 // module returns them.
 //
 // A point probe gives the fluid's pressure [Pa], density [kg/m^3], velocity [m/s] and fraction (1 inside
-// the fluid, 0 outside) at its point. A height probe gives the height [m] of the free surface above its
-// floor on its vertical line: the highest point of the line, between the floor and the domain's top,
-// where the fluid fraction reaches 1/2, found from samples a quarter of the interaction radius apart
-// (top down) and linear interpolation between the two that bracket 1/2; 0 where no point reaches it.
+// the fluid, 0 outside) at its point. A height probe gives the height [m] of the water standing on its
+// floor on its vertical line, as a gauge in the water reads it: going up from the floor, the first point
+// where the fluid fraction falls below 1/2 (spray above a gap does not count), found from samples a
+// quarter of the interaction radius apart, the first a quarter radius above the floor (at the floor's
+// face half the kernel lies in the wall), and linear interpolation between the two that bracket 1/2; 0
+// where the first sample is below 1/2, the domain's top where it never falls below.
 #include <string>
 #include <vector>
 

@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include <catch2/catch.hpp>
 
@@ -120,4 +123,31 @@ TEST_CASE("forcelab run --probes writes a row at step 0 and every --probe-every 
       test::run_forcelab("run " + test::temp_file("none.toml", test::kSmallScene) + " --probes " + out);
   CHECK(none.exit_code == 2);
   CHECK(none.err.find("has no [[probe]]") != std::string::npos);
+}
+
+TEST_CASE("the tanks of boundary particles run with their probes written", "[probes][scene]") {
+  // Lobovsky's tank (sensor 1, the column's height) and SPHERIC Test 2's (H2, H4, P1): three steps each, a
+  // row at every step, the heights at the start those of the water's lattice (0.3 m, and 0.54 m at H4: 27
+  // layers of 0.02 m fit under the scene's 0.55), within a quarter spacing (measured 0.12 spacings above).
+  for (const auto& [scene, columns, height_column, height] :
+       {std::tuple{"lobovsky_2014", 9, 8, 0.3}, std::tuple{"spheric_test2", 10, 3, 0.54}}) {
+    INFO(scene);
+    const std::string out = test::temp_file(std::string(scene) + "_probes.csv", "");
+    const auto r =
+        test::run_forcelab("run " + test::source_path(std::string("scenes/validation/") + scene + ".toml") +
+                           " --steps 3 --probes " + out);
+    REQUIRE(r.exit_code == 0);
+    std::ifstream in(out);
+    std::string line;
+    std::vector<std::vector<std::string>> rows;
+    while (std::getline(in, line)) {
+      rows.emplace_back();
+      std::istringstream cells(line);
+      for (std::string cell; std::getline(cells, cell, ',');) rows.back().push_back(cell);
+    }
+    REQUIRE(rows.size() == 1 + 4);
+    CHECK(rows[0].size() == std::size_t(columns));
+    const double spacing = std::string(scene) == "lobovsky_2014" ? 0.01 : 0.02;
+    CHECK(std::abs(std::stod(rows[1][std::size_t(height_column)]) - height) < 0.25 * spacing);
+  }
 }

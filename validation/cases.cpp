@@ -13,6 +13,7 @@
 #include <fmt/core.h>
 
 #include "core/error.h"
+#include "engine/probes.h"
 #include "engine/simulation.h"
 #include "validation/validation.h"
 
@@ -364,6 +365,159 @@ CaseResult resting_block(const Scene& scene, const Registry& registry) {
   return r;
 }
 
+// A table of numbers beside a scene: '#' comments, the header line, then rows of as many numbers.
+std::vector<std::vector<double>> read_table(const std::string& path, const std::string& header) {
+  std::ifstream in(path);
+  if (!in) throw InputError(fmt::format("{}: cannot open the reference", path));
+  const std::size_t columns = std::size_t(std::count(header.begin(), header.end(), ',')) + 1;
+  std::vector<std::vector<double>> rows;
+  bool seen = false;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    if (line.empty() || line[0] == '#') continue;
+    if (!seen) {
+      if (line != header)
+        throw InputError(fmt::format("{}:{}: expected the header {}", path, number, header));
+      seen = true;
+      continue;
+    }
+    std::vector<double> row;
+    std::istringstream cells(line);
+    for (std::string cell; std::getline(cells, cell, ',');) {
+      char* end = nullptr;
+      row.push_back(std::strtod(cell.c_str(), &end));
+      if (end == cell.c_str() || *end || !std::isfinite(row.back()))
+        throw InputError(fmt::format("{}:{}: '{}' is not a number", path, number, cell));
+    }
+    if (row.size() != columns)
+      throw InputError(fmt::format("{}:{}: expected {} numbers: '{}'", path, number, columns, line));
+    rows.push_back(std::move(row));
+  }
+  if (rows.empty()) throw InputError(fmt::format("{}: no reference rows", path));
+  return rows;
+}
+
+// The scene's probe of that name (for the cases that score probes).
+const Probe& probe_named(const Scene& scene, const std::string& name, const char* case_name) {
+  for (const Probe& p : scene.probes)
+    if (p.name == name) return p;
+  throw InputError(fmt::format("{}: the {} case needs a [[probe]] named {}", scene.source, case_name, name));
+}
+
+// A probe's values averaged over bins of `width` seconds of simulated time (the runs' steps are shorter
+// than the experiments' sampling, and a single step's value at a point is noisy): each bin's mean and its
+// centre, for the bins the run has completed.
+struct Binned {
+  explicit Binned(double bin_width) : width(bin_width) {}
+  double width;
+  std::vector<double> centre, mean;
+  double sum = 0.0;
+  long count = 0, bin = 0;
+  void add(double t, double value) {
+    const long b = long(std::floor(t / width));
+    if (b != bin && count > 0) {
+      centre.push_back((double(bin) + 0.5) * width), mean.push_back(sum / double(count));
+      sum = 0.0, count = 0;
+    }
+    bin = b, sum += value, ++count;
+  }
+  // The largest bin's mean and centre (NaN without bins).
+  std::pair<double, double> peak() const {
+    if (mean.empty()) return {kNaN, kNaN};
+    const auto at = std::size_t(std::max_element(mean.begin(), mean.end()) - mean.begin());
+    return {mean[at], centre[at]};
+  }
+};
+
+// y(t) by linear interpolation in a table's columns t (ascending) and y; NaN outside it.
+double interpolate(const std::vector<std::vector<double>>& rows, std::size_t y, double t) {
+  const auto after = std::lower_bound(rows.begin(), rows.end(), t,
+                                      [](const std::vector<double>& r, double v) { return r[0] < v; });
+  if (after == rows.begin() || after == rows.end()) return kNaN;
+  const auto& b = *after;
+  const auto& a = *(after - 1);
+  return a[y] + (b[y] - a[y]) * (t - a[0]) / (b[0] - a[0]);
+}
+
+double rest_density_of(const Scene& scene) {
+  const auto it = scene.model_parameters.find("rest_density");
+  return it == scene.model_parameters.end() ? 1000.0 : it->second;
+}
+
+// Lobovsky et al. (2014), H = 300 mm: the pressure at sensor 1 (the probe "sensor1", 3 mm up the impact
+// wall) in bins of 1 ms, against the median of their 100 repetitions, as P = p / (rho g H) against T =
+// t sqrt(g / H) (H: block 0's height). Metrics: the relative errors of the first impact's peak P and of its
+// T (the largest bin's, over the run; their peak: T = 2.46, P = 2.66).
+CaseResult lobovsky(const Scene& scene, const Registry& registry) {
+  if (scene.blocks.empty())
+    throw InputError(scene.source + ": the lobovsky_2014 case needs the column as block 0");
+  const Probe& sensor = probe_named(scene, "sensor1", "lobovsky_2014");
+  const double H = double(scene.blocks[0].count[2]) * scene.blocks[0].spacing, g = std::abs(scene.gravity[2]);
+  const auto folder = std::filesystem::path(scene.source).parent_path();
+  const auto ref = read_table((folder / "lobovsky_2014_sensor1.csv").string(), "T,P_median,P_2_5,P_97_5");
+  const auto top = std::max_element(ref.begin(), ref.end(), [](auto& a, auto& b) { return a[1] < b[1]; });
+  Simulation sim = make_simulation(scene, registry, make_particles(scene));
+  require_probes(sim, {sensor});
+  Binned p{0.001};
+  CaseResult r = run_scene(sim, scene, [&](Simulation& s, double) {
+    p.add(s.time(), measure_probes(s, {sensor})[0]);
+    return true;
+  });
+  if (!r.failure.empty()) return with_nan_metrics(r, 2);
+  const auto [peak, at] = p.peak();
+  const double scale = rest_density_of(scene) * g * H, T = at * std::sqrt(g / H);
+  r.metrics = {std::abs(peak / scale / (*top)[1] - 1.0), std::abs(T / (*top)[0] - 1.0)};
+  for (std::size_t k = 0; k < p.mean.size(); ++k)
+    r.curve.push_back({p.centre[k] * std::sqrt(g / H), p.mean[k] / scale});
+  return r;
+}
+
+// SPHERIC Test 2 (Kleefsman et al. 2005): the water heights H2 and H4 (probes "H2", "H4") in bins of
+// 10 ms and the pressure P1 on the box (probe "P1") in bins of 1 ms, against the experiment over the
+// simulated time. Metrics: each height's mean |error| over its bins, over the experiment's largest height at
+// that probe; and the relative error of P1's peak.
+CaseResult spheric_test2(const Scene& scene, const Registry& registry) {
+  const Probe &h2 = probe_named(scene, "H2", "spheric_test2"),
+              &h4 = probe_named(scene, "H4", "spheric_test2"),
+              &p1 = probe_named(scene, "P1", "spheric_test2");
+  const auto folder = std::filesystem::path(scene.source).parent_path();
+  const auto ref = read_table((folder / "kleefsman_2005_spheric_test2.csv").string(), "t,P1,H2,H4");
+  Simulation sim = make_simulation(scene, registry, make_particles(scene));
+  require_probes(sim, {p1});
+  Binned pressure{0.001}, height2{0.01}, height4{0.01};
+  long bin = -1;
+  CaseResult r = run_scene(sim, scene, [&](Simulation& s, double) {
+    const double t = s.time();
+    pressure.add(t, measure_probes(s, {p1})[0]);
+    if (const long b = long(std::floor(t / 0.002)); b != bin) {  // the heights every 2 ms
+      bin = b;
+      const auto h = measure_probes(s, {h2, h4});
+      height2.add(t, h[0]), height4.add(t, h[1]);
+    }
+    return true;
+  });
+  if (!r.failure.empty()) return with_nan_metrics(r, 3);
+  auto height_error = [&](const Binned& b, std::size_t column) {
+    double sum = 0.0, largest = 0.0;
+    long n = 0;
+    for (std::size_t k = 0; k < b.mean.size(); ++k) {
+      const double want = interpolate(ref, column, b.centre[k]);
+      if (std::isnan(want)) continue;
+      sum += std::abs(b.mean[k] - want), ++n;
+    }
+    for (const auto& row : ref)
+      if (row[0] <= sim.time()) largest = std::max(largest, row[column]);
+    return n > 0 && largest > 0.0 ? sum / double(n) / largest : kNaN;
+  };
+  double p_max = 0.0;
+  for (const auto& row : ref)
+    if (row[0] <= sim.time()) p_max = std::max(p_max, row[1]);
+  r.metrics = {height_error(height2, 2), height_error(height4, 3),
+               p_max > 0.0 ? std::abs(pressure.peak().first / p_max - 1.0) : kNaN};
+  for (std::size_t k = 0; k < height2.mean.size(); ++k)
+    r.curve.push_back({height2.centre[k], height2.mean[k]});
+  return r;
+}
 }  // namespace
 
 std::vector<FrontPoint> read_front_reference(const std::string& path) {
@@ -448,6 +602,18 @@ const std::vector<ValidationCase>& validation_cases() {
        "a block at rest in zero gravity: interior density and volume drift",
        {"density_error", "volume_drift"},
        resting_block},
+      // Targets: those of the accurate model the framework is built for (within 10% of the median
+      // experiment's peak and 5% of its time; 10% on the heights, 15% on the box's peak pressure).
+      {"lobovsky_2014",
+       "the impact-wall pressure at sensor 1 against Lobovsky et al. (2014), H = 300 mm: its peak and time",
+       {"peak_pressure_error", "peak_time_error"},
+       lobovsky,
+       {{"peak_pressure_error", 0.10}, {"peak_time_error", 0.05}}},
+      {"spheric_test2",
+       "SPHERIC Test 2 (Kleefsman et al. 2005): heights H2 and H4 and the box's pressure P1",
+       {"h2_error", "h4_error", "p1_peak_error"},
+       spheric_test2,
+       {{"h2_error", 0.10}, {"h4_error", 0.10}, {"p1_peak_error", 0.15}}},
   };
   return cases;
 }

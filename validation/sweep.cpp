@@ -139,7 +139,13 @@ std::vector<std::pair<std::string, std::string>> sweep_row(const SweepScene& run
                                          : "unmeasured"},
       {"seed", run.own_setting ? "1" : "0"},
       {"dt_auto", scene.auto_dt ? fmt::format("{:g}", scene.dt_safety) : std::string()},
-      {"boundary", scene.wall_particles ? "particles" : "penalty"},
+      // The walls: boundary particles of [[box]] or [[block]] kind, walls.particles' closed form, or the
+      // penalty walls.
+      {"boundary", std::any_of(scene.blocks.begin(), scene.blocks.end(),
+                               [](const Block& b) { return b.kind != Kind::kFluid; })
+                       ? "boundary particles"
+                   : scene.wall_particles ? "particles"
+                                          : "penalty"},
       {"pressure_floor", floor == "-inf" ? std::string() : floor},
       {"setting", run.setting}};
   for (std::size_t k = 0; k < c.metrics.size(); ++k)

@@ -88,6 +88,17 @@ def test_bad_input_raises_the_command_lines_one_line_messages():
     assert issubclass(forcelab.InputError, ValueError)
 
 
+def test_probes_as_the_command_line_names_them():
+    # Lobovsky's tank: sensor 1 dry before the water arrives, the column 0.3 m high (within a quarter spacing).
+    sim = forcelab.Simulation(os.path.join(SCENES, "lobovsky_2014.toml"))
+    sim.run(steps=1)
+    values = sim.probes()
+    assert values["sensor1.pressure"] == 0.0 and values["sensor1.fraction"] == 0.0
+    assert abs(values["column.height"] - 0.3) < 0.0025
+    with pytest.raises(forcelab.InputError, match="offers no interpolation"):
+        forcelab.Simulation(os.path.join(SCENES, "lobovsky_2014.toml"), model="spring_mass").probes()
+
+
 def test_a_failed_run_raises_numerical_error():
     sim = forcelab.Simulation(DAM, set={"simulation.dt": 0.05, "simulation.steps": 50})
     with pytest.raises(forcelab.NumericalError, match="step 1,") as e:
