@@ -8,7 +8,26 @@
 #include <fstream>
 #include <sstream>
 
+#include <catch2/catch.hpp>
+
+#include "core/error.h"
+#include "core/scene.h"
+
 namespace forcelab::test {
+
+void require_refused(const std::string& text, const std::vector<std::string>& overrides,
+                     std::initializer_list<std::string> fragments, const Registry& registry) {
+  INFO(text << "\n--set " << (overrides.empty() ? std::string() : overrides.front()));
+  try {
+    parse_scene(text, "s.toml", overrides, registry);
+    FAIL("accepted");
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    INFO(m);
+    CHECK(m.find('\n') == std::string::npos);
+    for (const auto& f : fragments) CHECK(m.find(f) != std::string::npos);
+  }
+}
 
 namespace {
 std::string read_all(const std::string& path) {

@@ -1,10 +1,13 @@
 #pragma once
 // Shared test fixtures: random particle clouds and a way to run the forcelab executable.
 #include <cstdint>
+#include <initializer_list>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "core/particle_set.h"
+#include "core/registry.h"
 #include "grid/uniform_grid.h"
 
 namespace forcelab::test {
@@ -47,6 +50,10 @@ CommandResult run_forcelab(const std::string& args);
 
 // Writes text to a fresh file in the temporary directory and returns its path.
 std::string temp_file(const std::string& name, const std::string& text);
+
+// Requires parse_scene(text, overrides) to throw InputError with one line holding every fragment.
+void require_refused(const std::string& text, const std::vector<std::string>& overrides,
+                     std::initializer_list<std::string> fragments, const Registry& registry);
 
 inline std::string source_path(const std::string& relative) {
   return std::string(FORCELAB_SOURCE_DIR) + "/" + relative;

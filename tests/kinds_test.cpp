@@ -92,16 +92,7 @@ TEST_CASE("a hollow [[box]] is its layers outside [min, max] but for its open fa
 
 TEST_CASE("bad boxes and kinds are refused with one line naming the key", "[kinds][scene]") {
   auto refused = [](const std::vector<std::string>& overrides, const std::string& fragment) {
-    INFO(overrides.front());
-    try {
-      tank(overrides);
-      FAIL("accepted");
-    } catch (const InputError& e) {
-      const std::string m = e.what();
-      INFO(m);
-      CHECK(m.find('\n') == std::string::npos);
-      CHECK(m.find(fragment) != std::string::npos);
-    }
+    test::require_refused(kTank, overrides, {fragment}, builtin_registry());
   };
   refused({"box.0.max=[0.021,0.008,0.02]"}, "along x, max - min must be a positive whole number");
   refused({"box.0.hollow=false"}, "box.0.open");

@@ -82,16 +82,7 @@ TEST_CASE("probes: a point inside the fluid, a height on its surface, a dry poin
 TEST_CASE("bad probes are refused with one line; a model without interpolation refuses them", "[probes]") {
   const Registry reg = builtin_registry();
   auto refused = [&](const std::vector<std::string>& overrides, const std::string& fragment) {
-    INFO(overrides.front());
-    try {
-      parse_scene(kScene, "probes.toml", overrides, reg);
-      FAIL("accepted");
-    } catch (const InputError& e) {
-      const std::string m = e.what();
-      INFO(m);
-      CHECK(m.find('\n') == std::string::npos);
-      CHECK(m.find(fragment) != std::string::npos);
-    }
+    test::require_refused(kScene, overrides, {fragment}, reg);
   };
   refused({"probe.0.at=[0.06,0.01,0.01]"}, "probe.0.at");
   refused({"probe.0.at=[0.01,0.01]"}, "expected [x, y, z]");

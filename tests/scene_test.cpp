@@ -185,16 +185,7 @@ TEST_CASE("the scene parser's every error path names the key and says what is wr
   const std::string base = test::kSmallScene;
   auto refused = [&](const std::string& text, const std::vector<std::string>& overrides,
                      std::initializer_list<std::string> fragments) {
-    INFO(text << "\n--set " << (overrides.empty() ? std::string() : overrides.front()));
-    try {
-      parse_scene(text, "s.toml", overrides, reg);
-      FAIL("accepted");
-    } catch (const InputError& e) {
-      const std::string m = e.what();
-      INFO(m);
-      CHECK(m.find('\n') == std::string::npos);
-      for (const auto& f : fragments) CHECK(m.find(f) != std::string::npos);
-    }
+    test::require_refused(text, overrides, fragments, reg);
   };
   auto without = [&](const std::string& line) {
     std::string t = base;
