@@ -255,6 +255,8 @@ void Reader::box(const toml::table& t, const std::string& prefix, double radius,
       b.count[k] = hi[k] - lo[k];
     }
     if (b.count[0] <= 0 || b.count[1] <= 0 || b.count[2] <= 0) return;
+    if (double(b.count[0]) * double(b.count[1]) * double(b.count[2]) > double(kMaxParticles))
+      fail(prefix.substr(0, prefix.size() - 1), nullptr, "the box holds more than 2^31 particles");
     b.spacing = spacing;
     b.kind = Kind::kBoundary;
     s.blocks.push_back(b);
@@ -441,9 +443,10 @@ Scene Reader::read(const toml::table& root) const {
     const double radius = model->make(s.model_parameters)->interaction_radius();
     for (std::size_t b = 0; b < a->size(); ++b)
       box(*a->get(b)->as_table(), fmt::format("box.{}.", b), radius, s);
-    long total = 0;
-    for (const Block& b : s.blocks) total += b.particles();
-    if (total > kMaxParticles) fail("box", nullptr, "the blocks and boxes hold more than 2^31 particles");
+    double total = 0.0;  // each block's count is below 2^31 now, so their products fit a long
+    for (const Block& b : s.blocks) total += double(b.particles());
+    if (total > double(kMaxParticles))
+      fail("box", nullptr, "the blocks and boxes hold more than 2^31 particles");
   }
   check_overlaps(s);
   if (const toml::node* probes = root.get("probe")) {

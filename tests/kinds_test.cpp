@@ -100,6 +100,8 @@ TEST_CASE("bad boxes and kinds are refused with one line naming the key", "[kind
   refused({"box.0.layers=0"}, "box.0.layers");
   refused({"box.0.colour=1"}, "box.0.colour");
   refused({"block.0.kind=\"wall\""}, "block.0.kind");
+  refused({"box.0.spacing=1e-7", "box.0.max=[0.02,0.008,0.02]"},
+          "box.0: the box holds more than 2^31 particles");
   refused({"block.0.kind=\"boundary\"", "block.0.velocity=[1,0,0]"}, "block.0.velocity");
   // The tank's floor moved up into the water; a solid box on top of it.
   refused({"box.0.min=[0,0,0.004]", "box.0.max=[0.02,0.008,0.024]"}, "box.0: overlaps block.0");
