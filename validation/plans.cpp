@@ -126,7 +126,7 @@ std::vector<SweepRun> sph_plan(bool full) {
     add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {{"gas_stiffness", {1.5, 6.0}}}, true, walls));
   }
   // The tanks of boundary particles (Lobovsky's, SPHERIC Test 2's), at their scenes' setting: the full
-  // sweep only, since SPHERIC Test 2's 6 s take minutes (docs/validation.md).
+  // sweep only, since SPHERIC Test 2's 6 s take 22 minutes on 2 threads (docs/validation.md).
   if (full)
     for (const char* c : {"lobovsky_2014", "spheric_test2"})
       add(sweep_runs(c, "sph", {"leapfrog"}, {1}, {1.0}, {}));
