@@ -1,9 +1,9 @@
 #pragma once
 // Validation cases: a scene in scenes/validation/, the error metrics it is judged by and the reference each
-// is measured against (an analytic solution or published data; see the README's "Validation"). A model
-// names the cases it runs, with its settings (ModelTesting::sweep). A case runs
-// its scene, with any overrides, to the end and returns its metrics and what the run cost; the sweep
-// (validation/sweep.h) runs every case over dt, resolution, stiffness, viscosity, integrator and model.
+// is measured against (an analytic solution or published data; see the README's "Validation"). The study's
+// plan (validation/plans.cpp) names the cases each model runs, with its settings. A case runs its scene, with
+// any overrides, to the end and returns its metrics and what the run cost; the sweep (validation/sweep.h)
+// runs every case over dt, resolution, stiffness, viscosity, integrator and model.
 #include <array>
 #include <functional>
 #include <string>
