@@ -114,17 +114,17 @@ void require_finite(const ParticleSet& p, const std::string& path) {
 
 void write_state_csv(const std::string& path, const ParticleSet& p) {
   require_finite(p, path);  // before the file is opened
-  const std::size_t hd = p.find_column("density"), hp = p.find_column("pressure");
+  const std::size_t hd = p.find_column("density"), hp = p.find_column("pressure"), hk = p.kinds();
   const OutputFile f = open_output(path);
   fmt::print(f.get(), "id,x,y,z,vx,vy,vz,ax,ay,az,density,pressure,kind\n");
   for (std::uint32_t i : p.index_by_id()) {
     const float rho = hd == ParticleSet::npos ? 0.0f : p.column(hd)[i];
     const float pr = hp == ParticleSet::npos ? 0.0f : p.column(hp)[i];
+    const int kind = hk == ParticleSet::npos ? 0 : int(p.column(hk)[i]);
     // 9 significant digits round-trip a float exactly.
-    fmt::print(f.get(),
-               "{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{}\n",
-               p.id[i], p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.ax[i], p.ay[i], p.az[i], rho, pr,
-               int(p.kind(i)));
+    fmt::print(
+        f.get(), "{},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{:.9g},{}\n",
+        p.id[i], p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.ax[i], p.ay[i], p.az[i], rho, pr, kind);
   }
   if (std::ferror(f.get())) throw InputError(fmt::format("{}: write error", path));
 }

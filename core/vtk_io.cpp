@@ -67,8 +67,9 @@ void VtkWriter::write(const ParticleSet& p, double time) {
   }
   point_data.push_back(
       make_array<std::uint32_t>("UInt32", "id", 1, n, [&](std::size_t k) { return p.id[order[k]]; }));
+  const std::size_t hk = p.kinds();
   point_data.push_back(make_array<std::uint8_t>(
-      "UInt8", "kind", 1, n, [&](std::size_t k) { return std::uint8_t(p.kind(order[k])); }));
+      "UInt8", "kind", 1, n, [&](std::size_t k) { return std::uint8_t(column(hk, order[k])); }));
   verts.push_back(
       make_array<std::int64_t>("Int64", "connectivity", 1, n, [](std::size_t k) { return std::int64_t(k); }));
   verts.push_back(
