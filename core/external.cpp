@@ -26,7 +26,7 @@ void AddExternal(ParticleSet& p, const External& e, std::size_t begin, std::size
       float* ak = a[k];
       for (std::size_t i = begin; i < end; ++i) ak[i] += g;
     }
-    if (!e.walls) continue;
+    if (!e.walls[k]) continue;
     const float lo = e.box_min[k], hi = e.box_max[k];
     const float *xk = x[k], *vk = v[k];
     float* ak = a[k];
@@ -76,7 +76,7 @@ double external_potential_energy(const ParticleSet& p, const External& e, double
       if (kind && kind[i] != float(std::uint8_t(Kind::kFluid))) break;  // held in place: no energy in play
       const double xi = x[k][i];
       gravity -= double(e.gravity[k]) * (xi - c[k]);
-      if (e.walls) {
+      if (e.walls[k]) {
         const double d = xi < e.box_min[k] ? e.box_min[k] - xi : xi > e.box_max[k] ? xi - e.box_max[k] : 0.0;
         walls += d * d;
       }

@@ -1,22 +1,27 @@
 #pragma once
-// External accelerations, added after the model's: uniform gravity, and the domain box's six walls as
-// penalty springs. A particle that has crossed a wall by depth d > 0 gets, along the wall's inward normal,
+// External accelerations, added after the model's: uniform gravity, and the domain box's walls as penalty
+// springs, on the faces across each axis that has them (walls.enabled). A particle that has crossed a wall by
+// depth d > 0 gets, along the wall's inward normal,
 //   a = k_w d - c_w v_n       (k_w: stiffness [1/s^2], c_w: damping [1/s], v_n: velocity along the normal)
 // Only the terms a scene enables do any work.
+#include <array>
+
 #include "core/particle_set.h"
 
 namespace forcelab {
 
 struct External {
   Vec3f gravity{0.0f, 0.0f, 0.0f};  // m/s^2
-  bool walls = false;
-  float wall_stiffness = 0.0f;  // 1/s^2
-  float wall_damping = 0.0f;    // 1/s
+  std::array<bool, 3> walls{};      // per axis: walls on the two faces across it
+  std::array<bool, 3> periodic{};   // per axis: the box wraps (the grid's; never with walls)
+  float wall_stiffness = 0.0f;      // 1/s^2
+  float wall_damping = 0.0f;        // 1/s
   bool wall_particles = false;  // the walls also count as boundary particles in the model (walls.particles)
   Vec3f box_min{}, box_max{};   // m
 
   bool has_gravity() const { return gravity[0] != 0.0f || gravity[1] != 0.0f || gravity[2] != 0.0f; }
-  bool active() const { return has_gravity() || walls; }
+  bool any_walls() const { return walls[0] || walls[1] || walls[2]; }
+  bool active() const { return has_gravity() || any_walls(); }
 };
 
 void add_external(ParticleSet& p, const External& e);

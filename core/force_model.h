@@ -82,9 +82,12 @@ class ForceModel {
     return std::nullopt;
   }
   // For `forcelab check`: the model's accelerations evaluated from the same pair terms over every pair, in
-  // double precision with no grid and no SIMD (engine::reference_pass), in memory order; empty for a model
-  // that offers none.
-  virtual std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet&) const { return {}; }
+  // double precision with no grid and no SIMD (engine::reference_pass), in memory order, in the grid's
+  // periodic box (UniformGrid::periodic; its cells unused); empty for a model that offers none.
+  virtual std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet&,
+                                                                     const UniformGrid&) const {
+    return {};
+  }
   // What the model keeps between evaluations that its results depend on (a contact list met in its own
   // order), for a checkpoint to resume the same bits; the grid as saved and loaded with it. A model that
   // keeps only scratch, recomputed by every evaluation, saves nothing.

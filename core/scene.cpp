@@ -105,6 +105,27 @@ class Reader {
     return n->value<bool>().value();
   }
 
+  // A flag per axis: true or false for all three, or an array of 3 of them.
+  std::array<bool, 3> axes(const toml::table* t, const std::string& prefix, const std::string& name,
+                           const std::array<bool, 3>& fallback) const {
+    const toml::node* n = t ? t->get(name) : nullptr;
+    if (!n) return fallback;
+    if (n->is_boolean()) {
+      const bool b = n->value<bool>().value();
+      return {b, b, b};
+    }
+    const toml::array* a = n->as_array();
+    if (!a || a->size() != 3)
+      fail(prefix + name, n, "expected true, false or an array of 3 of them (x, y, z)");
+    std::array<bool, 3> v{};
+    for (std::size_t k = 0; k < 3; ++k) {
+      if (!a->get(k)->is_boolean())
+        fail(prefix + name, n, "expected true, false or an array of 3 of them (x, y, z)");
+      v[k] = a->get(k)->value<bool>().value();
+    }
+    return v;
+  }
+
   std::string string(const toml::table* t, const std::string& prefix, const std::string& name,
                      const std::string* fallback) const {
     const toml::node* n = t ? t->get(name) : nullptr;
@@ -400,7 +421,7 @@ Scene Reader::read(const toml::table& root) const {
   }
 
   const toml::table* domain = table(root, "domain", true);
-  check_keys(*domain, "domain.", {"min", "max", "gravity"});
+  check_keys(*domain, "domain.", {"min", "max", "gravity", "periodic"});
   s.domain_min = vec3(domain, "domain.", "min", nullptr);
   s.domain_max = vec3(domain, "domain.", "max", nullptr);
   for (int k = 0; k < 3; ++k)
@@ -408,10 +429,18 @@ Scene Reader::read(const toml::table& root) const {
       fail("domain.max", domain->get("max"), fmt::format("must exceed domain.min on axis {}", "xyz"[k]));
   const Vec3d down{0.0, 0.0, -9.81};
   s.gravity = vec3(domain, "domain.", "gravity", &down);
+  s.periodic = axes(domain, "domain.", "periodic", {false, false, false});
 
   const toml::table* walls = table(root, "walls", false);
   if (walls) check_keys(*walls, "walls.", {"enabled", "stiffness", "damping", "particles"});
-  s.walls = boolean(walls, "walls.", "enabled", true);
+  // By default the walls stand on every axis that does not wrap.
+  s.walls = axes(walls, "walls.", "enabled", {!s.periodic[0], !s.periodic[1], !s.periodic[2]});
+  for (int k = 0; k < 3; ++k)
+    if (s.walls[k] && s.periodic[k])
+      fail("walls.enabled", walls->get("enabled"),
+           fmt::format("axis {} is periodic (domain.periodic) and can have no walls; give the walled axes, "
+                       "e.g. [{}, {}, {}]",
+                       "xyz"[k], !s.periodic[0], !s.periodic[1], !s.periodic[2]));
   s.wall_particles = boolean(walls, "walls.", "particles", false);
   s.wall_stiffness =
       number(walls, "walls.",
@@ -624,9 +653,10 @@ External external_of(const Scene& s) {
     e.box_max[k] = float(s.domain_max[k]);
   }
   e.walls = s.walls;
+  e.periodic = s.periodic;
   e.wall_stiffness = float(s.wall_stiffness);
   e.wall_damping = float(s.wall_damping);
-  e.wall_particles = s.walls && s.wall_particles;
+  e.wall_particles = e.any_walls() && s.wall_particles;
   return e;
 }
 

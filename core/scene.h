@@ -63,7 +63,11 @@ struct Scene {
   std::optional<double> end_time;
   Vec3d domain_min{}, domain_max{};  // m
   Vec3d gravity{};                   // m/s^2
-  bool walls = true;
+  // domain.periodic: the axes along which the domain wraps (a particle leaving at one face comes back at the
+  // other, and pairs across the face interact).
+  std::array<bool, 3> periodic{};
+  // walls.enabled, per axis: penalty walls on the two faces across it (never on a periodic axis).
+  std::array<bool, 3> walls{true, true, true};
   double wall_stiffness = 0.0;  // 1/s^2
   double wall_damping = 0.0;    // 1/s
   bool wall_particles = false;  // walls.particles: the walls also count in the model's density and pressure

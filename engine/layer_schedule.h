@@ -67,10 +67,13 @@ class LayerSchedule {
   // above. Each visit is timed, and the next pass over these layers splits them by those times
   // (layers_of). An even layer's visit clears its own layer and the odd one above, which no visit has
   // written yet; after the barrier an odd layer's visit finishes its own layer and the even one above,
-  // which no visit writes any more, and the thread that visits layer 1 finishes layer 0 first.
+  // which no visit writes any more, and the thread that visits layer 1 finishes layer 0 first. On a grid
+  // periodic along z (an even number of layers) the last layer's forward ranges go round to layer 0: its
+  // visit, the last odd one, finishes layer 0 after its own.
   template <class Visit, class First = NoRange, class Last = NoRange>
   void for_each_layer(const UniformGrid& grid, Visit&& visit, First&& first = {}, Last&& last = {}) {
     const int nz = grid.dims()[2], threads = omp_get_max_threads();
+    const bool wraps = grid.periodic().axes[2];  // the last layer's visit writes to layer 0 too
     auto begin_of = [&](int z) { return grid.layer_begin(z); };
     if (layer_seconds_.size() != std::size_t(nz)) layer_seconds_.clear();  // other layers: estimate
     timing_seconds_.assign(std::size_t(nz), 0.0);
@@ -87,9 +90,10 @@ class LayerSchedule {
           const std::uint32_t below = begin_of(z), here = begin_of(z + 1),
                               above = begin_of(std::min(z + 2, nz));
           if (parity == 0) first(below, above);
-          if (z == 1) last(begin_of(0), begin_of(1));
+          if (z == 1 && !wraps) last(begin_of(0), begin_of(1));
           visit(z, below, here);
           if (parity == 1) last(below, above);
+          if (parity == 1 && wraps && z == nz - 1) last(begin_of(0), begin_of(1));
           timing_seconds_[std::size_t(z)] = omp_get_wtime() - start;
         };
         Run* run = runs.data() + parity * threads;
@@ -105,18 +109,20 @@ class LayerSchedule {
     layer_seconds_.swap(timing_seconds_);
   }
 
-  // Every layer z of cells once, visit(z, begin, end, next_end), the particles of layer z being [begin, end)
-  // and those of layer z + 1 [end, next_end), with no two layers' visits ordered: for a pair loop whose visit
-  // of layer z writes to the particles of layer z and to sums of its own for those of layer z + 1, which no
-  // other visit writes. last(begin, end) is called on each layer's particles once the visits of that layer
-  // and the one below are done, by the thread that did the later of the two. Each thread takes one
-  // contiguous run of the layers holding about its share of their work (layers_of), walks it front to back
-  // (a layer's particles are still in cache from the visit of the one below), and then takes the layers
-  // still left of another's run from that run's end (Run). Which thread visits a layer changes no result.
-  // Each visit is timed, as for for_each_layer.
+  // Every layer z of cells once, visit(z, begin, end, next_begin, next_end), the particles of layer z being
+  // [begin, end) and those of the layer after it [next_begin, next_end) (layer z + 1; layer 0 after the last
+  // on a grid periodic along z; empty after the last on another), with no two layers' visits ordered: for a
+  // pair loop whose visit of layer z writes to the particles of layer z and to sums of its own for those of
+  // the next, which no other visit writes. last(begin, end) is called on each layer's particles once the
+  // visits of that layer and the one before it are done, by the thread that did the later of the two. Each
+  // thread takes one contiguous run of the layers holding about its share of their work (layers_of), walks it
+  // front to back (a layer's particles are still in cache from the visit of the one below), and then takes
+  // the layers still left of another's run from that run's end (Run). Which thread visits a layer changes no
+  // result. Each visit is timed, as for for_each_layer.
   template <class Visit, class Last = NoRange>
   void for_each_layer_apart(const UniformGrid& grid, Visit&& visit, Last&& last = {}) {
     const int nz = grid.dims()[2], threads = omp_get_max_threads();
+    const bool wraps = grid.periodic().axes[2];
     auto begin_of = [&](int z) { return grid.layer_begin(z); };
     if (layer_seconds_.size() != std::size_t(nz)) layer_seconds_.clear();
     timing_seconds_.assign(std::size_t(nz), 0.0);
@@ -128,13 +134,15 @@ class LayerSchedule {
       const int thread = omp_get_thread_num();
       auto visit_layer = [&](int z) {
         const double start = omp_get_wtime();
-        visit(z, begin_of(z), begin_of(z + 1), begin_of(z + 2));
-        // Layer k needs the visits of k - 1 and k; the later one's thread finishes it (acq_rel: it then
-        // sees the other visit's sums).
-        for (int k = z; k <= z + 1 && k < nz; ++k)
-          if (std::atomic_ref<int>(visits_done_[std::size_t(k)]).fetch_add(1, std::memory_order_acq_rel) +
-                  1 ==
-              (k == 0 ? 1 : 2))
+        const int next = z + 1 < nz ? z + 1 : wraps ? 0 : nz;
+        visit(z, begin_of(z), begin_of(z + 1), begin_of(next), begin_of(next + 1));
+        // Layer k needs the visits of the layer before it and its own; the later one's thread finishes it
+        // (acq_rel: it then sees the other visit's sums).
+        for (int k : {z, next})
+          if (k < nz &&
+              std::atomic_ref<int>(visits_done_[std::size_t(k)]).fetch_add(1, std::memory_order_acq_rel) +
+                      1 ==
+                  (k == 0 && !wraps ? 1 : 2))
             last(begin_of(k), begin_of(k + 1));
         timing_seconds_[std::size_t(z)] = omp_get_wtime() - start;
       };

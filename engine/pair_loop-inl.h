@@ -308,9 +308,29 @@ HWY_INLINE float tree_sum(float* v) {
 
 // The forward ranges of one home cell from a particle on (UniformGrid::for_each_forward_range).
 struct Ranges {
-  std::uint32_t begin[5], end[5];
+  std::uint32_t begin[UniformGrid::kMaxForwardRanges], end[UniformGrid::kMaxForwardRanges];
   int count = 0;
 };
+
+// The minimum image of offsets along one axis (Periodic::image) for a pass over a periodic grid: half is
+// L/2 there and +inf along an axis that does not wrap, which then keeps every offset as it is.
+template <class D>
+HWY_INLINE Lanes<D> image(Lanes<D> d, float half, float length) {
+  const D t;
+  const auto h = hn::Set(t, half);
+  return hn::IfThenElse(hn::Gt(d.v, h), hn::Sub(d.v, hn::Set(t, length)),
+                        hn::IfThenElse(hn::Lt(d.v, hn::Neg(h)), hn::Add(d.v, hn::Set(t, length)), d.v));
+}
+HWY_INLINE float image(float d, float half, float length) {
+  return d > half ? d - length : d < -half ? d + length : d;
+}
+// p's offsets taken to their minimum images along the periodic axes of w.
+template <class V, int kIn>
+HWY_INLINE void to_image(const Periodic& w, Pair<V, kIn>& p) {
+  p.dx = image(p.dx, w.half[0], w.length[0]);
+  p.dy = image(p.dy, w.half[1], w.length[1]);
+  p.dz = image(p.dz, w.half[2], w.length[2]);
+}
 
 HWY_INLINE Ranges forward_ranges(const UniformGrid& grid, std::uint32_t c, std::uint32_t from) {
   Ranges r;
@@ -324,10 +344,10 @@ HWY_INLINE Ranges forward_ranges(const UniformGrid& grid, std::uint32_t c, std::
 // a time: the homes' terms summed lane by lane into acc, the candidates' shares added to their columns
 // with a masked store (lanes past the range may be particles another thread writes). In the homes' own row
 // (kOwnRow), which starts at a + 1, home a + k meets only the lanes past itself.
-template <int K, bool kOwnRow, class Kernel, class D, class Acc>
+template <int K, bool kOwnRow, bool kPeriodic, class Kernel, class D, class Acc>
 HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
-                            std::uint32_t begin, std::uint32_t end, std::uint32_t a, const Lanes<D>* hx,
-                            const Lanes<D>* hy, const Lanes<D>* hz,
+                            const Periodic& w, std::uint32_t begin, std::uint32_t end, std::uint32_t a,
+                            const Lanes<D>* hx, const Lanes<D>* hy, const Lanes<D>* hz,
                             const std::array<Lanes<D>, Kernel::kInputs>* hin, Acc& acc) {
   constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
   const D d;
@@ -349,6 +369,7 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
     for (int k = 0; k < K; ++k) {
       Pair<Lanes<D>, kIn> p;
       p.dx = jx - hx[k], p.dy = jy - hy[k], p.dz = jz - hz[k];
+      if constexpr (kPeriodic) to_image(w, p);
       p.r2 = MulAdd(p.dz, p.dz, MulAdd(p.dy, p.dy, p.dx * p.dx));
       // A vector with no pair of this home within the cutoff would add only zeros, which change no sum.
       const auto within = hn::Lt(p.r2.v, cutoff2);
@@ -399,9 +420,9 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
 }
 
 // Homes a .. a + K - 1 of cell `cell` against all their forward ranges, then their sums added to them.
-template <int K, class Kernel>
+template <int K, bool kPeriodic, class Kernel>
 HWY_NOINLINE void block_homes(const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
-                              const Ranges& r, std::uint32_t a) {
+                              const Periodic& w, const Ranges& r, std::uint32_t a) {
   using D = hn::CappedTag<float, kBlock>;
   const D d;
   constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
@@ -416,9 +437,9 @@ HWY_NOINLINE void block_homes(const Kernel& kernel, const PassColumns<Kernel::kI
     for (int o = 0; o < kOut; ++o)
       for (std::uint32_t s = 0; s < kVectors; ++s) acc[k][o][s] = hn::Zero(d);
   }
-  block_range<K, true>(kernel, c, r.begin[0], r.end[0], a, hx, hy, hz, hin, acc);
+  block_range<K, true, kPeriodic>(kernel, c, w, r.begin[0], r.end[0], a, hx, hy, hz, hin, acc);
   for (int q = 1; q < r.count; ++q)
-    block_range<K, false>(kernel, c, r.begin[q], r.end[q], a, hx, hy, hz, hin, acc);
+    block_range<K, false, kPeriodic>(kernel, c, w, r.begin[q], r.end[q], a, hx, hy, hz, hin, acc);
   for (int k = 0; k < K; ++k)
     for (int o = 0; o < kOut; ++o) {
       HWY_ALIGN float lanes[kBlock];
@@ -428,13 +449,13 @@ HWY_NOINLINE void block_homes(const Kernel& kernel, const PassColumns<Kernel::kI
 }
 
 // Calls block_homes<K> for the runtime K in [1, kHomes].
-template <int K, class Kernel>
+template <int K, bool kPeriodic, class Kernel>
 HWY_INLINE void block_group(std::uint32_t count, const Kernel& kernel,
-                            const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, const Ranges& r,
-                            std::uint32_t a) {
+                            const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, const Periodic& w,
+                            const Ranges& r, std::uint32_t a) {
   if constexpr (K > 1)
-    if (count < std::uint32_t(K)) return block_group<K - 1>(count, kernel, c, r, a);
-  block_homes<K>(kernel, c, r, a);
+    if (count < std::uint32_t(K)) return block_group<K - 1, kPeriodic>(count, kernel, c, w, r, a);
+  block_homes<K, kPeriodic>(kernel, c, w, r, a);
 }
 
 // Every pair of particles closer than the kernel's cutoff, once: the out columns are cleared and receive
@@ -445,7 +466,8 @@ HWY_INLINE void block_group(std::uint32_t count, const Kernel& kernel,
 // the out columns of particles other than its own; it may write their out columns and any other column);
 // after_pass, if given, once after the pass, on every particle in chunks (a block loads up to kBlock - 1
 // lanes past its range, which may be particles another thread has passed to when_final). Requires the
-// grid built on these positions.
+// grid built on these positions. On a periodic grid each offset is taken to its minimum image (another
+// instantiation of the blocks: the pass over a grid that does not wrap has no such step).
 template <class Kernel, class WhenFinal = LayerSchedule::NoRange>
 void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& kernel,
                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n,
@@ -453,36 +475,44 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
   auto clear = [&](std::uint32_t begin, std::uint32_t end) {
     for (float* column : c.out) zero_range(begin, end, column);
   };
-  schedule.for_each_cell_in_layers(
-      grid,
-      [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
-        for (std::uint32_t a = begin; a < end; a += kHomes)
-          block_group<kHomes>(std::min<std::uint32_t>(end - a, kHomes), kernel, c,
-                              forward_ranges(grid, cell, a + 1), a);
+  const Periodic& w = grid.periodic();
+  with_flags(
+      [&]<bool kPeriodic>() {
+        schedule.for_each_cell_in_layers(
+            grid,
+            [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
+              for (std::uint32_t a = begin; a < end; a += kHomes)
+                block_group<kHomes, kPeriodic>(std::min<std::uint32_t>(end - a, kHomes), kernel, c, w,
+                                               forward_ranges(grid, cell, a + 1), a);
+            },
+            clear, phases.when_final);
       },
-      clear, phases.when_final);
+      w.any());
   if (phases.after_pass) finish_in_chunks(n, *phases.after_pass);
 }
 
 // One home particle i of a listed pass: its position and inputs, its sums, and each pair it meets, whose
 // share goes to the columns `to` (the out columns for a j of i's layer, the sums from below for one of the
 // next) and, when listing, j to the list if within its reach.
-template <class Kernel, bool kListing>
+template <class Kernel, bool kListing, bool kPeriodic>
 struct ListedHome {
   static constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
   const Kernel& kernel;
   const PassColumns<kIn, kOut>& c;
+  const Periodic& w;
   const float listed2, xi, yi, zi;
   Pair<float, kIn> p;
   std::array<float, kOut> sum{};
 
-  HWY_INLINE ListedHome(const Kernel& k, const PassColumns<kIn, kOut>& columns, float reach2, std::uint32_t i)
-      : kernel(k), c(columns), listed2(reach2), xi(c.x[i]), yi(c.y[i]), zi(c.z[i]) {
+  HWY_INLINE ListedHome(const Kernel& k, const PassColumns<kIn, kOut>& columns, const Periodic& periodic,
+                        float reach2, std::uint32_t i)
+      : kernel(k), c(columns), w(periodic), listed2(reach2), xi(c.x[i]), yi(c.y[i]), zi(c.z[i]) {
     for (int q = 0; q < kIn; ++q) p.i[std::size_t(q)] = c.in[std::size_t(q)][i];
   }
   HWY_INLINE void meet(std::uint32_t j, const std::array<float*, kOut>& to,
                        std::vector<std::uint32_t>* listing) {
     p.dx = c.x[j] - xi, p.dy = c.y[j] - yi, p.dz = c.z[j] - zi;
+    if constexpr (kPeriodic) to_image(w, p);
     p.r2 = MulAdd(p.dz, p.dz, MulAdd(p.dy, p.dy, p.dx * p.dx));
     if constexpr (kListing)
       if (p.r2 < listed2) listing->push_back(j);
@@ -523,11 +553,13 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
     below[std::size_t(o)] = list.below[std::size_t(o)].data();
   }
   // A visit clears what it is about to write: its layer's sums, and the next layer's sums from below (and
-  // layer 0's, which nothing writes, so that every last step adds the same way).
-  auto clear = [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
+  // layer 0's where nothing writes them, so that every last step adds the same way).
+  const bool wraps = grid.periodic().axes[2];
+  auto clear = [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_begin,
+                   std::uint32_t next_end) {
     for (int o = 0; o < kOut; ++o) {
       zero_range(begin, end, c.out[std::size_t(o)]);
-      zero_range(z == 0 ? begin : end, next_end, below[std::size_t(o)]);
+      zero_range(z == 0 && !wraps ? begin : next_begin, next_end, below[std::size_t(o)]);
     }
   };
   auto last = [&](std::uint32_t begin, std::uint32_t end) {
@@ -542,47 +574,59 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
     list.layers.resize(std::size_t(grid.dims()[2]));
     for (auto& layer : list.layers) layer.clear();
   }
-  if constexpr (kFrom == PairList::Source::kList) {
-    // The list holds the particles in the order the cells would visit them, each one's candidates in
-    // increasing order (its forward ranges'), those of its own layer first.
-    list.schedule.for_each_layer_apart(
-        grid,
-        [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
-          clear(z, begin, end, next_end);
-          const std::uint32_t* at = list.layers[std::size_t(z)].data();
-          for (std::uint32_t i = begin; i < end; ++i) {
-            ListedHome<Kernel, false> home(kernel, c, listed2, i);
-            std::uint32_t m = 1;
-            for (; m <= at[0] && at[m] < end; ++m) home.meet(at[m], c.out, nullptr);
-            for (; m <= at[0]; ++m) home.meet(at[m], below, nullptr);
-            home.add_to(i);
-            at += 1 + at[0];
-          }
-        },
-        last);
-  } else {
-    list.schedule.for_each_layer_apart(
-        grid,
-        [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
-          clear(z, begin, end, next_end);
-          std::vector<std::uint32_t>* listing = kListing ? &list.layers[std::size_t(z)] : nullptr;
-          grid.for_each_cell_of_layer(
-              z, [&](std::uint32_t cell, std::uint32_t cell_begin, std::uint32_t cell_end) {
-                for (std::uint32_t i = cell_begin; i < cell_end; ++i) {
-                  std::size_t at = 0;
-                  if constexpr (kListing) at = listing->size(), listing->push_back(0);
-                  ListedHome<Kernel, kListing> home(kernel, c, listed2, i);
-                  grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
-                    const auto& to = jb < end ? c.out : below;  // a range lies wholly in one layer
-                    for (std::uint32_t j = jb; j < je; ++j) home.meet(j, to, listing);
-                  });
+  const Periodic& w = grid.periodic();
+  // j of layer [begin, end) itself, or of the next (after the last layer, round a periodic z, layer 0)
+  auto in_layer = [](std::uint32_t j, std::uint32_t begin, std::uint32_t end) {
+    return j - begin < end - begin;
+  };
+  with_flags(
+      [&]<bool kPeriodic>() {
+        if constexpr (kFrom == PairList::Source::kList) {
+          // The list holds the particles in the order the cells would visit them, each one's candidates in
+          // the order of its forward ranges, those of its own layer first.
+          list.schedule.for_each_layer_apart(
+              grid,
+              [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_begin,
+                  std::uint32_t next_end) {
+                clear(z, begin, end, next_begin, next_end);
+                const std::uint32_t* at = list.layers[std::size_t(z)].data();
+                for (std::uint32_t i = begin; i < end; ++i) {
+                  ListedHome<Kernel, false, kPeriodic> home(kernel, c, w, listed2, i);
+                  std::uint32_t m = 1;
+                  for (; m <= at[0] && in_layer(at[m], begin, end); ++m) home.meet(at[m], c.out, nullptr);
+                  for (; m <= at[0]; ++m) home.meet(at[m], below, nullptr);
                   home.add_to(i);
-                  if constexpr (kListing) (*listing)[at] = std::uint32_t(listing->size() - at - 1);
+                  at += 1 + at[0];
                 }
-              });
-        },
-        last);
-  }
+              },
+              last);
+        } else {
+          list.schedule.for_each_layer_apart(
+              grid,
+              [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_begin,
+                  std::uint32_t next_end) {
+                clear(z, begin, end, next_begin, next_end);
+                std::vector<std::uint32_t>* listing = kListing ? &list.layers[std::size_t(z)] : nullptr;
+                grid.for_each_cell_of_layer(
+                    z, [&](std::uint32_t cell, std::uint32_t cell_begin, std::uint32_t cell_end) {
+                      for (std::uint32_t i = cell_begin; i < cell_end; ++i) {
+                        std::size_t at = 0;
+                        if constexpr (kListing) at = listing->size(), listing->push_back(0);
+                        ListedHome<Kernel, kListing, kPeriodic> home(kernel, c, w, listed2, i);
+                        grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+                          // a range lies wholly in one layer
+                          const auto& to = in_layer(jb, begin, end) ? c.out : below;
+                          for (std::uint32_t j = jb; j < je; ++j) home.meet(j, to, listing);
+                        });
+                        home.add_to(i);
+                        if constexpr (kListing) (*listing)[at] = std::uint32_t(listing->size() - at - 1);
+                      }
+                    });
+              },
+              last);
+        }
+      },
+      w.any());
 }
 
 // listed_pass from the source the list chooses for this evaluation, and the list's record of it; returns
@@ -608,16 +652,18 @@ PairList::Source listed_pass(const ParticleSet& p, const UniformGrid& grid, Pair
 }
 
 // The reference of a pass (for `forcelab check`): the same kernel on every pair i < j of the n particles
-// within its range, in double precision, one pair at a time, no grid and no blocks. Sets the sums.
+// within its range, in double precision, one pair at a time, no grid and no blocks; the offsets taken to
+// their minimum images along w's periodic axes. Sets the sums.
 template <class Kernel>
 void reference_pass(const Kernel& kernel, const ReferenceColumns<Kernel::kInputs, Kernel::kOutputs>& c,
-                    std::size_t n) {
+                    std::size_t n, const Periodic& w = {}) {
   constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
   for (int o = 0; o < kOut; ++o) std::fill(c.out[o], c.out[o] + n, 0.0);
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = i + 1; j < n; ++j) {
       Pair<double, kIn> p;
-      p.dx = c.x[j] - c.x[i], p.dy = c.y[j] - c.y[i], p.dz = c.z[j] - c.z[i];
+      p.dx = w.image(c.x[j] - c.x[i], 0), p.dy = w.image(c.y[j] - c.y[i], 1),
+      p.dz = w.image(c.z[j] - c.z[i], 2);
       p.r2 = p.dx * p.dx + p.dy * p.dy + p.dz * p.dz;
       if (!(p.r2 < double(kernel.cutoff2))) continue;
       if constexpr (kHasMinR2<Kernel>)
@@ -647,16 +693,18 @@ void acceleration_pass(const UniformGrid& grid, LayerSchedule& schedule, const K
              PassPhases{.after_pass = &finish});
 }
 
-// reference_pass of such a kernel: the accelerations in double precision, in memory order.
+// reference_pass of such a kernel: the accelerations in double precision, in memory order, in the grid's
+// periodic box (its cells are not used).
 template <class Kernel>
-std::vector<std::array<double, 3>> reference_accelerations(const Kernel& kernel, const ParticleSet& p) {
+std::vector<std::array<double, 3>> reference_accelerations(const Kernel& kernel, const ParticleSet& p,
+                                                           const UniformGrid& grid) {
   static_assert(Kernel::kInputs == 0 || Kernel::kInputs == 3,
                 "reference_accelerations: inputs are the velocity");
   ReferenceState s(p);
   std::array<const double*, Kernel::kInputs> in{};
   if constexpr (Kernel::kInputs == 3) in = {s.vx.data(), s.vy.data(), s.vz.data()};
   reference_pass(kernel, {s.x.data(), s.y.data(), s.z.data(), in, {s.ax.data(), s.ay.data(), s.az.data()}},
-                 p.size());
+                 p.size(), grid.periodic());
   return s.accelerations();
 }
 
@@ -673,6 +721,7 @@ double pair_energy(const Kernel& kernel, const ParticleSet& p, const UniformGrid
   static_assert(kIn == 0 || kIn == 3, "pair_energy: inputs are the velocity");
   const std::array<const float*, 3> v = {p.vx.data(), p.vy.data(), p.vz.data()};
   std::vector<double> partial(p.size(), 0.0);
+  const Periodic& w = grid.periodic();
   LayerSchedule schedule;
   schedule.for_each_cell_in_layers(grid, [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
     for (std::uint32_t i = begin; i < end; ++i) {
@@ -680,10 +729,12 @@ double pair_energy(const Kernel& kernel, const ParticleSet& p, const UniformGrid
       double sum = 0.0;
       grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
         for (std::uint32_t j = jb; j < je; ++j) {
-          const float dx = p.x[j] - xi, dy = p.y[j] - yi, dz = p.z[j] - zi;
+          const float dx = w.image(p.x[j] - xi, 0), dy = w.image(p.y[j] - yi, 1),
+                      dz = w.image(p.z[j] - zi, 2);
           if (!interacts(kernel, MulAdd(dz, dz, MulAdd(dy, dy, dx * dx)))) continue;
           Pair<double, kIn> q;
-          q.dx = double(p.x[j]) - xi, q.dy = double(p.y[j]) - yi, q.dz = double(p.z[j]) - zi;
+          q.dx = w.image(double(p.x[j]) - xi, 0), q.dy = w.image(double(p.y[j]) - yi, 1),
+          q.dz = w.image(double(p.z[j]) - zi, 2);
           q.r2 = q.dx * q.dx + q.dy * q.dy + q.dz * q.dz;
           for (int k = 0; k < kIn; ++k) q.i[k] = v[k][i], q.j[k] = v[k][j];
           std::array<double, Kernel::kOutputs> out;

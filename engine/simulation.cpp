@@ -27,8 +27,9 @@ void hold_boundary(ParticleSet& p, std::size_t kinds, std::uint32_t begin, std::
 // A grid over an empty box (never searched) keeps compute()'s signature uniform for grid-free models.
 UniformGrid make_grid(const External& e, const ForceModel& m, float skin) {
   const float radius = m.interaction_radius();
-  return radius > 0.0f ? UniformGrid(e.box_min, e.box_max, radius, skin * radius, m.grid_split_x())
-                       : UniformGrid({0.0f, 0.0f, 0.0f}, {1.0f, 1.0f, 1.0f}, 1.0f);
+  return radius > 0.0f
+             ? UniformGrid(e.box_min, e.box_max, radius, skin * radius, m.grid_split_x(), e.periodic)
+             : UniformGrid({0.0f, 0.0f, 0.0f}, {1.0f, 1.0f, 1.0f}, 1.0f);
 }
 }  // namespace
 

@@ -37,6 +37,14 @@ bool UniformGrid::moved_too_far_for<HWY_TARGET>(const ParticleSet& p, std::size_
     if (skin_ == 0.0f) {
 #pragma omp simd reduction(| : moved)
       for (std::size_t i = b; i < e; ++i) moved |= cell_of(x[i], y[i], z[i]) != binned[i];
+      // Past a periodic face a particle belongs in the cells at the other, where build() wraps it to.
+      const float* column[3] = {x, y, z};
+      for (int a = 0; a < 3; ++a)
+        if (periodic_.axes[a]) {
+          const float *c = column[a], lo = periodic_.min[a], hi = periodic_.max[a];
+#pragma omp simd reduction(| : moved)
+          for (std::size_t i = b; i < e; ++i) moved |= !(c[i] >= lo && c[i] < hi);
+        }
     } else {
 #pragma omp simd reduction(| : moved)
       for (std::size_t i = b; i < e; ++i) {
@@ -60,6 +68,14 @@ bool UniformGrid::moved_too_far_for<HWY_TARGET>(const ParticleSet& p, std::size_
 // changes which thread does what, never the result.
 template <>
 void UniformGrid::build_for<HWY_TARGET>(ParticleSet& p) {
+  if (periodic_.any()) {
+    const auto x = p.position();
+    for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
+      for (int a = 0; a < 3; ++a)
+        if (periodic_.axes[a])
+          for (std::size_t i = b; i < b + m; ++i) x[a][i] = periodic_.wrap(x[a][i], a);
+    });
+  }
   // Cover only the particles' bounding box (within the domain): cells where no particle is cost memory and
   // time in every pass over the cells. Min and max are exact, so the fit is the same for any thread count.
   Vec3f lo = box_max_, hi = box_min_;
@@ -79,6 +95,7 @@ void UniformGrid::build_for<HWY_TARGET>(ParticleSet& p) {
     lo[a] = std::max(lo[a], box_min_[a]);
     hi[a] = std::min(hi[a], box_max_[a]);
     if (!(hi[a] >= lo[a])) lo[a] = box_min_[a], hi[a] = box_max_[a];  // no particle inside on this axis
+    if (periodic_.axes[a]) lo[a] = box_min_[a], hi[a] = box_max_[a];  // the cells wrap round the domain
   }
   fit(lo, hi);
 
@@ -198,9 +215,30 @@ constexpr double kMaxCells = 268435456.0;
 
 }  // namespace
 
-UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin, int split_x)
+Periodic::Periodic(const Vec3f& box_min, const Vec3f& box_max, const std::array<bool, 3>& periodic)
+    : axes(periodic), min(box_min), max(box_max) {
+  for (int a = 0; a < 3; ++a) {
+    length[a] = box_max[a] - box_min[a];
+    if (axes[a]) half[a] = 0.5f * length[a];
+  }
+}
+
+float Periodic::wrap(float x, int a) const {
+  const float lo = min[a], hi = max[a], l = length[a];
+  if ((x >= lo && x < hi) || std::isnan(x)) return x;
+  float w = x < lo ? x + l : x - l;  // a particle that crossed a face since the last build
+  if (!(w >= lo && w < hi)) {        // farther: by whole lengths (fmod is exact)
+    w = lo + std::fmod(x - lo, l);
+    if (w < lo) w += l;
+  }
+  return w < lo ? lo : w >= hi ? lo : w;  // a value rounded onto a face goes in at the lower one
+}
+
+UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin, int split_x,
+                         const std::array<bool, 3>& periodic)
     : box_min_(box_min),
       box_max_(box_max),
+      periodic_(box_min, box_max, periodic),
       cell_size_(radius + skin),
       reach_(cell_size_ * (1.0f + 1e-4f)),
       skin_(skin),
@@ -223,6 +261,16 @@ UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radiu
                                    double(box_max[a]) - double(box_min[a]), "xyz"[a], cell_size_));
   }
   fit(box_min, box_max);
+  for (int a = 0; a < 3; ++a) {
+    const int least = a == 0 ? 2 * split_x + 1 : a == 1 ? 3 : 4;
+    if (periodic_.axes[a] && n_[a] < least)
+      throw InputError(fmt::format(
+          "domain.periodic: the domain is {:g} m along {}, too short to be periodic for an interaction "
+          "radius "
+          "plus skin of {:g} m (it needs at least {:g} m)",
+          double(box_max[a]) - double(box_min[a]), "xyz"[a], cell_size_,
+          std::ceil(least * double(cell_size_) / (a == 0 ? split_x : 1) * (1.0 + 2e-4) * 1e6) / 1e6));
+  }
 }
 
 void UniformGrid::fit(const Vec3f& lo, const Vec3f& hi) {
@@ -233,7 +281,9 @@ void UniformGrid::fit(const Vec3f& lo, const Vec3f& hi) {
     // cell, where the single cell holds everything). The 1e-4 margin covers coord()'s float rounding, whose
     // absolute error in cells grows with the coordinate: ~6e-8 n, below the margin for n < 1600 cells.
     const double edge = a == 0 ? double(cell_size_) / split_x_ : double(cell_size_);
-    const double n = std::max(1.0, std::floor(extent / (edge * (1.0 + 1e-4))));
+    double n = std::max(1.0, std::floor(extent / (edge * (1.0 + 1e-4))));
+    // Along a periodic z, an even number of layers (LayerSchedule's parities alternate round the wrap).
+    if (a == 2 && periodic_.axes[2] && n > 1.0) n -= std::fmod(n, 2.0);
     min_[a] = lo[a];
     n_[a] = static_cast<int>(n);
     inv_[a] = static_cast<float>(n / extent);

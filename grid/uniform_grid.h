@@ -20,9 +20,18 @@
 // domain. A particle outside the cells is binned into the nearest border cell. Clamping is non-expanding, so
 // two particles closer than a cell edge still land in the same or adjacent cells: the search stays exact and
 // never indexes outside the grid.
+//
+// Along a periodic axis (Periodic, domain.periodic) the cells cover the whole domain and wrap: the search
+// ranges of a cell at one face go on into the cells at the other, and every offset between two particles
+// that the grid hands out is taken to its minimum image. build() wraps the positions into the box; between
+// builds a particle may lie up to skin/2 past a periodic face (without a skin, leaving the box rebuilds).
+// A periodic axis needs at least 3 cells (2 split_x + 1 along x), and an even number along z, at least 4, so
+// that the layer schedule's parities alternate all the way round (LayerSchedule).
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "core/particle_set.h"
@@ -30,11 +39,39 @@
 
 namespace forcelab {
 
+// The domain's periodic axes as the pair loops use them: along a periodic axis a particle leaving the box
+// [min, max) at one face comes back at the other, and the offset d between two particles is taken to its
+// minimum image, d - L for d > L/2 and d + L for d < -L/2 (L = max - min: the interaction radius is less
+// than L/3, so no pair within it is ambiguous).
+struct Periodic {
+  std::array<bool, 3> axes{};
+  Vec3f min{}, max{}, length{};
+  // L/2 on a periodic axis, +inf on the others, so that image() leaves those alone without a branch.
+  Vec3f half{std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+             std::numeric_limits<float>::infinity()};
+
+  Periodic() = default;
+  Periodic(const Vec3f& box_min, const Vec3f& box_max, const std::array<bool, 3>& periodic);
+  bool any() const { return axes[0] || axes[1] || axes[2]; }
+  float image(float d, int a) const { return d > half[a] ? d - length[a] : d < -half[a] ? d + length[a] : d; }
+  // The same in double precision (a reference evaluation), with L widened.
+  double image(double d, int a) const {
+    if (!axes[a]) return d;
+    const double l = length[a];
+    return d > 0.5 * l ? d - l : d < -0.5 * l ? d + l : d;
+  }
+  // x brought into [min, max) along a periodic axis: unchanged inside the box, so a particle that has not
+  // crossed a face keeps its bits; NaN stays NaN.
+  float wrap(float x, int a) const;
+};
+
 class UniformGrid {
  public:
   // split_x: cells are (radius + skin) / split_x long along x and a row spans split_x cells either side, so a
   // row is (2 + 1/split_x) search sizes long instead of 3: fewer candidates, more cells.
-  UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin = 0.0f, int split_x = 1);
+  // periodic: the domain's periodic axes; throws InputError where one is too short for the cells it needs.
+  UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin = 0.0f, int split_x = 1,
+              const std::array<bool, 3>& periodic = {});
 
   // Sorts the particles into cells; afterwards their memory order is (cell, id). Only the state is
   // reordered (ParticleSet::reorder_state): the acceleration and derived columns are stale until the next
@@ -69,6 +106,7 @@ class UniformGrid {
   Vec3f cell_size() const { return {1.0f / inv_[0], 1.0f / inv_[1], 1.0f / inv_[2]}; }
   float skin() const { return skin_; }
   int split_x() const { return split_x_; }
+  const Periodic& periodic() const { return periodic_; }
 
   // The cells as the last build left them, with the positions of that build (a checkpoint). load() takes
   // a new generation: the cells are the same, but no other grid's data can be taken for them.
@@ -120,6 +158,7 @@ class UniformGrid {
   // is in the forward ranges of exactly one, the earlier.
   template <class Range>
   inline void for_each_forward_range(std::uint32_t c, std::uint32_t from, Range&& range) const {
+    if (periodic_.any()) return forward_ranges_wrapped(c, from, range);
     const int nx = n_[0], ny = n_[1], nz = n_[2];
     const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
     const int cz = int(c / std::uint32_t(nx * ny));
@@ -133,6 +172,8 @@ class UniformGrid {
     if (cz + 1 < nz)
       for (int gy = cy > 0 ? cy - 1 : 0; gy <= (cy + 1 < ny ? cy + 1 : cy); ++gy) row(gy, cz + 1);
   }
+  // The most ranges for_each_forward_range hands out: 5, and twice as many where a row wraps along x.
+  static constexpr int kMaxForwardRanges = 10;
 
   // The first particle of layer z of cells along z (z = dims()[2]: the end of the last layer): a layer's
   // particles are [layer_begin(z), layer_begin(z + 1)). z past the last layer is clamped to the end.
@@ -156,7 +197,8 @@ class UniformGrid {
   inline void for_each_near(const ParticleSet& p, const Vec3f& x, float radius2, F&& f) const {
     for_each_row(cell_of(x[0], x[1], x[2]), [&](int, int, std::uint32_t begin, std::uint32_t end) {
       for (std::uint32_t j = begin; j < end; ++j) {
-        const float dx = p.x[j] - x[0], dy = p.y[j] - x[1], dz = p.z[j] - x[2];
+        const float dx = periodic_.image(p.x[j] - x[0], 0), dy = periodic_.image(p.y[j] - x[1], 1),
+                    dz = periodic_.image(p.z[j] - x[2], 2);
         const float r2 = dx * dx + dy * dy + dz * dz;
         if (r2 < radius2) f(j, dx, dy, dz, r2);
       }
@@ -173,7 +215,8 @@ class UniformGrid {
     const float* pz = p.z.data();
     for_each_neighbour_range(p, i, [&](std::uint32_t begin, std::uint32_t end) {
       for (std::uint32_t j = begin; j < end; ++j) {
-        const float dx = px[j] - xi, dy = py[j] - yi, dz = pz[j] - zi;
+        const float dx = periodic_.image(px[j] - xi, 0), dy = periodic_.image(py[j] - yi, 1),
+                    dz = periodic_.image(pz[j] - zi, 2);
         const float r2 = dx * dx + dy * dy + dz * dz;
         if (r2 < radius2) f(j, dx, dy, dz, r2);
       }
@@ -188,6 +231,16 @@ class UniformGrid {
     const int nx = n_[0], ny = n_[1], nz = n_[2];
     const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
     const int cz = int(c / std::uint32_t(nx * ny));
+    if (periodic_.any()) {
+      for (int oz = -1; oz <= 1; ++oz)
+        for (int oy = -1; oy <= 1; ++oy) {
+          const int gy = wrapped(cy + oy, 1), gz = wrapped(cz + oz, 2);
+          if (gy >= 0 && gz >= 0)
+            row_cells(gy, gz, cx - split_x_, cx + split_x_,
+                      [&](std::uint32_t b, std::uint32_t e) { row(oy, oz, b, e); });
+        }
+      return;
+    }
     const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
     for (int gz = cz > 0 ? cz - 1 : 0; gz <= (cz + 1 < nz ? cz + 1 : cz); ++gz)
       for (int gy = cy > 0 ? cy - 1 : 0; gy <= (cy + 1 < ny ? cy + 1 : cy); ++gy) {
@@ -196,15 +249,60 @@ class UniformGrid {
       }
   }
 
+  // Cell coordinate g (one cell past the grid at most) along axis a of a grid that wraps: brought round
+  // along a periodic axis, -1 past the end of any other.
+  int wrapped(int g, int a) const {
+    if (g >= 0 && g < n_[a]) return g;
+    if (!periodic_.axes[a]) return -1;
+    return g < 0 ? g + n_[a] : g - n_[a];
+  }
+  // range(begin, end) for the particles of cells x0 .. x1 of row (gy, gz): one range, or two where the row
+  // wraps along a periodic x (the part at the far end first); clipped to the grid along another x.
+  template <class Range>
+  inline void row_cells(int gy, int gz, int x0, int x1, Range&& range) const {
+    const int nx = n_[0];
+    const std::uint32_t first_cell = cell_index(0, gy, gz);
+    if (!periodic_.axes[0]) x0 = std::max(x0, 0), x1 = std::min(x1, nx - 1);
+    if (x0 < 0) {
+      range(cell_start_[first_cell + std::uint32_t(nx + x0)], cell_start_[first_cell + std::uint32_t(nx)]);
+      x0 = 0;
+    }
+    if (x1 >= nx) {
+      range(cell_start_[first_cell + std::uint32_t(x0)], cell_start_[first_cell + std::uint32_t(nx)]);
+      range(cell_start_[first_cell], cell_start_[first_cell + std::uint32_t(x1 - nx + 1)]);
+      return;
+    }
+    range(cell_start_[first_cell + std::uint32_t(x0)], cell_start_[first_cell + std::uint32_t(x1 + 1)]);
+  }
+  // for_each_forward_range on a grid with a periodic axis: the same rows, brought round where they pass a
+  // periodic face. On such a grid every pair of cells within reach is still in the forward ranges of one of
+  // them only, since a periodic axis has at least 3 cells (2 split_x + 1 along x).
+  template <class Range>
+  inline void forward_ranges_wrapped(std::uint32_t c, std::uint32_t from, Range&& range) const {
+    const int nx = n_[0], ny = n_[1];
+    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
+    const int cz = int(c / std::uint32_t(nx * ny));
+    // c's own row from `from` on: to the row's end, then round to its start along a periodic x.
+    const int x1 = cx + split_x_;
+    range(from, cell_start_[cell_index(std::min(x1, nx - 1), cy, cz) + 1]);
+    if (x1 >= nx && periodic_.axes[0])
+      range(cell_start_[cell_index(0, cy, cz)], cell_start_[cell_index(x1 - nx, cy, cz) + 1]);
+    if (const int gy = wrapped(cy + 1, 1); gy >= 0) row_cells(gy, cz, cx - split_x_, x1, range);
+    if (const int gz = wrapped(cz + 1, 2); gz >= 0)
+      for (int oy = -1; oy <= 1; ++oy)
+        if (const int gy = wrapped(cy + oy, 1); gy >= 0) row_cells(gy, gz, cx - split_x_, x1, range);
+  }
+
   // Lays the cells over [lo, hi] (a part of the domain), cells no smaller than cell_size_.
   void fit(const Vec3f& lo, const Vec3f& hi);
   void next_generation();
 
   Vec3f box_min_, box_max_;  // the domain
-  float cell_size_;          // radius + skin
-  float reach_;              // cell_size_ with the 1e-4 margin: how far from a particle a row can matter
-  Vec3f min_;                // the cells' origin: the particles' bounding box at the last build
-  Vec3f inv_;                // cells per metre along each axis
+  Periodic periodic_;
+  float cell_size_;  // radius + skin
+  float reach_;      // cell_size_ with the 1e-4 margin: how far from a particle a row can matter
+  Vec3f min_;        // the cells' origin: the particles' bounding box at the last build
+  Vec3f inv_;        // cells per metre along each axis
   std::array<int, 3> n_;
   float skin_;
   int split_x_;

@@ -19,6 +19,7 @@ struct SphPassData {
       viscosity_scale;  // M 45/(pi h^6) times the viscosity mu
   // The domain box's walls as boundary particles (walls.particles): their density and pressure terms.
   bool wall_particles;
+  bool walls[3];  // the axes whose faces have walls
   float box_min[3], box_max[3];
 };
 
@@ -67,6 +68,7 @@ template <class F>
 void for_each_near_face(const SphPassData& d, std::uint32_t i, F&& f) {
   const float x[3] = {d.x[i], d.y[i], d.z[i]};
   for (int k = 0; k < 3; ++k) {
+    if (!d.walls[k]) continue;
     const float below = (x[k] - d.box_min[k]) / d.h, above = (d.box_max[k] - x[k]) / d.h;
     if (below < 1.0f) f(std::max(below, 0.0f), k, 1.0f);
     if (above < 1.0f) f(std::max(above, 0.0f), k, -1.0f);
@@ -127,12 +129,12 @@ void force_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassD
 
 // Both passes' kernels over every pair in double precision, with each particle's density, pressure and
 // pass 2's inputs in double between them (d: the passes' constants, Sph::constants).
-void reference(const SphPassData& d, ReferenceState& s) {
+void reference(const SphPassData& d, ReferenceState& s, const Periodic& w) {
   const std::size_t n = s.x.size();
   std::vector<double> sum(n), term(n), inv(n);
   const double h2 = double(d.h) * d.h;
   engine::reference_pass(DensityKernel{d.h * d.h},
-                         ReferenceColumns<0, 1>{s.x.data(), s.y.data(), s.z.data(), {}, {sum.data()}}, n);
+                         ReferenceColumns<0, 1>{s.x.data(), s.y.data(), s.z.data(), {}, {sum.data()}}, n, w);
   for (std::size_t i = 0; i < n; ++i) {
     const double rho = std::max(1.0, double(d.density_scale) * (sum[i] + h2 * h2 * h2));
     const double p = pressure_of(d, rho);
@@ -148,10 +150,11 @@ void reference(const SphPassData& d, ReferenceState& s) {
                                s.z.data(),
                                {term.data(), inv.data(), s.vx.data(), s.vy.data(), s.vz.data()},
                                a},
-        n);
+        n, w);
   else
     engine::reference_pass(ForceKernel<false>{h * h, h, floor, 0.0f},
-                           ReferenceColumns<1, 3>{s.x.data(), s.y.data(), s.z.data(), {term.data()}, a}, n);
+                           ReferenceColumns<1, 3>{s.x.data(), s.y.data(), s.z.data(), {term.data()}, a}, n,
+                           w);
 }
 
 class Sph final : public ForceModel {
@@ -240,7 +243,7 @@ class Sph final : public ForceModel {
   // walls.particles: the box's walls count in density and pressure (sph.h's "Walls").
   void attach_walls(const External& e) override {
     wall_particles_ = e.wall_particles;
-    box_min_ = e.box_min, box_max_ = e.box_max;
+    box_min_ = e.box_min, box_max_ = e.box_max, walls_ = e.walls;
   }
 
   void attach(ParticleSet& p) override {
@@ -271,7 +274,8 @@ class Sph final : public ForceModel {
     d.ax = p.ax.data(), d.ay = p.ay.data(), d.az = p.az.data();
     d.pressure_term = pressure_term_.data(), d.inv_density = inv_density_.data(), d.n = n;
     d.wall_particles = wall_particles_;
-    for (int k = 0; k < 3; ++k) d.box_min[k] = box_min_[k], d.box_max[k] = box_max_[k];
+    for (int k = 0; k < 3; ++k)
+      d.box_min[k] = box_min_[k], d.box_max[k] = box_max_[k], d.walls[k] = walls_[k];
     {
       ScopedTimer t(profile, "sph.density");
       density_pass(grid, schedule_, d);
@@ -303,9 +307,10 @@ class Sph final : public ForceModel {
     return s;
   }
 
-  std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p) const override {
+  std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p,
+                                                             const UniformGrid& grid) const override {
     ReferenceState s(p);
-    reference(constants(), s);
+    reference(constants(), s, grid.periodic());
     return s.accelerations();
   }
 
@@ -331,6 +336,7 @@ class Sph final : public ForceModel {
   std::size_t density_ = ParticleSet::npos, pressure_ = ParticleSet::npos;
   bool wall_particles_ = false;
   Vec3f box_min_{}, box_max_{};
+  std::array<bool, 3> walls_{};
   // Written by pass 1 for pass 2, in the particles' order (4 bytes per particle each, plus the slack).
   std::vector<float> pressure_term_;  // p_i / rho_i^2 times M 45/(pi h^6)
   std::vector<float> inv_density_;    // 1 / rho_i

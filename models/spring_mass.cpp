@@ -144,9 +144,10 @@ spacing = 0.0034708
     profile.add(from == PairList::Source::kList ? "spring_mass.contact" : "spring_mass.ranges",
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
-  std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p) const override {
+  std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p,
+                                                             const UniformGrid& grid) const override {
     std::vector<std::array<double, 3>> a;
-    with_kernel([&](const auto& kernel) { a = engine::reference_accelerations(kernel, p); });
+    with_kernel([&](const auto& kernel) { a = engine::reference_accelerations(kernel, p, grid); });
     return a;
   }
   // The sum over pairs in contact of U(d) (spring_mass.h); the dashpots only dissipate.

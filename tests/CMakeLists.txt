@@ -25,6 +25,7 @@ add_executable(forcelab_tests
   kinds_test.cpp
   integrated_test.cpp
   probes_test.cpp
+  periodic_test.cpp
   conformance_test.cpp
   plugin_test.cpp
   scene_test.cpp
@@ -37,9 +38,10 @@ target_link_libraries(forcelab_tests PRIVATE forcelab_lib Catch2::Catch2 forcela
 target_include_directories(forcelab_tests PRIVATE ${PROJECT_SOURCE_DIR}/bench)
 target_compile_definitions(forcelab_tests PRIVATE FORCELAB_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                   FORCELAB_EXE="$<TARGET_FILE:forcelab>"
-                                                  FORCELAB_TEST_PLUGIN="$<TARGET_FILE:test_plugin_broken_spring>")
+                                                  FORCELAB_TEST_PLUGIN="$<TARGET_FILE:test_plugin_broken_spring>"
+                                                  FORCELAB_LJ_PLUGIN="$<TARGET_FILE:lennard_jones_plugin>")
 add_dependencies(forcelab_tests forcelab test_plugin_broken_spring test_plugin_integrator test_plugin_no_entry
-                 test_plugin_other_abi test_plugin_clash)
+                 test_plugin_other_abi test_plugin_clash lennard_jones_plugin)
 catch_discover_tests(forcelab_tests)
 
 # The package and a plug-in built outside the tree: the Lennard-Jones example against an installed forcelab.

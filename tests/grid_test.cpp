@@ -298,10 +298,11 @@ TEST_CASE("a pass over the layers apart visits each once and finishes each after
       bool waited_out = false;
       LayerSchedule().for_each_layer_apart(
           g,
-          [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_end) {
+          [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_begin,
+              std::uint32_t next_end) {
             const std::size_t k = std::size_t(z);
-            ranges_ok[k] =
-                begin == begins[k] && end == ends[k] && next_end == (z + 1 < layers ? ends[k + 1] : end);
+            ranges_ok[k] = begin == begins[k] && end == ends[k] && next_begin == end &&
+                           next_end == (z + 1 < layers ? ends[k + 1] : end);
             if (held && z == 0) {
               const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
               while (visited.load() < layers - 1 && std::chrono::steady_clock::now() < give_up) {

@@ -124,7 +124,7 @@ TEST_CASE("overrides set nested keys, array entries and bare strings", "[scene]"
                              reg);
   CHECK(param(s.model_parameters, "gas_stiffness") == 3.0);
   CHECK(s.gravity == Vec3d{0, 0, 0});
-  CHECK_FALSE(s.walls);
+  CHECK(s.walls == std::array<bool, 3>{false, false, false});
   CHECK(s.blocks[0].spacing == 0.01);
   CHECK(s.integrator == "rk4");
   CHECK_THROWS_AS(
@@ -203,7 +203,7 @@ TEST_CASE("the scene parser's every error path names the key and says what is wr
   refused(without("count = [6, 6, 6]\n"), {}, {"block.0.max", "exactly one of 'max' and 'count'"});
   refused(base, {"domain.max=[0.05,0,0.05]"}, {"domain.max", "must exceed domain.min on axis y"});
   refused(base, {"simulation.steps=1.5"}, {"simulation.steps", "expected an integer"});
-  refused(base, {"walls.enabled=1"}, {"walls.enabled", "expected true or false"});
+  refused(base, {"walls.enabled=1"}, {"walls.enabled", "expected true, false or an array of 3"});
   refused(base, {"domain.gravity=5"}, {"domain.gravity", "expected an array of 3 numbers"});
   refused(base, {"domain.gravity=[0,0]"}, {"domain.gravity", "expected an array of 3 numbers"});
   refused(base, {"block.0.count=[6,6]"}, {"block.0.count", "expected an array of 3 integers"});

@@ -70,7 +70,7 @@ TEST_CASE("spring_mass without shear or attraction equals the full contact law a
 // (Zero gravity skips a loop that would add 0 to every acceleration, which is exact: nothing to compare.)
 TEST_CASE("disabled walls change nothing where they would not act", "[skip]") {
   External with_walls = box_of("sph");
-  with_walls.walls = true;
+  with_walls.walls = {true, true, true};
   with_walls.wall_stiffness = 1e6f;
   with_walls.wall_damping = 100.0f;
   const External without = box_of("sph");

@@ -64,6 +64,7 @@ Fixture make_fixture(const ModelEntry& entry, const Registry& registry) {
   External box;
   for (int k = 0; k < 3; ++k)
     box.box_min[k] = float(scene.domain_min[k]), box.box_max[k] = float(scene.domain_max[k]);
+  box.periodic = scene.periodic;
   Fixture f{entry, registry, std::move(scene), std::move(p), box, 0.0};
   f.dt = f.simulation().stable_dt();
   // Random velocities: each particle moves up to 2% of a spacing in a stable step.
@@ -253,7 +254,8 @@ CheckResult finish_once(const Fixture& f) {
     auto model = f.model(), plain = f.model();
     ParticleSet p = f.state;
     model->attach(p), plain->attach(p);
-    UniformGrid grid(f.box.box_min, f.box.box_max, model->interaction_radius(), 0.0f, model->grid_split_x());
+    UniformGrid grid(f.box.box_min, f.box.box_max, model->interaction_radius(), 0.0f, model->grid_split_x(),
+                     f.box.periodic);
     if (model->interaction_radius() > 0.0f) grid.build(p);
     Profile profile;
     for (int evaluation = 0; evaluation < 3 && problem.empty(); ++evaluation) {
@@ -315,7 +317,7 @@ CheckResult reference(const Fixture& f) {
   Simulation sim = f.simulation();
   sim.evaluate();
   const ParticleSet& p = sim.particles();
-  const auto a = sim.model().reference_accelerations(p);
+  const auto a = sim.model().reference_accelerations(p, sim.grid());
   if (a.empty()) return {"reference", Status::skipped, "the model offers no reference evaluation"};
   if (a.size() != p.size()) return result("reference", false, "the reference has another particle count");
   double scale = 0.0, diff = 0.0;
@@ -340,7 +342,8 @@ CheckResult energy_gradient(const Fixture& f) {
       std::fill(p.vz.begin(), p.vz.end(), 0.0f);  // at rest: only conservative forces act
   const float radius = model->interaction_radius();
   // A skin, so that the cells still hold every pair when a particle is moved by the differences' step.
-  UniformGrid grid(f.box.box_min, f.box.box_max, radius, 0.1f * radius, model->grid_split_x());
+  UniformGrid grid(f.box.box_min, f.box.box_max, radius, 0.1f * radius, model->grid_split_x(),
+                   f.box.periodic);
   if (radius > 0.0f) grid.build(p);
   if (!model->potential_energy(p, grid))
     return {"energy gradient", Status::skipped, "the model has no potential energy"};

@@ -50,8 +50,9 @@ class LennardJones final : public ForceModel {
     ScopedTimer t(profile, "lennard_jones.force");
     engine::acceleration_pass(grid, schedule_, kernel(), p, finish);
   }
-  std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p) const override {
-    return engine::reference_accelerations(kernel(), p);
+  std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p,
+                                                             const UniformGrid& grid) const override {
+    return engine::reference_accelerations(kernel(), p, grid);
   }
   std::optional<double> potential_energy(const ParticleSet& p, const UniformGrid& grid) const override {
     return engine::pair_energy(kernel(), p, grid);
