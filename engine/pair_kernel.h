@@ -21,17 +21,17 @@
 //     void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const;
 //   };
 //
-// operator() returns i's terms of one pair, out[o], from the offset p.dx = x_j - x_i (and dy, dz), its
-// square p.r2 and the inputs of both particles, p.i[q] and p.j[q] (a kernel names its q with an enum, as
-// models/sph.cpp's ForceKernel does: p.j[kVx] - p.i[kVx]). It is written once, for any V: the
-// engine calls it with SIMD vectors of pairs (one lane a pair) and with float for one pair at a time. In it,
-// V supports + - * / (with V or float on either side), Sqrt, Max, Min and MulAdd(a, b, c) = a b + c rounded
-// once (a fused multiply-add on every target: use it where the kernel multiplies and adds). No branch on a
-// value: a term that holds only in part of the range is written with Max or Min, and the engine drops every
-// lane whose pair is outside the cutoff, so a kernel need not be zero there. In a home's own row a kernel
-// also sees the particle against itself (p.r2 = 0) and pairs met already: those lanes are dropped too, by a
-// select, so a term that is inf or NaN there (1 / p.r2) never reaches a sum (forcelab enables no
-// floating-point trap).
+// operator() returns i's terms of one pair, out[o], from the offset p.dx = x_j - x_i (and dy, dz; its
+// minimum image along a periodic axis), its square p.r2 and the inputs of both particles, p.i[q] and p.j[q]
+// (a kernel names its q with an enum, as models/sph.cpp's ForceKernel does: p.j[kVx] - p.i[kVx]). It is
+// written once, for any V: the engine calls it with SIMD vectors of pairs (one lane a pair) and with float
+// for one pair at a time. In it, V supports + - * / (with V or float on either side), Sqrt, Max, Min and
+// MulAdd(a, b, c) = a b + c rounded once (a fused multiply-add on every target: use it where the kernel
+// multiplies and adds). No branch on a value: a term that holds only in part of the range is written with Max
+// or Min, and the engine drops every lane whose pair is outside the cutoff, so a kernel need not be zero
+// there. In a home's own row a kernel also sees the particle against itself (p.r2 = 0) and pairs met already:
+// those lanes are dropped too, by a select, so a term that is inf or NaN there (1 / p.r2) never reaches a sum
+// (forcelab enables no floating-point trap).
 #include <array>
 #include <cstddef>
 #include <cstdint>

@@ -312,24 +312,25 @@ struct Ranges {
   int count = 0;
 };
 
-// The minimum image of offsets along one axis (Periodic::image) for a pass over a periodic grid: half is
-// L/2 there and +inf along an axis that does not wrap, which then keeps every offset as it is.
+// The minimum image of offsets along a periodic axis of length L: d - L round(d / L) in vectors (3
+// operations, where Periodic::image's compares and selects take 6), d - L or d + L beyond L/2 one at a time.
+// The two give the same bits wherever a pair can interact: there the product L round(d/L) is L, -L or 0,
+// exact, so each is d less one exact value, rounded once.
 template <class D>
-HWY_INLINE Lanes<D> image(Lanes<D> d, float half, float length) {
+HWY_INLINE Lanes<D> image(Lanes<D> d, float inverse, float length) {
   const D t;
-  const auto h = hn::Set(t, half);
-  return hn::IfThenElse(hn::Gt(d.v, h), hn::Sub(d.v, hn::Set(t, length)),
-                        hn::IfThenElse(hn::Lt(d.v, hn::Neg(h)), hn::Add(d.v, hn::Set(t, length)), d.v));
+  return hn::NegMulAdd(hn::Set(t, length), hn::Round(hn::Mul(d.v, hn::Set(t, inverse))), d.v);
 }
-HWY_INLINE float image(float d, float half, float length) {
-  return d > half ? d - length : d < -half ? d + length : d;
+HWY_INLINE float image(float d, float, float length) {
+  return d > 0.5f * length ? d - length : d < -0.5f * length ? d + length : d;
 }
-// p's offsets taken to their minimum images along the periodic axes of w.
+// p's offsets taken to their minimum images along the periodic axes of w (a branch per axis, the same for
+// every pair of the pass).
 template <class V, int kIn>
 HWY_INLINE void to_image(const Periodic& w, Pair<V, kIn>& p) {
-  p.dx = image(p.dx, w.half[0], w.length[0]);
-  p.dy = image(p.dy, w.half[1], w.length[1]);
-  p.dz = image(p.dz, w.half[2], w.length[2]);
+  if (w.axes[0]) p.dx = image(p.dx, w.inverse[0], w.length[0]);
+  if (w.axes[1]) p.dy = image(p.dy, w.inverse[1], w.length[1]);
+  if (w.axes[2]) p.dz = image(p.dz, w.inverse[2], w.length[2]);
 }
 
 HWY_INLINE Ranges forward_ranges(const UniformGrid& grid, std::uint32_t c, std::uint32_t from) {
@@ -539,7 +540,7 @@ struct ListedHome {
 // so no two visits write the same value and the layers go to the threads in any order
 // (LayerSchedule::for_each_layer_apart). when_final (its only phase) is called on each layer once its sums
 // are final. Per candidate: its position loaded and r^2 compared; per pair met: the kernel once, in float.
-template <PairList::Source kFrom, class Kernel>
+template <PairList::Source kFrom, bool kPeriodic, class Kernel>
 void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
                  const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n,
                  const Finish& when_final) {
@@ -575,58 +576,52 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
     for (auto& layer : list.layers) layer.clear();
   }
   const Periodic& w = grid.periodic();
-  // j of layer [begin, end) itself, or of the next (after the last layer, round a periodic z, layer 0)
+  // Whether j is of layer [begin, end) itself or of the next, which lies after it but round a periodic z.
   auto in_layer = [](std::uint32_t j, std::uint32_t begin, std::uint32_t end) {
-    return j - begin < end - begin;
+    return kPeriodic ? j - begin < end - begin : j < end;
   };
-  with_flags(
-      [&]<bool kPeriodic>() {
-        if constexpr (kFrom == PairList::Source::kList) {
-          // The list holds the particles in the order the cells would visit them, each one's candidates in
-          // the order of its forward ranges, those of its own layer first.
-          list.schedule.for_each_layer_apart(
-              grid,
-              [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_begin,
-                  std::uint32_t next_end) {
-                clear(z, begin, end, next_begin, next_end);
-                const std::uint32_t* at = list.layers[std::size_t(z)].data();
-                for (std::uint32_t i = begin; i < end; ++i) {
-                  ListedHome<Kernel, false, kPeriodic> home(kernel, c, w, listed2, i);
-                  std::uint32_t m = 1;
-                  for (; m <= at[0] && in_layer(at[m], begin, end); ++m) home.meet(at[m], c.out, nullptr);
-                  for (; m <= at[0]; ++m) home.meet(at[m], below, nullptr);
+  if constexpr (kFrom == PairList::Source::kList) {
+    // The list holds the particles in the order the cells would visit them, each one's candidates in
+    // the order of its forward ranges, those of its own layer first.
+    list.schedule.for_each_layer_apart(
+        grid,
+        [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_begin, std::uint32_t next_end) {
+          clear(z, begin, end, next_begin, next_end);
+          const std::uint32_t* at = list.layers[std::size_t(z)].data();
+          for (std::uint32_t i = begin; i < end; ++i) {
+            ListedHome<Kernel, false, kPeriodic> home(kernel, c, w, listed2, i);
+            std::uint32_t m = 1;
+            for (; m <= at[0] && in_layer(at[m], begin, end); ++m) home.meet(at[m], c.out, nullptr);
+            for (; m <= at[0]; ++m) home.meet(at[m], below, nullptr);
+            home.add_to(i);
+            at += 1 + at[0];
+          }
+        },
+        last);
+  } else {
+    list.schedule.for_each_layer_apart(
+        grid,
+        [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_begin, std::uint32_t next_end) {
+          clear(z, begin, end, next_begin, next_end);
+          std::vector<std::uint32_t>* listing = kListing ? &list.layers[std::size_t(z)] : nullptr;
+          grid.for_each_cell_of_layer(
+              z, [&](std::uint32_t cell, std::uint32_t cell_begin, std::uint32_t cell_end) {
+                for (std::uint32_t i = cell_begin; i < cell_end; ++i) {
+                  std::size_t at = 0;
+                  if constexpr (kListing) at = listing->size(), listing->push_back(0);
+                  ListedHome<Kernel, kListing, kPeriodic> home(kernel, c, w, listed2, i);
+                  grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
+                    // a range lies wholly in one layer
+                    const auto& to = in_layer(jb, begin, end) ? c.out : below;
+                    for (std::uint32_t j = jb; j < je; ++j) home.meet(j, to, listing);
+                  });
                   home.add_to(i);
-                  at += 1 + at[0];
+                  if constexpr (kListing) (*listing)[at] = std::uint32_t(listing->size() - at - 1);
                 }
-              },
-              last);
-        } else {
-          list.schedule.for_each_layer_apart(
-              grid,
-              [&](int z, std::uint32_t begin, std::uint32_t end, std::uint32_t next_begin,
-                  std::uint32_t next_end) {
-                clear(z, begin, end, next_begin, next_end);
-                std::vector<std::uint32_t>* listing = kListing ? &list.layers[std::size_t(z)] : nullptr;
-                grid.for_each_cell_of_layer(
-                    z, [&](std::uint32_t cell, std::uint32_t cell_begin, std::uint32_t cell_end) {
-                      for (std::uint32_t i = cell_begin; i < cell_end; ++i) {
-                        std::size_t at = 0;
-                        if constexpr (kListing) at = listing->size(), listing->push_back(0);
-                        ListedHome<Kernel, kListing, kPeriodic> home(kernel, c, w, listed2, i);
-                        grid.for_each_forward_range(cell, i + 1, [&](std::uint32_t jb, std::uint32_t je) {
-                          // a range lies wholly in one layer
-                          const auto& to = in_layer(jb, begin, end) ? c.out : below;
-                          for (std::uint32_t j = jb; j < je; ++j) home.meet(j, to, listing);
-                        });
-                        home.add_to(i);
-                        if constexpr (kListing) (*listing)[at] = std::uint32_t(listing->size() - at - 1);
-                      }
-                    });
-              },
-              last);
-        }
-      },
-      w.any());
+              });
+        },
+        last);
+  }
 }
 
 // listed_pass from the source the list chooses for this evaluation, and the list's record of it; returns
@@ -636,18 +631,23 @@ PairList::Source listed_pass(const ParticleSet& p, const UniformGrid& grid, Pair
                              const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
                              const Finish& when_final) {
   const PairList::Source source = list.source(p, grid);
-  switch (source) {
-    case PairList::Source::kList:
-      listed_pass<PairList::Source::kList>(grid, list, kernel, c, p.size(), when_final);
-      break;
-    case PairList::Source::kRangesListed:
-      listed_pass<PairList::Source::kRangesListed>(grid, list, kernel, c, p.size(), when_final);
-      list.listed(p, grid);
-      break;
-    case PairList::Source::kRanges:
-      listed_pass<PairList::Source::kRanges>(grid, list, kernel, c, p.size(), when_final);
-      break;
-  }
+  with_flags(
+      [&]<bool kPeriodic>() {
+        switch (source) {
+          case PairList::Source::kList:
+            listed_pass<PairList::Source::kList, kPeriodic>(grid, list, kernel, c, p.size(), when_final);
+            break;
+          case PairList::Source::kRangesListed:
+            listed_pass<PairList::Source::kRangesListed, kPeriodic>(grid, list, kernel, c, p.size(),
+                                                                    when_final);
+            list.listed(p, grid);
+            break;
+          case PairList::Source::kRanges:
+            listed_pass<PairList::Source::kRanges, kPeriodic>(grid, list, kernel, c, p.size(), when_final);
+            break;
+        }
+      },
+      grid.periodic().any());
   return source;
 }
 

@@ -219,7 +219,7 @@ Periodic::Periodic(const Vec3f& box_min, const Vec3f& box_max, const std::array<
     : axes(periodic), min(box_min), max(box_max) {
   for (int a = 0; a < 3; ++a) {
     length[a] = box_max[a] - box_min[a];
-    if (axes[a]) half[a] = 0.5f * length[a];
+    if (axes[a]) half[a] = 0.5f * length[a], inverse[a] = 1.0f / length[a];
   }
 }
 

@@ -46,6 +46,7 @@ namespace forcelab {
 struct Periodic {
   std::array<bool, 3> axes{};
   Vec3f min{}, max{}, length{};
+  Vec3f inverse{};  // 1/L on a periodic axis (the passes' vectors: d - L round(d/L), the same value)
   // L/2 on a periodic axis, +inf on the others, so that image() leaves those alone without a branch.
   Vec3f half{std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
              std::numeric_limits<float>::infinity()};

@@ -47,7 +47,7 @@ KEYS = ["simulation.model", "simulation.integrator", "simulation.dt", "simulatio
         "block.0.spacing", "block.0.velocity", "block.0.jitter", "block.1.spacing", "block", "simulation",
         "nonsense.key", "sph", "simulation.dt.x", "block.0.kind", "box.0.min", "box.0.max", "box.0.spacing",
         "box.0.hollow", "box.0.open", "box.0.layers", "box", "probe.0.at", "probe.0.kind", "probe.0.floor",
-        "probe.0.name", "probe"]
+        "probe.0.name", "probe", "domain.periodic"]
 NUMBERS = ["0", "-1", "1", "0.5", "2", "1e-300", "1e300", "1e39", "-1e-39", "3.0e-45", "nan", "inf", "-inf", "-0.0",
            "0.001", "1e-7"]
 OTHERS = ["true", "false", '"x"', '""', '"auto"', '"sph"', '"spring_mass"', '"a\\nb"', "[]", "[1]", "[0,0,0]",
@@ -119,12 +119,13 @@ SANE = {"array": ["[0,0,0]", "[0,0,-9.81]", "[0.06,0.06,0.06]", "[0.001,0.001,0.
         "count": ["[6,6,6]", "[4,5,6]", "[10,10,10]"],
         "kind": ['"fluid"', '"boundary"'], "faces": ['["z+"]', "[]", '["x-","y+"]'],
         "probe": ['"point"', '"height"'], "point": ["[0.011,0.011,0.011]", "[0.02,0.02]", "[0.049,0,0.05]"],
+        "axes": ["true", "false", "[true,false,false]", "[false,true,true]", "[true,true]", "[1,0,0]"],
         "number": ["1", "0.5", "0.1", "0.001", "10", "1000", "1e6", "0.0001"]}
 KINDS = {"domain.min": "array", "domain.max": "array", "domain.gravity": "array", "block.0.min": "array",
-         "block.0.max": "array", "block.0.velocity": "array", "walls.enabled": "bool", "walls.particles": "bool",
+         "block.0.max": "array", "block.0.velocity": "array", "walls.enabled": "axes", "walls.particles": "bool",
          "simulation.model": "string", "simulation.integrator": "string", "block.0.count": "count",
          "block.0.kind": "kind", "box.0.min": "array", "box.0.max": "array", "box.0.hollow": "bool",
-         "box.0.open": "faces", "probe.0.kind": "probe", "probe.0.at": "point"}
+         "box.0.open": "faces", "probe.0.kind": "probe", "probe.0.at": "point", "domain.periodic": "axes"}
 
 
 def value_for(rng, key):
