@@ -18,6 +18,9 @@ struct External {
   float wall_damping = 0.0f;        // 1/s
   bool wall_particles = false;  // the walls also count as boundary particles in the model (walls.particles)
   Vec3f box_min{}, box_max{};   // m
+  // kinds.boundary_mass: the mass of a boundary particle [kg]; 0: the model's particle mass (the scene's
+  // setting, carried here to the model with the walls' own: ForceModel::attach_walls).
+  double boundary_mass = 0.0;
 
   bool has_gravity() const { return gravity[0] != 0.0f || gravity[1] != 0.0f || gravity[2] != 0.0f; }
   bool any_walls() const { return walls[0] || walls[1] || walls[2]; }

@@ -64,7 +64,8 @@ class ForceModel {
   // state (ParticleSet::add_integrated), whose initial values it sets where the columns are new.
   virtual void attach(ParticleSet&) {}
   // The scene's external accelerations, for a model whose terms depend on the walls (walls.particles:
-  // the box's walls count as boundary particles). A model that has no such terms refuses walls.particles.
+  // the box's walls count as boundary particles) or on boundary particles' own mass (e.boundary_mass). A
+  // model that has no such terms refuses walls.particles, and a boundary mass other than particle_mass().
   virtual void attach_walls(const External& e);
   // Overwrites ax, ay, az with the model's acceleration at the current positions and velocities, and calls
   // finish on every particle once its acceleration is final (Finish). The grid was built from these
@@ -103,6 +104,9 @@ inline void ForceModel::attach_walls(const External& e) {
   if (e.wall_particles)
     throw InputError("walls.particles: model " + std::string(name()) +
                      " has no boundary particles (sph has)");
+  if (e.boundary_mass > 0.0 && float(e.boundary_mass) != float(particle_mass()))  // the passes' precision
+    throw InputError("kinds.boundary_mass: model " + std::string(name()) +
+                     " has one mass for every particle, its particle_mass (sph weighs each by its own)");
 }
 
 }  // namespace forcelab

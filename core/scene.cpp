@@ -368,7 +368,8 @@ Probe Reader::probe(const toml::table& t, const std::string& prefix, std::size_t
 }
 
 Scene Reader::read(const toml::table& root) const {
-  std::vector<std::string> tables = {"simulation", "domain", "walls", "grid", "block", "box", "probe"};
+  std::vector<std::string> tables = {"simulation", "domain", "walls", "grid",
+                                     "kinds",      "block",  "box",   "probe"};
   for (const auto& m : registry_.models()) tables.push_back(m.name);
   for (const auto& i : registry_.integrators()) tables.push_back(i.name);
   check_keys(root, "", tables);
@@ -447,6 +448,14 @@ Scene Reader::read(const toml::table& root) const {
              {"stiffness", 1.0e6, "1/s^2", 0.0, kInf, false, "penalty acceleration per metre"}, false);
   s.wall_damping =
       number(walls, "walls.", {"damping", 100.0, "1/s", 0.0, kInf, false, "normal damping"}, false);
+
+  const toml::table* kinds = table(root, "kinds", false);
+  if (kinds) check_keys(*kinds, "kinds.", {"boundary_mass"});
+  if (kinds && kinds->get("boundary_mass"))
+    s.boundary_mass = number(
+        kinds, "kinds.",
+        {"boundary_mass", 0.0, "kg", 0.0, kInf, true, "mass of a boundary particle (default the model's)"},
+        false);
 
   const toml::table* grid = table(root, "grid", false);
   if (grid) check_keys(*grid, "grid.", {"skin"});
@@ -657,6 +666,7 @@ External external_of(const Scene& s) {
   e.wall_stiffness = float(s.wall_stiffness);
   e.wall_damping = float(s.wall_damping);
   e.wall_particles = e.any_walls() && s.wall_particles;
+  e.boundary_mass = s.boundary_mass.value_or(0.0);
   return e;
 }
 

@@ -71,6 +71,8 @@ struct Scene {
   double wall_stiffness = 0.0;  // 1/s^2
   double wall_damping = 0.0;    // 1/s
   bool wall_particles = false;  // walls.particles: the walls also count in the model's density and pressure
+  // kinds.boundary_mass: the mass of a boundary particle [kg]; unset: the model's particle mass.
+  std::optional<double> boundary_mass;
   // The grid's Verlet skin, as a fraction of the model's interaction radius; unset: the model's own
   // (ForceModel::default_skin).
   std::optional<double> skin;

@@ -15,6 +15,9 @@
 //                                                          Share::kOpposite};
 //     // optional: the terms are exactly 0 for r^2 >= cutoff2, so a full block needs no distance mask
 //     static constexpr bool kZeroBeyondCutoff = true;
+//     // optional: the input q that weighs each particle's share by the other's value: i takes its terms
+//     // times w_j, j its share times w_i (an SPH sum's m_j, with a mass per kind)
+//     static constexpr int kWeight = 0;
 //     float cutoff2;                        // the pairs with r^2 < cutoff2 interact
 //     float min_r2;                         // optional: and r^2 >= min_r2 (skips coincident pairs)
 //     template <class V>

@@ -274,6 +274,16 @@ HWY_INLINE void terms(const Kernel& kernel, const Pair<V, Kernel::kInputs>& p,
   }
 }
 
+// The input that weighs each particle's share of a pair by the other particle's value (kWeight: i takes
+// its terms times w_j, j its share times w_i, as an SPH sum takes m_j), or -1 for a kernel without one.
+template <class Kernel>
+constexpr int weight_input() {
+  if constexpr (requires { Kernel::kWeight; })
+    return Kernel::kWeight;
+  else
+    return -1;
+}
+
 // Whether the kernel skips pairs closer than its min_r2.
 template <class Kernel>
 constexpr bool kHasMinR2 = requires(const Kernel& k) {
@@ -395,10 +405,12 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
         for (auto& term : out) term.v = hn::IfThenElseZero(mask, term.v);
       }
       for (int o = 0; o < kOut; ++o) {
-        const auto v = out[std::size_t(o)].v;
+        auto v = out[std::size_t(o)].v, u = v;  // i's term and j's share
+        if constexpr (constexpr int q = weight_input<Kernel>(); q >= 0)
+          u = hn::Mul(v, hin[k][std::size_t(q)].v), v = hn::Mul(v, jin[std::size_t(q)].v);
         auto& sum = acc[k][o][l0 / N];
         sum = hn::Add(sum, v);
-        share[o] = Kernel::kShare[std::size_t(o)] > 0 ? hn::Add(share[o], v) : hn::Sub(share[o], v);
+        share[o] = Kernel::kShare[std::size_t(o)] > 0 ? hn::Add(share[o], u) : hn::Sub(share[o], u);
       }
     }
     for (int o = 0; o < kOut; ++o) {
@@ -522,11 +534,14 @@ struct ListedHome {
     std::array<float, kOut> out;
     terms(kernel, p, out);
     for (int o = 0; o < kOut; ++o) {
-      sum[std::size_t(o)] += out[std::size_t(o)];
+      float v = out[std::size_t(o)], u = v;  // i's term and j's share
+      if constexpr (constexpr int q = weight_input<Kernel>(); q >= 0)
+        u = v * p.i[std::size_t(q)], v = v * p.j[std::size_t(q)];
+      sum[std::size_t(o)] += v;
       if (Kernel::kShare[std::size_t(o)] > 0)  // a constant: the branch folds away
-        to[std::size_t(o)][j] += out[std::size_t(o)];
+        to[std::size_t(o)][j] += u;
       else
-        to[std::size_t(o)][j] -= out[std::size_t(o)];
+        to[std::size_t(o)][j] -= u;
     }
   }
   HWY_INLINE void add_to(std::uint32_t i) const {
@@ -671,7 +686,9 @@ void reference_pass(const Kernel& kernel, const ReferenceColumns<Kernel::kInputs
       for (int q = 0; q < kIn; ++q) p.i[q] = c.in[q][i], p.j[q] = c.in[q][j];
       std::array<double, kOut> t;
       terms(kernel, p, t);
-      for (int o = 0; o < kOut; ++o) c.out[o][i] += t[o], c.out[o][j] += Kernel::kShare[o] * t[o];
+      double wi = 1.0, wj = 1.0;
+      if constexpr (constexpr int q = weight_input<Kernel>(); q >= 0) wi = p.i[q], wj = p.j[q];
+      for (int o = 0; o < kOut; ++o) c.out[o][i] += t[o] * wj, c.out[o][j] += Kernel::kShare[o] * t[o] * wi;
     }
 }
 
@@ -718,6 +735,7 @@ template <class Kernel>
 double pair_energy(const Kernel& kernel, const ParticleSet& p, const UniformGrid& grid) {
   constexpr int kIn = Kernel::kInputs;
   static_assert(kHasEnergy<Kernel, double>, "pair_energy: the kernel returns no energy");
+  static_assert(weight_input<Kernel>() < 0, "pair_energy: a weighted kernel's energy is not a pair's");
   static_assert(kIn == 0 || kIn == 3, "pair_energy: inputs are the velocity");
   const std::array<const float*, 3> v = {p.vx.data(), p.vy.data(), p.vz.data()};
   std::vector<double> partial(p.size(), 0.0);

@@ -159,7 +159,8 @@ class UniformGrid {
   // is in the forward ranges of exactly one, the earlier.
   template <class Range>
   inline void for_each_forward_range(std::uint32_t c, std::uint32_t from, Range&& range) const {
-    if (periodic_.any()) return forward_ranges_wrapped(c, from, range);
+    if (periodic_.any()) [[unlikely]]  // out of line: the closed grid's search stays as compact as it was
+      return forward_ranges_wrapped(c, from, range);
     const int nx = n_[0], ny = n_[1], nz = n_[2];
     const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
     const int cz = int(c / std::uint32_t(nx * ny));
@@ -279,7 +280,7 @@ class UniformGrid {
   // periodic face. On such a grid every pair of cells within reach is still in the forward ranges of one of
   // them only, since a periodic axis has at least 3 cells (2 split_x + 1 along x).
   template <class Range>
-  inline void forward_ranges_wrapped(std::uint32_t c, std::uint32_t from, Range&& range) const {
+  [[gnu::noinline]] void forward_ranges_wrapped(std::uint32_t c, std::uint32_t from, Range&& range) const {
     const int nx = n_[0], ny = n_[1];
     const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
     const int cz = int(c / std::uint32_t(nx * ny));

@@ -14,6 +14,7 @@ struct SphPassData {
   const float *x, *y, *z, *vx, *vy, *vz;
   float *density, *pressure, *ax, *ay, *az;
   float *pressure_term, *inv_density;  // pass 1 for pass 2: p_i/rho_i^2 M 45/(pi h^6), 1/rho_i
+  const float* weight;                 // with a mass per kind: each particle's mass over M; else null
   std::size_t n;
   float h, density_scale, pressure_scale, rest_pressure, pressure_floor, gas_stiffness, rest_density,
       viscosity_scale;  // M 45/(pi h^6) times the viscosity mu
@@ -24,9 +25,11 @@ struct SphPassData {
 };
 
 // Pass 1: the poly6 factor (h^2 - r^2)^3 of every pair, on both particles. Per pair: 3 subtractions and 5
-// multiplications on the positions.
+// multiplications on the positions. kWeighted (a boundary mass other than M): each particle's share
+// weighed by the other's mass over M, its one input.
+template <bool kWeighted>
 struct DensityKernel {
-  static constexpr int kInputs = 0, kOutputs = 1;
+  static constexpr int kInputs = kWeighted ? 1 : 0, kOutputs = 1, kWeight = kWeighted ? 0 : -1;
   static constexpr std::array<int, kOutputs> kShare = {Share::kSymmetric};
   static constexpr bool kZeroBeyondCutoff = true;
   float cutoff2;  // h^2
@@ -38,10 +41,12 @@ struct DensityKernel {
 };
 
 // Pass 2: pressure and viscosity, equal and opposite. Inputs: c p/rho^2 (c = M 45/(pi h^6)), and with
-// viscosity 1/rho and the velocity. Per pair: one sqrt, one division, ~30 flops. r is floored at 1e-6 h.
-template <bool kViscous>
+// viscosity 1/rho and the velocity; kWeighted, last, the mass over M that weighs the other's share. Per
+// pair: one sqrt, one division, ~30 flops. r is floored at 1e-6 h.
+template <bool kViscous, bool kWeighted>
 struct ForceKernel {
-  static constexpr int kInputs = kViscous ? 5 : 1, kOutputs = 3;
+  static constexpr int kInputs = (kViscous ? 5 : 1) + (kWeighted ? 1 : 0), kOutputs = 3,
+                       kWeight = kWeighted ? kInputs - 1 : -1;
   static constexpr std::array<int, kOutputs> kShare = {Share::kOpposite, Share::kOpposite, Share::kOpposite};
   static constexpr bool kZeroBeyondCutoff = true;
   // The inputs, in the order the pass hands them.
@@ -85,22 +90,45 @@ T pressure_of(const SphPassData& d, T rho) {
 // pressure, and pass 2's inputs, as soon as its sum is final.
 void density_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassData& d) {
   const float h2 = d.h * d.h;
-  auto finish = [&](std::uint32_t begin, std::uint32_t end) {
-    for (std::uint32_t i = begin; i < end; ++i) {
-      float wall = 0.0f;
-      if (d.wall_particles)
-        for_each_near_face(d, i, [&](float t, int, float) { wall += kernels::wall_density_share(t); });
-      const float rho =
-          std::max(1.0f, d.density_scale * (d.density[i] + h2 * h2 * h2) + d.rest_density * wall);
-      const float pi = pressure_of(d, rho);
-      d.density[i] = rho;
-      d.pressure[i] = pi;
-      d.pressure_term[i] = d.pressure_scale * pi / (rho * rho);
-      d.inv_density[i] = 1.0f / rho;
-    }
-  };
-  engine::block_pass(grid, schedule, DensityKernel{h2}, PassColumns<0, 1>{d.x, d.y, d.z, {}, {d.density}},
-                     d.n, PassPhases{.when_final = finish});
+  engine::with_flags(
+      [&]<bool kWeighted>() {
+        auto finish = [&](std::uint32_t begin, std::uint32_t end) {
+          for (std::uint32_t i = begin; i < end; ++i) {
+            float wall = 0.0f;
+            if (d.wall_particles)
+              for_each_near_face(d, i, [&](float t, int, float) { wall += kernels::wall_density_share(t); });
+            float own = h2 * h2 * h2;  // its own term, at r = 0
+            if constexpr (kWeighted) own *= d.weight[i];
+            const float rho = std::max(1.0f, d.density_scale * (d.density[i] + own) + d.rest_density * wall);
+            const float pi = pressure_of(d, rho);
+            d.density[i] = rho;
+            d.pressure[i] = pi;
+            d.pressure_term[i] = d.pressure_scale * pi / (rho * rho);
+            d.inv_density[i] = 1.0f / rho;
+          }
+        };
+        using K = DensityKernel<kWeighted>;
+        std::array<const float*, K::kInputs> in{};
+        if constexpr (kWeighted) in = {d.weight};
+        engine::block_pass(grid, schedule, K{h2}, PassColumns<K::kInputs, 1>{d.x, d.y, d.z, in, {d.density}},
+                           d.n, PassPhases{.when_final = finish});
+      },
+      d.weight != nullptr);
+}
+
+// Pass 2's inputs in ForceKernel's order, of floats or of doubles (the reference).
+template <bool kViscous, bool kWeighted, class T>
+std::array<const T*, ForceKernel<kViscous, kWeighted>::kInputs> force_inputs(const T* term, const T* inv,
+                                                                             const T* vx, const T* vy,
+                                                                             const T* vz, const T* weight) {
+  if constexpr (kViscous && kWeighted)
+    return {term, inv, vx, vy, vz, weight};
+  else if constexpr (kViscous)
+    return {term, inv, vx, vy, vz};
+  else if constexpr (kWeighted)
+    return {term, weight};
+  else
+    return {term};
 }
 
 void force_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassData& d, const Finish& outer) {
@@ -116,45 +144,58 @@ void force_pass(const UniformGrid& grid, LayerSchedule& schedule, const SphPassD
     outer(begin, end);
   };
   const Finish& finish = d.wall_particles ? with_walls : outer;
-  if (d.viscosity_scale > 0.0f)
-    engine::block_pass(
-        grid, schedule, ForceKernel<true>{h * h, h, floor, d.viscosity_scale},
-        PassColumns<5, 3>{d.x, d.y, d.z, {d.pressure_term, d.inv_density, d.vx, d.vy, d.vz}, a}, d.n,
-        PassPhases{.after_pass = &finish});
-  else
-    engine::block_pass(grid, schedule, ForceKernel<false>{h * h, h, floor, 0.0f},
-                       PassColumns<1, 3>{d.x, d.y, d.z, {d.pressure_term}, a}, d.n,
-                       PassPhases{.after_pass = &finish});
+  // Viscosity 0 and a mass per kind are other instantiations of the kernel, chosen once per evaluation.
+  engine::with_flags(
+      [&]<bool kViscous, bool kWeighted>() {
+        using K = ForceKernel<kViscous, kWeighted>;
+        engine::block_pass(
+            grid, schedule, K{h * h, h, floor, d.viscosity_scale},
+            PassColumns<K::kInputs, 3>{
+                d.x, d.y, d.z,
+                force_inputs<kViscous, kWeighted>(d.pressure_term, d.inv_density, d.vx, d.vy, d.vz, d.weight),
+                a},
+            d.n, PassPhases{.after_pass = &finish});
+      },
+      d.viscosity_scale > 0.0f, d.weight != nullptr);
 }
 
 // Both passes' kernels over every pair in double precision, with each particle's density, pressure and
-// pass 2's inputs in double between them (d: the passes' constants, Sph::constants).
-void reference(const SphPassData& d, ReferenceState& s, const Periodic& w) {
+// pass 2's inputs in double between them (d: the passes' constants, Sph::constants; weight: each
+// particle's mass over M, or empty for one mass).
+void reference(const SphPassData& d, ReferenceState& s, const Periodic& w,
+               const std::vector<double>& weight) {
   const std::size_t n = s.x.size();
   std::vector<double> sum(n), term(n), inv(n);
   const double h2 = double(d.h) * d.h;
-  engine::reference_pass(DensityKernel{d.h * d.h},
-                         ReferenceColumns<0, 1>{s.x.data(), s.y.data(), s.z.data(), {}, {sum.data()}}, n, w);
+  const bool weighted = !weight.empty();
+  if (weighted)
+    engine::reference_pass(
+        DensityKernel<true>{d.h * d.h},
+        ReferenceColumns<1, 1>{s.x.data(), s.y.data(), s.z.data(), {weight.data()}, {sum.data()}}, n, w);
+  else
+    engine::reference_pass(DensityKernel<false>{d.h * d.h},
+                           ReferenceColumns<0, 1>{s.x.data(), s.y.data(), s.z.data(), {}, {sum.data()}}, n,
+                           w);
   for (std::size_t i = 0; i < n; ++i) {
-    const double rho = std::max(1.0, double(d.density_scale) * (sum[i] + h2 * h2 * h2));
+    const double own = weighted ? weight[i] * h2 * h2 * h2 : h2 * h2 * h2;
+    const double rho = std::max(1.0, double(d.density_scale) * (sum[i] + own));
     const double p = pressure_of(d, rho);
     term[i] = double(d.pressure_scale) * p / (rho * rho), inv[i] = 1.0 / rho;
   }
   const float h = d.h, floor = (1e-6f * h) * (1e-6f * h);
   const std::array<double*, 3> a = {s.ax.data(), s.ay.data(), s.az.data()};
-  if (d.viscosity_scale > 0.0f)
-    engine::reference_pass(
-        ForceKernel<true>{h * h, h, floor, d.viscosity_scale},
-        ReferenceColumns<5, 3>{s.x.data(),
-                               s.y.data(),
-                               s.z.data(),
-                               {term.data(), inv.data(), s.vx.data(), s.vy.data(), s.vz.data()},
-                               a},
-        n, w);
-  else
-    engine::reference_pass(ForceKernel<false>{h * h, h, floor, 0.0f},
-                           ReferenceColumns<1, 3>{s.x.data(), s.y.data(), s.z.data(), {term.data()}, a}, n,
-                           w);
+  engine::with_flags(
+      [&]<bool kViscous, bool kWeighted>() {
+        using K = ForceKernel<kViscous, kWeighted>;
+        engine::reference_pass(K{h * h, h, floor, d.viscosity_scale},
+                               ReferenceColumns<K::kInputs, 3>{
+                                   s.x.data(), s.y.data(), s.z.data(),
+                                   force_inputs<kViscous, kWeighted>(term.data(), inv.data(), s.vx.data(),
+                                                                     s.vy.data(), s.vz.data(), weight.data()),
+                                   a},
+                               n, w);
+      },
+      d.viscosity_scale > 0.0f, weighted);
 }
 
 class Sph final : public ForceModel {
@@ -241,9 +282,12 @@ class Sph final : public ForceModel {
   // pressure_floor = 0 (docs/validation.md).
   bool supports(Kind) const override { return true; }
   // walls.particles: the box's walls count in density and pressure (sph.h's "Walls").
+  // and kinds.boundary_mass: boundary particles' mass, each particle's share of a pair weighed by the other's
+  // mass (the sums' m_j) where it is not M.
   void attach_walls(const External& e) override {
     wall_particles_ = e.wall_particles;
     box_min_ = e.box_min, box_max_ = e.box_max, walls_ = e.walls;
+    boundary_weight_ = e.boundary_mass > 0.0 ? float(e.boundary_mass / mass_) : 1.0f;
   }
 
   void attach(ParticleSet& p) override {
@@ -273,6 +317,15 @@ class Sph final : public ForceModel {
     d.density = p.column(density_).data(), d.pressure = p.column(pressure_).data();
     d.ax = p.ax.data(), d.ay = p.ay.data(), d.az = p.az.data();
     d.pressure_term = pressure_term_.data(), d.inv_density = inv_density_.data(), d.n = n;
+    if (const std::size_t kinds = p.kinds(); kinds != ParticleSet::npos && boundary_weight_ != 1.0f) {
+      weight_.resize(n + ParticleSet::kSlack);
+      const float* kind = p.column(kinds).data();
+      for_each_chunk(n, [&](std::size_t b, std::size_t m) {
+        for (std::size_t i = b; i < b + m; ++i)
+          weight_[i] = kind[i] == float(std::uint8_t(Kind::kFluid)) ? 1.0f : boundary_weight_;
+      });
+      d.weight = weight_.data();
+    }
     d.wall_particles = wall_particles_;
     for (int k = 0; k < 3; ++k)
       d.box_min[k] = box_min_[k], d.box_max[k] = box_max_[k], d.walls[k] = walls_[k];
@@ -280,7 +333,6 @@ class Sph final : public ForceModel {
       ScopedTimer t(profile, "sph.density");
       density_pass(grid, schedule_, d);
     }
-    // Viscosity 0 is another instantiation of the kernel, chosen once per evaluation.
     ScopedTimer t(profile, "sph.force");
     force_pass(grid, schedule_, d, finish);
   }
@@ -310,7 +362,11 @@ class Sph final : public ForceModel {
   std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p,
                                                              const UniformGrid& grid) const override {
     ReferenceState s(p);
-    reference(constants(), s, grid.periodic());
+    std::vector<double> weight;
+    if (p.kinds() != ParticleSet::npos && boundary_weight_ != 1.0f)
+      for (std::size_t i = 0; i < p.size(); ++i)
+        weight.push_back(p.kind(i) == Kind::kFluid ? 1.0 : boundary_weight_);
+    reference(constants(), s, grid.periodic(), weight);
     return s.accelerations();
   }
 
@@ -337,6 +393,8 @@ class Sph final : public ForceModel {
   bool wall_particles_ = false;
   Vec3f box_min_{}, box_max_{};
   std::array<bool, 3> walls_{};
+  float boundary_weight_ = 1.0f;  // a boundary particle's mass over M
+  std::vector<float> weight_;     // each particle's mass over M, where a boundary's is not M
   // Written by pass 1 for pass 2, in the particles' order (4 bytes per particle each, plus the slack).
   std::vector<float> pressure_term_;  // p_i / rho_i^2 times M 45/(pi h^6)
   std::vector<float> inv_density_;    // 1 / rho_i

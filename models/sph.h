@@ -8,7 +8,8 @@
 //   a_i = M sum_j [ (p_i/rho_i^2 + p_j/rho_j^2) 45/(pi h^6) (h - r)^2 (x_i - x_j)/r
 //                 + mu (v_j - v_i)/(rho_i rho_j) 45/(pi h^6) (h - r) ]
 // r is taken as at least 1e-6 h, so two coincident particles, whose direction is undefined, exert no
-// pressure on each other.
+// pressure on each other. With boundary particles of another mass (kinds.boundary_mass), M is that of the
+// fluid and every sum's term of j is weighed by m_j / M, its own term in pass 1 too.
 //
 // Walls (walls.particles = true): each face of the domain box within h of particle i stands for boundary
 // particles filling the half space beyond it at rho_rest (Akinci et al. 2012, in the limit of a full

@@ -4,16 +4,46 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include <catch2/catch.hpp>
 
+#include <omp.h>
+
 #include "core/error.h"
 #include "core/scene.h"
+#include "engine/simd.h"
+#include "engine/simulation.h"
 
 namespace forcelab::test {
+
+void require_same_bits_everywhere(const Scene& scene, const Registry& registry,
+                                  const ParticleSet* particles) {
+  const int threads = omp_get_max_threads();
+  std::vector<float> reference;
+  for (const auto& target : available_simd_targets())
+    for (int t : {1, 2, 3}) {
+      INFO("model " << scene.model << ", target " << target << ", " << t << " threads");
+      choose_simd_target(target);
+      omp_set_num_threads(t);
+      Simulation sim = make_simulation(scene, registry, particles ? *particles : make_particles(scene));
+      run_to_end(scene, sim, [](double) { return true; });
+      const ParticleSet& p = sim.particles();
+      std::vector<float> state;
+      const auto order = p.index_by_id();
+      for (const auto* c : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz})
+        for (std::uint32_t i : order) state.push_back((*c)[i]);
+      if (reference.empty())
+        reference = state;
+      else
+        CHECK(std::memcmp(state.data(), reference.data(), state.size() * sizeof(float)) == 0);
+    }
+  choose_simd_target("best");
+  omp_set_num_threads(threads);
+}
 
 void require_refused(const std::string& text, const std::vector<std::string>& overrides,
                      std::initializer_list<std::string> fragments, const Registry& registry) {

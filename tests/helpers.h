@@ -8,6 +8,7 @@
 
 #include "core/particle_set.h"
 #include "core/registry.h"
+#include "core/scene.h"
 #include "grid/uniform_grid.h"
 
 namespace forcelab::test {
@@ -54,6 +55,11 @@ std::string temp_file(const std::string& name, const std::string& text);
 // Requires parse_scene(text, overrides) to throw InputError with one line holding every fragment.
 void require_refused(const std::string& text, const std::vector<std::string>& overrides,
                      std::initializer_list<std::string> fragments, const Registry& registry);
+
+// Runs the scene to its end on 1, 2 and 3 threads on every SIMD target this CPU runs, from make_particles or
+// from `particles`, and requires the same final state bits (positions and velocities, by id) from each.
+void require_same_bits_everywhere(const Scene& scene, const Registry& registry,
+                                  const ParticleSet* particles = nullptr);
 
 inline std::string source_path(const std::string& relative) {
   return std::string(FORCELAB_SOURCE_DIR) + "/" + relative;

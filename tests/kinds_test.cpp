@@ -189,3 +189,79 @@ TEST_CASE("dumps carry the kind", "[kinds]") {
   while (std::getline(in, row)) boundary += row.ends_with(",1");
   CHECK(boundary == long(sim.particles().size()) - 100);
 }
+
+TEST_CASE("a boundary particle of twice the mass acts as two boundary particles at one place", "[kinds]") {
+  const Registry reg = builtin_registry();
+  // The tank at rest, one evaluation: its fluid's densities and accelerations, with the floor and walls of
+  // mass 2M, against the same tank with each boundary particle doubled at its place, mass M. The twins
+  // meet each other at r = 0 (sph's r floor: no pressure between them), and their density is that of one
+  // particle of 2M, so the two sums hold the same terms, added in another order.
+  const Scene heavy = tank({"kinds.boundary_mass=0.000016"}), light = tank();
+  ParticleSet twins = make_particles(light);
+  {
+    const std::size_t n = twins.size(), kinds = twins.kinds();
+    std::vector<std::uint32_t> boundary;
+    for (std::uint32_t i = 0; i < n; ++i)
+      if (twins.kind(i) == Kind::kBoundary) boundary.push_back(i);
+    ParticleSet both(n + boundary.size());
+    const std::size_t k = both.add_column(ParticleSet::kKindColumn);
+    for (std::size_t i = 0; i < both.size(); ++i) {
+      const std::uint32_t from = i < n ? std::uint32_t(i) : boundary[i - n];
+      both.x[i] = twins.x[from], both.y[i] = twins.y[from], both.z[i] = twins.z[from];
+      both.column(k)[i] = twins.column(kinds)[from];
+    }
+    twins = std::move(both);
+  }
+  Simulation a = make_simulation(heavy, reg, make_particles(heavy)), b = make_simulation(light, reg, twins);
+  Simulation plain = make_simulation(light, reg, make_particles(light));
+  a.evaluate(), b.evaluate(), plain.evaluate();
+  const ParticleSet &pa = a.particles(), &pb = b.particles(), &pp = plain.particles();
+  const auto ia = pa.index_by_id(), ib = pb.index_by_id(), ip = pp.index_by_id();
+  const auto da = pa.column(pa.find_column("density")), db = pb.column(pb.find_column("density")),
+             dp = pp.column(pp.find_column("density"));
+  double scale = 0.0, diff = 0.0, density_diff = 0.0, heavier = 0.0;
+  for (std::uint32_t id = 0; id < 100; ++id) {  // the fluid: the first block's ids
+    const std::uint32_t i = ia[id], j = ib[id], k = ip[id];
+    REQUIRE(pa.kind(i) == Kind::kFluid);
+    const double ga[3] = {pa.ax[i], pa.ay[i], pa.az[i]}, gb[3] = {pb.ax[j], pb.ay[j], pb.az[j]};
+    for (int c = 0; c < 3; ++c)
+      scale = std::max(scale, std::abs(ga[c])), diff = std::max(diff, std::abs(ga[c] - gb[c]));
+    density_diff = std::max(density_diff, std::abs(double(da[i]) - db[j]) / db[j]);
+    heavier = std::max(heavier, (double(da[i]) - dp[k]) / dp[k]);
+  }
+  // Float sums of the same terms in another order: a few roundings per term (1e-6 of the density, 1e-4 of
+  // the largest acceleration after the pressure's cancellation, as the conformance check's reference
+  // bound; measured 2e-7 and 4e-7), while the heavier walls raise the densities next to them (by up to 39%).
+  CHECK(density_diff < 1e-5);
+  CHECK(diff <= 1e-4 * scale);
+  CHECK(heavier > 0.01);
+  // The engine's weighted passes against the double-precision reference (which has no gravity), and the
+  // same bits everywhere.
+  const Scene weightless = tank({"kinds.boundary_mass=0.000016", "domain.gravity=[0,0,0]"});
+  Simulation w = make_simulation(weightless, reg, make_particles(weightless));
+  w.evaluate();
+  const ParticleSet& pw = w.particles();
+  const auto reference = w.model().reference_accelerations(pw, w.grid());
+  double reference_diff = 0.0, reference_scale = 0.0;
+  for (std::size_t i = 0; i < pw.size(); ++i) {
+    if (pw.kind(i) != Kind::kFluid) continue;  // held: their accelerations are set to 0
+    const double g[3] = {pw.ax[i], pw.ay[i], pw.az[i]};
+    for (int c = 0; c < 3; ++c)
+      reference_scale = std::max(reference_scale, std::abs(reference[i][c])),
+      reference_diff = std::max(reference_diff, std::abs(g[c] - reference[i][c]));
+  }
+  CHECK(reference_diff <= 1e-4 * reference_scale);
+  test::require_same_bits_everywhere(tank({"kinds.boundary_mass=0.000016", "simulation.steps=20"}), reg);
+}
+
+TEST_CASE("a boundary mass is refused by a model with one mass, and must be positive", "[kinds][scene]") {
+  const Registry reg = builtin_registry();
+  test::require_refused(kTank, {"kinds.boundary_mass=0"}, {"kinds.boundary_mass", "out of range"}, reg);
+  test::require_refused(kTank, {"kinds.mass=1"}, {"kinds.mass", "unknown key"}, reg);
+  const Scene springs = tank({"simulation.model=\"spring_mass\"", "kinds.boundary_mass=0.001"});
+  CHECK_THROWS_WITH(make_simulation(springs, reg, make_particles(springs)),
+                    Catch::Contains("kinds.boundary_mass") && Catch::Contains("spring_mass"));
+  // Its own mass is no other mass.
+  const Scene same = tank({"simulation.model=\"spring_mass\"", "kinds.boundary_mass=0.00005"});
+  CHECK_NOTHROW(make_simulation(same, reg, make_particles(same)));
+}

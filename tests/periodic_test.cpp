@@ -2,7 +2,6 @@
 // meets each pair across a face once, and the determinism holds on every thread count and SIMD target.
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <map>
 #include <random>
 #include <set>
@@ -10,15 +9,12 @@
 #include <utility>
 #include <vector>
 
-#include <omp.h>
-
 #include <catch2/catch.hpp>
 
 #include "core/error.h"
 #include "core/plugin.h"
 #include "core/registry.h"
 #include "core/scene.h"
-#include "engine/simd.h"
 #include "engine/simulation.h"
 #include "grid/uniform_grid.h"
 #include "helpers.h"
@@ -342,31 +338,9 @@ TEST_CASE("periodic: a particle crosses a face and a pair interacts across it", 
 
 TEST_CASE("periodic: the same bits on 1, 2 and 3 threads and every SIMD target", "[periodic][simd]") {
   const Registry reg = with_lennard_jones();
-  const int threads = omp_get_max_threads();
   for (const auto& [text, overrides] : std::vector<std::pair<const std::string*, std::vector<std::string>>>{
            {&kSpringLattice, {"block.0.jitter=0.2", "simulation.steps=40"}},
            {&kLennardJones, {"block.0.jitter=0.1", "simulation.steps=40", "simulation.integrator=rk4"}},
-           {&kSphChannel, {}}}) {
-    const Scene scene = parse_scene(*text, "periodic.toml", overrides, reg);
-    std::vector<float> reference;
-    for (const auto& target : available_simd_targets())
-      for (int t : {1, 2, 3}) {
-        INFO("model " << scene.model << ", target " << target << ", " << t << " threads");
-        choose_simd_target(target);
-        omp_set_num_threads(t);
-        Simulation sim = make_simulation(scene, reg, make_particles(scene));
-        run_to_end(scene, sim, [](double) { return true; });
-        const ParticleSet& p = sim.particles();
-        std::vector<float> state;
-        const auto order = p.index_by_id();
-        for (const auto* c : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz})
-          for (std::uint32_t i : order) state.push_back((*c)[i]);
-        if (reference.empty())
-          reference = state;
-        else
-          CHECK(std::memcmp(state.data(), reference.data(), state.size() * sizeof(float)) == 0);
-      }
-    choose_simd_target("best");
-    omp_set_num_threads(threads);
-  }
+           {&kSphChannel, {}}})
+    test::require_same_bits_everywhere(parse_scene(*text, "periodic.toml", overrides, reg), reg);
 }

@@ -47,7 +47,7 @@ KEYS = ["simulation.model", "simulation.integrator", "simulation.dt", "simulatio
         "block.0.spacing", "block.0.velocity", "block.0.jitter", "block.1.spacing", "block", "simulation",
         "nonsense.key", "sph", "simulation.dt.x", "block.0.kind", "box.0.min", "box.0.max", "box.0.spacing",
         "box.0.hollow", "box.0.open", "box.0.layers", "box", "probe.0.at", "probe.0.kind", "probe.0.floor",
-        "probe.0.name", "probe", "domain.periodic"]
+        "probe.0.name", "probe", "domain.periodic", "kinds.boundary_mass", "kinds"]
 NUMBERS = ["0", "-1", "1", "0.5", "2", "1e-300", "1e300", "1e39", "-1e-39", "3.0e-45", "nan", "inf", "-inf", "-0.0",
            "0.001", "1e-7"]
 OTHERS = ["true", "false", '"x"', '""', '"auto"', '"sph"', '"spring_mass"', '"a\\nb"', "[]", "[1]", "[0,0,0]",

@@ -64,6 +64,7 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
       if (b == 0 || base.block_origin[b] != base.block_origin[b - 1])
         set(base.block_origin[b] + ".spacing", base.blocks[b].spacing * f);
     set(run.model + ".particle_mass", param(base.model_parameters, "particle_mass") * f * f * f);
+    if (base.boundary_mass) set("kinds.boundary_mass", *base.boundary_mass * f * f * f);
     for (const auto& length : model->testing.lengths)
       set(run.model + "." + length, param(base.model_parameters, length) * f);
     for (const auto& inverse : model->testing.inverse_lengths)
