@@ -94,6 +94,40 @@ def check_resume(r):
     print(f"resume: same dump and diagnostics for 2 models x 4 integrators; leapfrog on {', '.join(targets)}")
 
 
+# A channel periodic along x with walls across y and z: the grid's wrap, saved and loaded with its cells.
+PERIODIC = """[simulation]
+model = "sph"
+dt = 0.0002
+steps = 24
+[domain]
+min = [0, 0, 0]
+max = [0.0365, 0.022, 0.03]
+periodic = [true, false, false]
+[[block]]
+min = [0, 0, 0]
+count = [10, 6, 6]
+spacing = 0.00365
+jitter = 0.1
+velocity = [0.5, 0, 0]
+"""
+
+
+def check_resume_periodic(r):
+    scene = r.path("periodic.toml")
+    with open(scene, "w") as f:
+        f.write(PERIODIC)
+    for model in ("sph", "spring_mass"):
+        for integrator in ("leapfrog", "rk4"):
+            common = [scene, "--model", model, "--integrator", integrator]
+            whole, dump, ckpt = r.path("p_whole.csv"), r.path("p_resumed.csv"), r.path("p_half.ckpt")
+            r.run(["run"] + common + ["--steps", "24", "--threads", "2", "--dump", whole])
+            r.run(["run"] + common + ["--steps", "12", "--threads", "1", "--checkpoint", ckpt])
+            r.run(["resume", ckpt, "--steps", "12", "--threads", "2", "--dump", dump])
+            if read(dump) != read(whole):
+                fail(f"periodic {model} {integrator}: the resumed dump differs from the uninterrupted run's")
+    print("resume, periodic along x: same dump for 2 models x 2 integrators")
+
+
 def rewrite(data, payload):
     """A checkpoint holding `payload`, with a correct size and checksum."""
     head = data[:len(MAGIC) + 4]
@@ -220,6 +254,7 @@ def main():
     os.makedirs(a.work)
     r = Runner(a.forcelab, a.scene, a.work)
     check_resume(r)
+    check_resume_periodic(r)
     check_hostile(r)
     check_kill(r, a.kills, a.seed)
     check_signals(r)
