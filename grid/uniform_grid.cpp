@@ -265,9 +265,8 @@ UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radiu
     const int least = a == 0 ? 2 * split_x + 1 : a == 1 ? 3 : 4;
     if (periodic_.axes[a] && n_[a] < least)
       throw InputError(fmt::format(
-          "domain.periodic: the domain is {:g} m along {}, too short to be periodic for an interaction "
-          "radius "
-          "plus skin of {:g} m (it needs at least {:g} m)",
+          "domain.periodic: the domain is {:g} m along {}, too short to be periodic "
+          "for an interaction radius plus skin of {:g} m (it needs at least {:g} m)",
           double(box_max[a]) - double(box_min[a]), "xyz"[a], cell_size_,
           std::ceil(least * double(cell_size_) / (a == 0 ? split_x : 1) * (1.0 + 2e-4) * 1e6) / 1e6));
   }

@@ -281,9 +281,8 @@ class Sph final : public ForceModel {
   // dynamic boundary of Crespo et al. 2007, as DualSPHysics has it). They hold stiff water only with
   // pressure_floor = 0 (docs/validation.md).
   bool supports(Kind) const override { return true; }
-  // walls.particles: the box's walls count in density and pressure (sph.h's "Walls").
-  // and kinds.boundary_mass: boundary particles' mass, each particle's share of a pair weighed by the other's
-  // mass (the sums' m_j) where it is not M.
+  // walls.particles: the box's walls count in density and pressure (sph.h's "Walls"); kinds.boundary_mass:
+  // each particle's share of a pair weighed by the other's mass over M (the sums' m_j) where it is not M.
   void attach_walls(const External& e) override {
     wall_particles_ = e.wall_particles;
     box_min_ = e.box_min, box_max_ = e.box_max, walls_ = e.walls;
