@@ -1,1 +1,1 @@
-target_sources(forcelab_models PRIVATE builtin.cpp sph.cpp spring_mass.cpp)
+target_sources(forcelab_models PRIVATE builtin.cpp sph.cpp spring_mass.cpp wcsph.cpp)

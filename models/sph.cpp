@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "engine/model.h"  // compiles this file once per SIMD target
+#include "engine/sample.h"
 #include "models/sph.h"
 #include "models/sph_kernels.h"
 
@@ -342,20 +343,11 @@ class Sph final : public ForceModel {
                                     const Vec3f& x) const override {
     const float h2 = h_ * h_;
     const double scale = mass_ * kernels::poly6_coefficient(h_);
-    const auto rho = p.column(density_), pr = p.column(pressure_);
-    const float* kind = p.kinds() == ParticleSet::npos ? nullptr : p.column(p.kinds()).data();
-    FieldSample s;
-    grid.for_each_near(p, x, h2, [&](std::uint32_t j, float, float, float, float r2) {
-      if (kind && kind[j] != float(std::uint8_t(Kind::kFluid))) return;
-      const double d = double(h2) - double(r2), w = scale * d * d * d / rho[j];
-      s.fraction += w, s.density += w * rho[j], s.pressure += w * pr[j];
-      s.velocity[0] += w * p.vx[j], s.velocity[1] += w * p.vy[j], s.velocity[2] += w * p.vz[j];
+    const auto rho = p.column(density_);
+    return shepard_sample(p, grid, x, h2, rho, p.column(pressure_), [&](std::uint32_t j, float r2) {
+      const double d = double(h2) - double(r2);
+      return scale * d * d * d / rho[j];
     });
-    if (s.fraction > 0.0) {
-      s.density /= s.fraction, s.pressure /= s.fraction;
-      for (double& v : s.velocity) v /= s.fraction;
-    }
-    return s;
   }
 
   std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p,

@@ -26,6 +26,7 @@ add_executable(forcelab_tests
   integrated_test.cpp
   probes_test.cpp
   periodic_test.cpp
+  wcsph_test.cpp
   conformance_test.cpp
   plugin_test.cpp
   scene_test.cpp

@@ -1,6 +1,7 @@
 // The conformance suite (validation/conformance.h) on every model forcelab ships: each check passes, and
-// none is skipped but those of what a model has not: both offer a reference evaluation, spring_mass a
-// potential energy, and neither has integrated state to conserve.
+// none is skipped but those of what a model has not: each offers a reference evaluation, spring_mass a
+// potential energy, and none declares a conserved total (wcsph's densities are integrated state, but the
+// continuity equation keeps the volume integral of the density, not the sum of the particles' densities).
 #include <catch2/catch.hpp>
 
 #include "core/registry.h"
@@ -30,4 +31,9 @@ TEST_CASE("conformance: spring_mass passes every check", "[models][conformance]"
 TEST_CASE("conformance: sph passes every check (it has no potential energy to differentiate)",
           "[models][conformance]") {
   conforms("sph", false);
+}
+
+TEST_CASE("conformance: wcsph passes every check (no potential energy, no conserved total of its density)",
+          "[models][conformance]") {
+  conforms("wcsph", false);
 }

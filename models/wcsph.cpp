@@ -1,0 +1,283 @@
+// wcsph (models/wcsph.h): its pair pass as a kernel of the engine, and the model.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numbers>
+#include <utility>
+
+#include "engine/model.h"  // compiles this file once per SIMD target
+#include "engine/sample.h"
+#include "models/wcsph.h"
+
+FORCELAB_MODEL_BEGIN(wcsph)
+
+// One pair's terms (wcsph.h): i's acceleration, its density rate by the continuity equation, and the
+// density diffusion. Inputs: p, 1/rho, rho, the velocity, and with boundary particles the kind. Per pair:
+// one square root, one division, ~45 flops.
+template <bool kKinds, bool kLaminar>
+struct PairKernel {
+  enum Input : int { kPressure, kInvDensity, kDensity, kVx, kVy, kVz, kKind };
+  static constexpr int kInputs = kKinds ? 7 : 6, kOutputs = 5;
+  static constexpr std::array<int, kOutputs> kShare = {Share::kOpposite, Share::kOpposite, Share::kOpposite,
+                                                       Share::kSymmetric, Share::kOpposite};
+  static constexpr bool kZeroBeyondCutoff = true;
+  float cutoff2;         // (2h)^2
+  float half_inv_h;      // 1 / (2h)
+  float gradient;        // M 105 / (16 pi h^5): M G = gradient (1 - q/2)^3
+  float eta2;            // 0.01 h^2
+  float viscosity;       // 2 alpha c0 h (the 2 of the mean density)
+  float diffusion;       // 4 delta h c0 (the 2 of psi, the 2 of V_j = 2 M / (rho_i + rho_j))
+  float hydrostatic[3];  // rho0 g / c0^2 [kg/m^4]
+  float laminar;         // 4 nu [m^2/s]
+  template <class V>
+  void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
+    const V t = Max(1.0f - half_inv_h * Sqrt(p.r2), 0.0f);                                    // 1 - q/2
+    const V g = gradient * (t * t * t);                                                       // M G
+    const V dvx = p.j[kVx] - p.i[kVx], dvy = p.j[kVy] - p.i[kVy], dvz = p.j[kVz] - p.i[kVz];  // v_j - v_i
+    const V vdx = MulAdd(dvz, p.dz, MulAdd(dvy, p.dy, dvx * p.dx));                           // v_ij . x_ij
+    const V soft = 1.0f / ((p.i[kDensity] + p.j[kDensity]) * (p.r2 + eta2));
+    // x_j - x_i times this is i's acceleration: pressure, and the artificial viscosity where they approach
+    const V s = g * (viscosity * Min(vdx, 0.0f) * soft -
+                     (p.i[kPressure] + p.j[kPressure]) * p.i[kInvDensity] * p.j[kInvDensity]);
+    out[0] = s * p.dx, out[1] = s * p.dy, out[2] = s * p.dz;
+    if constexpr (kLaminar) {
+      const V l = laminar * g * p.r2 * soft;
+      out[0] = MulAdd(l, dvx, out[0]), out[1] = MulAdd(l, dvy, out[1]), out[2] = MulAdd(l, dvz, out[2]);
+    }
+    out[3] = -g * vdx;  // M (v_i - v_j) . grad_i W
+    const V hydrostatic_difference =
+        MulAdd(hydrostatic[2], p.dz, MulAdd(hydrostatic[1], p.dy, hydrostatic[0] * p.dx));
+    V d = diffusion * (p.j[kDensity] - p.i[kDensity] - hydrostatic_difference) * g * p.r2 * soft;
+    if constexpr (kKinds) d = d * ((1.0f - p.i[kKind]) * (1.0f - p.j[kKind]));  // fluid pairs only
+    out[4] = d;
+  }
+};
+
+class Wcsph final : public ForceModel {
+ public:
+  static constexpr std::string_view kName = "wcsph",
+                                    kDescription =
+                                        "weakly compressible SPH: Wendland C2, continuity with density "
+                                        "diffusion, Tait, artificial viscosity, dynamic boundary particles";
+  static std::vector<ParamSpec> parameters() {
+    return {
+        {"particle_mass", 1000.0 * 0.0036535 * 0.0036535 * 0.0036535, "kg", 0.0, kInf, true,
+         "mass M of every particle; with rest_density it sets the spacing dp = (M / rho0)^(1/3) (default: "
+         "the seed's 3.6535 mm at 1000 kg/m^3)"},
+        {"rest_density", 1000.0, "kg/m^3", 0.0, kInf, true, "rest density rho0 of Tait's equation"},
+        {"sound_speed", 20.0, "m/s", 0.0, kInf, true,
+         "c0 of Tait's equation (B = c0^2 rho0 / 7): at least 10 times the flow's largest speed (Monaghan "
+         "1994)"},
+        {"smoothing_length", 1.3, "1", 0.5, 3.0, false,
+         "h in spacings dp; the Wendland C2 kernel reaches 2h (Dehnen & Aly 2012)"},
+        {"alpha", 0.01, "1", 0.0, kInf, false, "Monaghan's (1992) artificial viscosity (DualSPHysics: 0.01)"},
+        {"delta", 0.1, "1", 0.0, kInf, false,
+         "density diffusion (Molteni & Colagrossi 2009; Fourtakas et al. 2019's hydrostatic correction)"},
+        {"laminar_viscosity", 0.0, "m^2/s", 0.0, kInf, false,
+         "kinematic viscosity nu of Lo & Shao's (2002) laminar term; 0 skips it (water: 1e-6)"},
+    };
+  }
+
+  // 512 particles of water at their spacing, jittered by 5% of it, in zero gravity with no walls.
+  static ModelTesting testing() {
+    ModelTesting t(free_block_scene(8, 0.0036535, "cubic", 0.05, 0.00002));
+    t.stiffness = "sound_speed";
+    t.stability_stiffnesses = {10.0, 20.0, 40.0};
+    t.skips = {"wcsph.delta=0", "wcsph.alpha=0"};
+    return t;
+  }
+
+  explicit Wcsph(const ParamValues& v)
+      : mass_(param(v, "particle_mass")),
+        rho0_(param(v, "rest_density")),
+        c0_(param(v, "sound_speed")),
+        h_(param(v, "smoothing_length") * std::cbrt(mass_ / rho0_)),
+        alpha_(param(v, "alpha")),
+        delta_(param(v, "delta")),
+        nu_(param(v, "laminar_viscosity")) {}
+
+  std::string_view name() const override { return kName; }
+  double particle_mass() const override { return mass_; }
+  float interaction_radius() const override { return float(2.0 * h_); }
+  bool supports(Kind) const override { return true; }
+  // Gravity for the diffusion's hydrostatic correction; one mass for every kind, no walls.particles.
+  void attach_walls(const External& e) override {
+    ForceModel::attach_walls(e);
+    for (int k = 0; k < 3; ++k) gravity_[k] = e.gravity[k];
+  }
+  // A new state starts at rest in hydrostatic balance (hydrostatic_start); a resumed one keeps its densities.
+  void attach(ParticleSet& p) override {
+    start_ = p.find_column("density") == ParticleSet::npos;
+    density_ = p.add_integrated("density");
+    pressure_ = p.add_column("pressure", true);
+    if (start_) std::fill_n(p.column(density_.value).data(), p.size(), float(rho0_));
+  }
+
+  void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) override {
+    if (start_) hydrostatic_start(p), start_ = false;
+    const std::size_t n = p.size();
+    inv_density_.resize(n + ParticleSet::kSlack);
+    diffusion_.resize(n + ParticleSet::kSlack);
+    const std::size_t kinds = p.kinds();
+    const float* kind = kinds == ParticleSet::npos ? nullptr : p.column(kinds).data();
+    float* state = p.column(density_.value).data();
+    // A boundary particle's density as the pass sees it: no less than rho0 (a wall pushes, never pulls).
+    const float* rho = state;
+    if (kind) {
+      wall_density_.resize(n + ParticleSet::kSlack);
+      rho = wall_density_.data();
+    }
+    float *pressure = p.column(pressure_).data(), *inv = inv_density_.data();
+    {
+      ScopedTimer t(profile, "wcsph.state");
+      for_each_chunk(n, [&](std::size_t b, std::size_t m) {
+        for (std::size_t i = b; i < b + m; ++i) {
+          float r = state[i];
+          if (kind && kind[i] != float(std::uint8_t(Kind::kFluid))) r = std::max(r, float(rho0_));
+          if (kind) wall_density_[i] = r;
+          pressure[i] = pressure_of(r);
+          inv[i] = 1.0f / r;
+        }
+      });
+    }
+    ScopedTimer t(profile, "wcsph.pair");
+    float *rate = p.column(density_.rate).data(), *diffusion = diffusion_.data();
+    const Finish done = [&](std::uint32_t b, std::uint32_t e) {
+      for (std::uint32_t i = b; i < e; ++i) {
+        rate[i] += diffusion[i];
+        // A wall's density does not fall below rho0: fluid leaving it does not pull it down.
+        if (kind && kind[i] != float(std::uint8_t(Kind::kFluid)) && state[i] <= float(rho0_))
+          rate[i] = std::max(rate[i], 0.0f);
+      }
+      finish(b, e);
+    };
+    const std::array<float*, 5> out = {p.ax.data(), p.ay.data(), p.az.data(), rate, diffusion};
+    engine::with_flags(
+        [&]<bool kKinds, bool kLaminar>() {
+          using K = PairKernel<kKinds, kLaminar>;
+          std::array<const float*, K::kInputs> in;
+          const std::array<const float*, 7> all = {pressure,    inv,         rho, p.vx.data(),
+                                                   p.vy.data(), p.vz.data(), kind};
+          std::copy_n(all.begin(), K::kInputs, in.begin());
+          engine::block_pass(grid, schedule_, kernel<kKinds, kLaminar>(),
+                             PassColumns<K::kInputs, 5>{p.x.data(), p.y.data(), p.z.data(), in, out}, n,
+                             PassPhases{.after_pass = &done});
+        },
+        kind != nullptr, nu_ > 0.0);
+  }
+
+  // The pass's kernel over every pair in double precision, from the same densities.
+  std::vector<std::array<double, 3>> reference_accelerations(const ParticleSet& p,
+                                                             const UniformGrid& grid) const override {
+    ReferenceState s(p);
+    const std::size_t n = p.size(), kinds = p.kinds();
+    std::vector<double> pressure(n), inv(n), rho(n), kind(n, 0.0), rate(n), diffusion(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      kind[i] = kinds == ParticleSet::npos ? 0.0 : p.column(kinds)[i];
+      rho[i] = p.column(density_.value)[i];
+      if (kind[i] != 0.0) rho[i] = std::max(rho[i], rho0_);
+      pressure[i] = pressure_of(rho[i]);
+      inv[i] = 1.0 / rho[i];
+    }
+    engine::with_flags(
+        [&]<bool kKinds, bool kLaminar>() {
+          using K = PairKernel<kKinds, kLaminar>;
+          std::array<const double*, K::kInputs> in;
+          const std::array<const double*, 7> all = {pressure.data(), inv.data(),  rho.data(), s.vx.data(),
+                                                    s.vy.data(),     s.vz.data(), kind.data()};
+          std::copy_n(all.begin(), K::kInputs, in.begin());
+          engine::reference_pass(kernel<kKinds, kLaminar>(),
+                                 ReferenceColumns<K::kInputs, 5>{
+                                     s.x.data(),
+                                     s.y.data(),
+                                     s.z.data(),
+                                     in,
+                                     {s.ax.data(), s.ay.data(), s.az.data(), rate.data(), diffusion.data()}},
+                                 n, grid.periodic());
+        },
+        kinds != ParticleSet::npos, nu_ > 0.0);
+    return s.accelerations();
+  }
+
+  // The fields at x from the fluid particles with the pass's kernel, Wendland C2: V_j W = M W / rho_j.
+  std::optional<FieldSample> sample(const ParticleSet& p, const UniformGrid& grid,
+                                    const Vec3f& x) const override {
+    const double support = 2.0 * h_, scale = mass_ * 21.0 / (16.0 * std::numbers::pi * h_ * h_ * h_);
+    const auto rho = p.column(density_.value);
+    return shepard_sample(p, grid, x, float(support * support), rho, p.column(pressure_),
+                          [&](std::uint32_t j, float r2) {
+                            const double q = std::sqrt(double(r2)) / h_, t = std::max(1.0 - 0.5 * q, 0.0);
+                            return scale * t * t * t * t * (2.0 * q + 1.0) / rho[j];
+                          });
+  }
+
+  // Monaghan's CFL with the force limit (as DualSPHysics has it, CFL number 0.2):
+  // dt = 0.2 min(h / (c0 + |v|max), sqrt(h / |a|max)), and with the laminar term 0.125 h^2 / nu.
+  double stable_dt(const StateBounds& b) const override {
+    double dt = h_ / (c0_ + b.max_speed);
+    if (b.max_acceleration > 0.0) dt = std::min(dt, std::sqrt(h_ / b.max_acceleration));
+    dt *= 0.2;
+    if (nu_ > 0.0) dt = std::min(dt, 0.125 * h_ * h_ / nu_);
+    return dt;
+  }
+
+ private:
+  // Under gravity along -z, each fluid particle's density starts at Tait's for the hydrostatic pressure
+  // rho0 g d at its depth d below the water's surface over it: the highest fluid particle within half a
+  // spacing of its x and y, plus half a spacing; a boundary particle under water as well, so that a floor
+  // holds the water above it from the start. So a column at rest stays at rest, where one at rho0 falls into
+  // its own compression and rings at the sound's period, 4 H / c0 (measured: the pressure of a 7 cm layer
+  // 15-28% over rho0 g d after 0.45 s).
+  void hydrostatic_start(ParticleSet& p) const {
+    const double g = -gravity_[2], dp = std::cbrt(mass_ / rho0_);
+    if (!(g > 0.0) || gravity_[0] != 0.0 || gravity_[1] != 0.0) return;
+    const float* kind = p.kinds() == ParticleSet::npos ? nullptr : p.column(p.kinds()).data();
+    auto fluid = [&](std::size_t i) { return !kind || kind[i] == float(std::uint8_t(Kind::kFluid)); };
+    auto column = [&](std::size_t i) {
+      return std::pair{std::llround(std::floor(p.x[i] / dp)), std::llround(std::floor(p.y[i] / dp))};
+    };
+    std::map<std::pair<long long, long long>, double> top;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (fluid(i)) {
+        auto [it, fresh] = top.try_emplace(column(i), p.z[i]);
+        if (!fresh) it->second = std::max(it->second, double(p.z[i]));
+      }
+    float* rho = p.column(density_.value).data();
+    const double b = c0_ * c0_ * rho0_ / 7.0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (const auto at = top.find(column(i)); at != top.end()) {
+        const double depth = std::max(0.0, at->second + 0.5 * dp - p.z[i]);
+        rho[i] = float(rho0_ * std::pow(1.0 + rho0_ * g * depth / b, 1.0 / 7.0));
+      }
+  }
+
+  template <class T>
+  T pressure_of(T rho) const {
+    const T r = rho / T(rho0_), r2 = r * r, r4 = r2 * r2;
+    return T(c0_ * c0_ * rho0_ / 7.0) * (r4 * r2 * r - T(1));
+  }
+  template <bool kKinds, bool kLaminar>
+  PairKernel<kKinds, kLaminar> kernel() const {
+    const double c2 = c0_ * c0_;
+    return {
+        float(4.0 * h_ * h_),
+        float(0.5 / h_),
+        float(mass_ * 105.0 / (16.0 * std::numbers::pi * std::pow(h_, 5))),
+        float(0.01 * h_ * h_),
+        float(2.0 * alpha_ * c0_ * h_),
+        float(4.0 * delta_ * h_ * c0_),
+        {float(rho0_ * gravity_[0] / c2), float(rho0_ * gravity_[1] / c2), float(rho0_ * gravity_[2] / c2)},
+        float(4.0 * nu_)};
+  }
+
+  double mass_, rho0_, c0_, h_, alpha_, delta_, nu_;
+  std::array<double, 3> gravity_{};
+  ParticleSet::Integrated density_{};
+  bool start_ = false;  // the densities are new: hydrostatic_start on the first evaluation
+  std::size_t pressure_ = ParticleSet::npos;
+  std::vector<float> inv_density_, diffusion_;  // scratch: 1 / rho, and the diffusion's sums
+  std::vector<float> wall_density_;             // scratch: the densities the pass reads, walls' at >= rho0
+  LayerSchedule schedule_;
+};
+
+FORCELAB_MODEL_END(wcsph, Wcsph)

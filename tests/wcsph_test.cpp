@@ -1,0 +1,87 @@
+// wcsph: a layer of water at rest on a floor of boundary particles holds its hydrostatic pressure, and
+// starts in balance.
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "core/registry.h"
+#include "core/scene.h"
+#include "engine/probes.h"
+#include "engine/simulation.h"
+
+using namespace forcelab;
+
+namespace {
+
+// A layer 20 spacings deep (7.3 cm) on a floor of 3 layers of boundary particles, periodic across x and y
+// (10 spacings, more than 3 times wcsph's reach of 2.6 spacings): no side wall, so the pressure at depth
+// d is rho0 g d everywhere. Point probes at 5 depths, up the middle.
+const std::string kLayer = R"(
+[simulation]
+model = "wcsph"
+dt = "auto"
+time = 0.5
+[domain]
+min = [0.0, 0.0, -0.011]
+max = [0.036535, 0.036535, 0.1]
+periodic = [true, true, false]
+[walls]
+enabled = [false, false, true]
+[[block]]
+min = [0.0, 0.0, 0.0]
+count = [10, 10, 20]
+spacing = 0.0036535
+[[box]]
+min = [0.0, 0.0, -0.0109605]
+max = [0.036535, 0.036535, 0.0]
+spacing = 0.0036535
+[[probe]]
+at = [0.018, 0.018, 0.0091]
+[[probe]]
+at = [0.018, 0.018, 0.0183]
+[[probe]]
+at = [0.018, 0.018, 0.0365]
+[[probe]]
+at = [0.018, 0.018, 0.0548]
+[[probe]]
+at = [0.018, 0.018, 0.0639]
+)";
+
+}  // namespace
+
+TEST_CASE("wcsph: a layer on a floor of boundary particles holds rho0 g d from its hydrostatic start",
+          "[wcsph]") {
+  const Registry reg = builtin_registry();
+  const Scene scene = parse_scene(kLayer, "layer.toml", {}, reg);
+  Simulation sim = make_simulation(scene, reg, make_particles(scene));
+  const double surface = 20 * 0.0036535, g = 9.81, rho0 = 1000.0;
+  double start = 0.0, worst = 0.0, late = 0.0;
+  auto deviation = [&] {
+    const auto v = measure_probes(sim, scene.probes);
+    double e = 0.0;
+    for (std::size_t k = 0; k < scene.probes.size(); ++k)
+      e = std::max(e, std::abs(v[6 * k] / (rho0 * g * (surface - scene.probes[k].at[2])) - 1.0));
+    return e;
+  };
+  start = deviation();
+  run_to_end(scene, sim, [&](double) {
+    if (sim.steps_done() % 100 == 0) {
+      const double e = deviation();
+      worst = std::max(worst, e);
+      if (sim.time() > 0.3) late = std::max(late, e);
+    }
+    return true;
+  });
+  INFO("start " << start << ", worst " << worst << ", after 0.3 s " << late);
+  // Tait's density for rho0 g d at each particle's depth, interpolated at the probes in float: the start
+  // is exact to a few parts in 1e4 (measured 0 at these probes). Then the discrete pressure gradient of
+  // the layers next to the floor and the surface, which no density makes exactly rho0 g, sets it ringing
+  // at the sound's period: measured 4.8% at most (at 7 ms), 1.9% after 0.3 s, sampled every 100 steps.
+  // A layer that starts at rho0 falls into its compression and rings at 15-28%.
+  CHECK(start < 1e-3);
+  CHECK(worst < 0.06);
+  CHECK(late < 0.03);
+  CHECK(sim.time() == Approx(0.5));
+}
