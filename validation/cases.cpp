@@ -237,19 +237,30 @@ double leading(const ParticleSet& p, const std::vector<float>& c, double radius,
   return kNaN;
 }
 
-// The surge front: the largest x among particles with another within radius.
+// Whether particle i is fluid (a tank's boundary particles are no part of the water's front or column).
+bool is_fluid(const float* kind, std::uint32_t i) {
+  return !kind || kind[i] == float(std::uint8_t(Kind::kFluid));
+}
+const float* kinds_of(const ParticleSet& p) {
+  return p.kinds() == ParticleSet::npos ? nullptr : p.column(p.kinds()).data();
+}
+
+// The surge front: the largest x among fluid particles with another within radius.
 double front(const ParticleSet& p, double radius, std::vector<std::uint32_t>& order) {
-  order.resize(p.size());
-  std::iota(order.begin(), order.end(), 0u);
+  const float* kind = kinds_of(p);
+  order.clear();
+  for (std::uint32_t i = 0; i < p.size(); ++i)
+    if (is_fluid(kind, i)) order.push_back(i);
   return leading(p, p.x, radius, order);
 }
 
-// The residual column's height: the highest particle (with a neighbour, as front's) within radius of the
-// back wall at x = wall.
+// The residual column's height: the highest fluid particle (with a neighbour, as front's) within radius of
+// the back wall at x = wall.
 double column_height(const ParticleSet& p, double wall, double radius, std::vector<std::uint32_t>& order) {
+  const float* kind = kinds_of(p);
   order.clear();
   for (std::uint32_t i = 0; i < p.size(); ++i)
-    if (double(p.x[i]) - wall < radius) order.push_back(i);
+    if (is_fluid(kind, i) && double(p.x[i]) - wall < radius) order.push_back(i);
   return leading(p, p.z, radius, order);
 }
 
