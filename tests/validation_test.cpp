@@ -18,11 +18,14 @@ using namespace forcelab;
 
 namespace {
 
-CaseResult run_case(const std::string& name, const std::vector<std::string>& overrides = {}) {
+// The case's run of its scene, or of a model's own scene of it (CASE.MODEL.toml) where `model` is given.
+CaseResult run_case(const std::string& name, const std::vector<std::string>& overrides = {},
+                    const std::string& model = "") {
   const Registry reg = builtin_registry();
   const ValidationCase* c = find_case(name);
   REQUIRE(c);
-  const Scene scene = load_scene(test::source_path("scenes/validation/" + name + ".toml"), overrides, reg);
+  const std::string file = model.empty() ? name : name + "." + model;
+  const Scene scene = load_scene(test::source_path("scenes/validation/" + file + ".toml"), overrides, reg);
   CaseResult r = c->run(scene, reg);
   REQUIRE(r.failure.empty());
   REQUIRE(r.metrics.size() == c->metrics.size());
@@ -84,6 +87,16 @@ TEST_CASE("dam break: both models' surge fronts against Martin & Moyce", "[valid
   const CaseResult spring = run_case("dam_break", {"simulation.model=\"spring_mass\""});
   CHECK(spring.metrics[0] < 0.37);
   CHECK(spring.metrics[1] < 0.47);
+}
+
+TEST_CASE("dam break: wcsph's front and column in a tank of boundary particles", "[validation][wcsph]") {
+  // Measured: the front's mean relative error 0.083 over the points with T <= 5 (ahead of the data), its
+  // RMS 0.068, the column's height 0.058; bounds about 1.4x those, as above. The case measures the water
+  // alone: counted with its tank, the front stood at the tank's far wall (error 5.9).
+  const CaseResult r = run_case("dam_break", {}, "wcsph");
+  CHECK(r.metrics[0] < 0.12);
+  CHECK(r.metrics[1] < 0.10);
+  CHECK(r.metrics[2] < 0.08);
 }
 
 TEST_CASE("resting block: interior density and volume hold", "[validation]") {

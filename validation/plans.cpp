@@ -1,5 +1,7 @@
 #include "validation/plans.h"
 
+#include <string_view>
+
 namespace forcelab {
 
 std::vector<SweepRun> sweep_runs(const std::string& case_name, const std::string& model,
@@ -133,11 +135,23 @@ std::vector<SweepRun> sph_plan(bool full) {
   return runs;
 }
 
+// wcsph's runs: the dam breaks in their tanks of boundary particles (CASE.wcsph.toml), at their scenes'
+// setting; the two that cost most (14 and 66 s on 2 threads, against dam_break's 20) in the full sweep only,
+// since every test of the own-setting sweep runs them.
+std::vector<SweepRun> wcsph_plan(bool full) {
+  std::vector<SweepRun> runs;
+  for (const char* c : {"dam_break", "dam_break_small", "dam_break_ko"})
+    if (full || std::string_view(c) == "dam_break")
+      for (auto& r : sweep_runs(c, "wcsph", {"leapfrog"}, {1}, {1.0}, {}, true)) runs.push_back(std::move(r));
+  return runs;
+}
+
 }  // namespace
 
 std::vector<SweepRun> study_plan(bool full) {
   std::vector<SweepRun> runs = spring_mass_plan(full);
   for (auto& r : sph_plan(full)) runs.push_back(std::move(r));
+  for (auto& r : wcsph_plan(full)) runs.push_back(std::move(r));
   return runs;
 }
 
