@@ -10,51 +10,15 @@
 #include "core/scene.h"
 #include "engine/probes.h"
 #include "engine/simulation.h"
+#include "helpers.h"
 
 using namespace forcelab;
-
-namespace {
-
-// A layer 20 spacings deep (7.3 cm) on a floor of 3 layers of boundary particles, periodic across x and y
-// (10 spacings, more than 3 times wcsph's reach of 2.6 spacings): no side wall, so the pressure at depth
-// d is rho0 g d everywhere. Point probes at 5 depths, up the middle.
-const std::string kLayer = R"(
-[simulation]
-model = "wcsph"
-dt = "auto"
-time = 0.5
-[domain]
-min = [0.0, 0.0, -0.011]
-max = [0.036535, 0.036535, 0.1]
-periodic = [true, true, false]
-[walls]
-enabled = [false, false, true]
-[[block]]
-min = [0.0, 0.0, 0.0]
-count = [10, 10, 20]
-spacing = 0.0036535
-[[box]]
-min = [0.0, 0.0, -0.0109605]
-max = [0.036535, 0.036535, 0.0]
-spacing = 0.0036535
-[[probe]]
-at = [0.018, 0.018, 0.0091]
-[[probe]]
-at = [0.018, 0.018, 0.0183]
-[[probe]]
-at = [0.018, 0.018, 0.0365]
-[[probe]]
-at = [0.018, 0.018, 0.0548]
-[[probe]]
-at = [0.018, 0.018, 0.0639]
-)";
-
-}  // namespace
 
 TEST_CASE("wcsph: a layer on a floor of boundary particles holds rho0 g d from its hydrostatic start",
           "[wcsph]") {
   const Registry reg = builtin_registry();
-  const Scene scene = parse_scene(kLayer, "layer.toml", {}, reg);
+  // 20 spacings deep on a floor of boundary particles, periodic across: rho0 g d at every depth d.
+  const Scene scene = load_scene(test::source_path("scenes/validation/hydrostatic.wcsph.toml"), {}, reg);
   Simulation sim = make_simulation(scene, reg, make_particles(scene));
   const double surface = 20 * 0.0036535, g = 9.81, rho0 = 1000.0;
   double start = 0.0, worst = 0.0, late = 0.0;

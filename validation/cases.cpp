@@ -583,6 +583,11 @@ ValidationCase dam_break_case(const char* name, const char* description, const c
 }
 }  // namespace
 
+std::string scene_path(const std::string& dir, const std::string& name, const std::string& model) {
+  const std::string own = dir + "/" + name + "." + model + ".toml";
+  return std::filesystem::exists(own) ? own : dir + "/" + name + ".toml";
+}
+
 const std::vector<ValidationCase>& validation_cases() {
   // Targets, the accuracy asked of a recommended setting: 5% on the dam breaks' fronts and heights against
   // the experiments, 2% on the hydrostatic pressure, whose profile is exact.

@@ -12,6 +12,7 @@
 #include "core/overrides.h"
 #include "core/scene.h"
 #include "engine/simulation.h"
+#include "validation/validation.h"
 
 namespace forcelab {
 
@@ -41,7 +42,7 @@ Scene stability_scene_only(const ModelEntry& entry, const std::string& integrato
   if (!setup.scene.empty()) return load_scene(setup.scene, o.lines(), registry);
   if (t.stability_overrides) o.add(t.stability_overrides(stiffness));
   if (t.stability_scene.empty()) return parse_scene(t.scene, entry.name + " test scene", o.lines(), registry);
-  return load_scene(setup.scenes_dir + "/" + t.stability_scene + ".toml", o.lines(), registry);
+  return load_scene(scene_path(setup.scenes_dir, t.stability_scene, entry.name), o.lines(), registry);
 }
 
 // The model's own stable step for the scene's first state.

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
 #include <limits>
 
 #include <fmt/core.h>
@@ -52,10 +51,7 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
   if (!find_case(run.case_name)) throw InputError(fmt::format("no validation case '{}'", run.case_name));
   const ModelEntry* model = registry.find_model(run.model);
   if (!model) throw InputError(fmt::format("sweep: no model '{}'", run.model));
-  // A model's own scene of the case where it has one (CASE.MODEL.toml: wcsph's tanks of boundary
-  // particles), else the case's.
-  std::string path = scenes_dir + "/" + run.case_name + "." + run.model + ".toml";
-  if (!std::filesystem::exists(path)) path = scenes_dir + "/" + run.case_name + ".toml";
+  const std::string path = scene_path(scenes_dir, run.case_name, run.model);
   Overrides overrides(extra);
   overrides.set("simulation.model", run.model).set("simulation.integrator", run.integrator);
   const Scene base = load_scene(path, overrides.lines(), registry);

@@ -44,6 +44,10 @@ struct ValidationCase {
 
 const std::vector<ValidationCase>& validation_cases();
 
+// The scene file of a case (or of a stability scene) named `name` in `dir` for a model: the model's own,
+// NAME.MODEL.toml, where it has one (wcsph's tanks of boundary particles), else NAME.toml.
+std::string scene_path(const std::string& dir, const std::string& name, const std::string& model);
+
 // nullptr when there is none of that name.
 const ValidationCase* find_case(const std::string& name);
 
