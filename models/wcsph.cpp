@@ -131,19 +131,18 @@ class Wcsph final : public ForceModel {
       rho = wall_density_.data();
     }
     float *pressure = p.column(pressure_).data(), *inv = inv_density_.data();
-    {
-      ScopedTimer t(profile, "wcsph.state");
-      for_each_chunk(n, [&](std::size_t b, std::size_t m) {
-        for (std::size_t i = b; i < b + m; ++i) {
-          float r = state[i];
-          if (kind && kind[i] != float(std::uint8_t(Kind::kFluid))) r = std::max(r, float(rho0_));
-          if (kind) wall_density_[i] = r;
-          pressure[i] = pressure_of(r);
-          inv[i] = 1.0f / r;
-        }
-      });
-    }
+    // One timer for the state's pressures and the pair pass: the profile's entries of a model are its
+    // passes (the bench's pairs per second per pass).
     ScopedTimer t(profile, "wcsph.pair");
+    for_each_chunk(n, [&](std::size_t b, std::size_t m) {
+      for (std::size_t i = b; i < b + m; ++i) {
+        float r = state[i];
+        if (kind && kind[i] != float(std::uint8_t(Kind::kFluid))) r = std::max(r, float(rho0_));
+        if (kind) wall_density_[i] = r;
+        pressure[i] = pressure_of(r);
+        inv[i] = 1.0f / r;
+      }
+    });
     float *rate = p.column(density_.rate).data(), *diffusion = diffusion_.data();
     const Finish done = [&](std::uint32_t b, std::uint32_t e) {
       for (std::uint32_t i = b; i < e; ++i) {
