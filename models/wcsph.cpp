@@ -73,6 +73,9 @@ class Wcsph final : public ForceModel {
         {"alpha", 0.01, "1", 0.0, kInf, false, "Monaghan's (1992) artificial viscosity (DualSPHysics: 0.01)"},
         {"delta", 0.1, "1", 0.0, kInf, false,
          "density diffusion (Molteni & Colagrossi 2009; Fourtakas et al. 2019's hydrostatic correction)"},
+        {"pressure_floor", -kInf, "Pa", -kInf, kInf, false,
+         "least pressure; default none (Tait's tension, as DualSPHysics and PySPH); 0 holds no tension, "
+         "against a splash's thinned particles collapsing"},
         {"laminar_viscosity", 0.0, "m^2/s", 0.0, kInf, false,
          "kinematic viscosity nu of Lo & Shao's (2002) laminar term; 0 skips it (water: 1e-6)"},
     };
@@ -97,7 +100,8 @@ class Wcsph final : public ForceModel {
         h_(param(v, "smoothing_length") * std::cbrt(mass_ / rho0_)),
         alpha_(param(v, "alpha")),
         delta_(param(v, "delta")),
-        nu_(param(v, "laminar_viscosity")) {}
+        nu_(param(v, "laminar_viscosity")),
+        floor_(param(v, "pressure_floor")) {}
 
   std::string_view name() const override { return kName; }
   double particle_mass() const override { return mass_; }
@@ -256,7 +260,7 @@ class Wcsph final : public ForceModel {
   template <class T>
   T pressure_of(T rho) const {
     const T r = rho / T(rho0_), r2 = r * r, r4 = r2 * r2;
-    return T(c0_ * c0_ * rho0_ / 7.0) * (r4 * r2 * r - T(1));
+    return std::max(T(floor_), T(c0_ * c0_ * rho0_ / 7.0) * (r4 * r2 * r - T(1)));
   }
   template <bool kKinds, bool kLaminar>
   PairKernel<kKinds, kLaminar> kernel() const {
@@ -272,7 +276,7 @@ class Wcsph final : public ForceModel {
         float(4.0 * nu_)};
   }
 
-  double mass_, rho0_, c0_, h_, alpha_, delta_, nu_;
+  double mass_, rho0_, c0_, h_, alpha_, delta_, nu_, floor_;
   std::array<double, 3> gravity_{};
   ParticleSet::Integrated density_{};
   bool start_ = false;  // the densities are new: hydrostatic_start on the first evaluation
