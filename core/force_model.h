@@ -61,7 +61,8 @@ class ForceModel {
   // continuity equation whose terms are equal and opposite).
   virtual std::vector<std::string> conserved() const { return {}; }
   // Registers the model's extra columns (density, pressure, ...) on the particle set, and its integrated
-  // state (ParticleSet::add_integrated), whose initial values it sets where the columns are new.
+  // state (ParticleSet::add_integrated), whose initial values it sets where the columns are new (after
+  // attach_walls, so from the scene's gravity where it likes).
   virtual void attach(ParticleSet&) {}
   // The scene's external accelerations, for a model whose terms depend on the walls (walls.particles:
   // the box's walls count as boundary particles) or on boundary particles' own mass (e.boundary_mass). A

@@ -46,8 +46,8 @@ Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
       if (!model_->supports(Kind(std::uint8_t(k))))
         throw InputError(fmt::format("model {} does not take {} particles ([[box]], [[block]] kind)",
                                      model_->name(), kind_name(Kind(std::uint8_t(k)))));
+  model_->attach_walls(external_);  // first: a model may set its new columns from the scene's gravity
   model_->attach(particles_);
-  model_->attach_walls(external_);
   integrator_->attach(particles_);
 }
 

@@ -112,16 +112,18 @@ class Wcsph final : public ForceModel {
     ForceModel::attach_walls(e);
     for (int k = 0; k < 3; ++k) gravity_[k] = e.gravity[k];
   }
-  // A new state starts at rest in hydrostatic balance (hydrostatic_start); a resumed one keeps its densities.
+  // A new state starts in hydrostatic balance (hydrostatic_start); a resumed one keeps its densities.
   void attach(ParticleSet& p) override {
-    start_ = p.find_column("density") == ParticleSet::npos;
+    const bool fresh = p.find_column("density") == ParticleSet::npos;
     density_ = p.add_integrated("density");
     pressure_ = p.add_column("pressure", true);
-    if (start_) std::fill_n(p.column(density_.value).data(), p.size(), float(rho0_));
+    if (fresh) {
+      std::fill_n(p.column(density_.value).data(), p.size(), float(rho0_));
+      hydrostatic_start(p);
+    }
   }
 
   void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) override {
-    if (start_) hydrostatic_start(p), start_ = false;
     const std::size_t n = p.size();
     inv_density_.resize(n + ParticleSet::kSlack);
     diffusion_.resize(n + ParticleSet::kSlack);
@@ -279,7 +281,6 @@ class Wcsph final : public ForceModel {
   double mass_, rho0_, c0_, h_, alpha_, delta_, nu_, floor_;
   std::array<double, 3> gravity_{};
   ParticleSet::Integrated density_{};
-  bool start_ = false;  // the densities are new: hydrostatic_start on the first evaluation
   std::size_t pressure_ = ParticleSet::npos;
   std::vector<float> inv_density_, diffusion_;  // scratch: 1 / rho, and the diffusion's sums
   std::vector<float> wall_density_;             // scratch: the densities the pass reads, walls' at >= rho0
