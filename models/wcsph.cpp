@@ -70,7 +70,9 @@ class Wcsph final : public ForceModel {
          "1994)"},
         {"smoothing_length", 1.3, "1", 0.5, 3.0, false,
          "h in spacings dp; the Wendland C2 kernel reaches 2h (Dehnen & Aly 2012)"},
-        {"alpha", 0.01, "1", 0.0, kInf, false, "Monaghan's (1992) artificial viscosity (DualSPHysics: 0.01)"},
+        {"alpha", 0.02, "1", 0.0, kInf, false,
+         "Monaghan's (1992) artificial viscosity; at 0.01 (DualSPHysics's) Lobovsky's dam break blew up "
+         "after its impact (docs/validation.md)"},
         {"delta", 0.1, "1", 0.0, kInf, false,
          "density diffusion (Molteni & Colagrossi 2009; Fourtakas et al. 2019's hydrostatic correction)"},
         {"pressure_floor", -kInf, "Pa", -kInf, kInf, false,
@@ -86,7 +88,7 @@ class Wcsph final : public ForceModel {
     ModelTesting t(free_block_scene(8, 0.0036535, "cubic", 0.05, 0.00002));
     t.stiffness = "sound_speed";
     t.stability_stiffnesses = {10.0, 20.0, 40.0};
-    // A layer at rest on a floor of boundary particles (hydrostatic.wcsph.toml): the free block, whose
+    // A column at rest in a tank of boundary particles (hydrostatic.wcsph.toml): the free block, whose
     // densities start at rho0 with no pressure, barely moves at any step.
     t.stability_scene = "hydrostatic";
     t.skips = {"wcsph.delta=0", "wcsph.alpha=0"};
@@ -207,24 +209,29 @@ class Wcsph final : public ForceModel {
     return s.accelerations();
   }
 
-  // The fields at x from the fluid particles with the pass's kernel, Wendland C2: V_j W = M W / rho_j.
+  // The fields at x from the fluid particles with the pass's kernel, Wendland C2: V_j W = M W / rho_j; the
+  // pressure from the boundary particles too, which carry the wall's (a sensor on a wall reads theirs).
   std::optional<FieldSample> sample(const ParticleSet& p, const UniformGrid& grid,
                                     const Vec3f& x) const override {
     const double support = 2.0 * h_, scale = mass_ * 21.0 / (16.0 * std::numbers::pi * h_ * h_ * h_);
     const auto rho = p.column(density_.value);
-    return shepard_sample(p, grid, x, float(support * support), rho, p.column(pressure_),
-                          [&](std::uint32_t j, float r2) {
-                            const double q = std::sqrt(double(r2)) / h_, t = std::max(1.0 - 0.5 * q, 0.0);
-                            return scale * t * t * t * t * (2.0 * q + 1.0) / rho[j];
-                          });
+    return shepard_sample(
+        p, grid, x, float(support * support), rho, p.column(pressure_),
+        [&](std::uint32_t j, float r2) {
+          const double q = std::sqrt(double(r2)) / h_, t = std::max(1.0 - 0.5 * q, 0.0);
+          return scale * t * t * t * t * (2.0 * q + 1.0) / rho[j];
+        },
+        true);
   }
 
-  // Monaghan's CFL with the force limit (as DualSPHysics has it, CFL number 0.2):
-  // dt = 0.2 min(h / (c0 + |v|max), sqrt(h / |a|max)), and with the laminar term 0.125 h^2 / nu.
+  // Monaghan's CFL with the force limit: dt = 0.15 min(h / (c0 + |v|max), sqrt(h / |a|max)), and with the
+  // laminar term 0.125 h^2 / nu. DualSPHysics's CFL number 0.2 left the measured critical dt of the seed
+  // scene at 0.80-0.88 of the estimate (leapfrog, symplectic Euler; docs/validation.md); 0.15 puts it
+  // above.
   double stable_dt(const StateBounds& b) const override {
     double dt = h_ / (c0_ + b.max_speed);
     if (b.max_acceleration > 0.0) dt = std::min(dt, std::sqrt(h_ / b.max_acceleration));
-    dt *= 0.2;
+    dt *= 0.15;
     if (nu_ > 0.0) dt = std::min(dt, 0.125 * h_ * h_ / nu_);
     return dt;
   }
