@@ -18,7 +18,7 @@ TEST_CASE("wcsph: a layer on a floor of boundary particles holds rho0 g d from i
           "[wcsph]") {
   const Registry reg = builtin_registry();
   // 20 spacings deep on a floor of boundary particles, periodic across: rho0 g d at every depth d.
-  const Scene scene = load_scene(test::source_path("scenes/validation/hydrostatic.wcsph.toml"), {}, reg);
+  const Scene scene = load_scene(test::source_path("tests/data/wcsph_layer.toml"), {}, reg);
   Simulation sim = make_simulation(scene, reg, make_particles(scene));
   const double surface = 20 * 0.0036535, g = 9.81, rho0 = 1000.0;
   double start = 0.0, worst = 0.0, late = 0.0;
@@ -42,7 +42,8 @@ TEST_CASE("wcsph: a layer on a floor of boundary particles holds rho0 g d from i
   // Tait's density for rho0 g d at each particle's depth, interpolated at the probes in float: the start
   // is exact to a few parts in 1e4 (measured 0 at these probes). Then the discrete pressure gradient of
   // the layers next to the floor and the surface, which no density makes exactly rho0 g, sets it ringing
-  // at the sound's period: measured 4.8% at most (at 7 ms), 1.9% after 0.3 s, sampled every 100 steps.
+  // at the sound's period: measured 5.2% at most (in its first steps), 0.84% after 0.3 s, sampled every 100
+  // steps.
   // A layer that starts at rho0 falls into its compression and rings at 15-28%.
   CHECK(start < 1e-3);
   CHECK(worst < 0.06);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <numbers>
 #include <numeric>
 #include <sstream>
@@ -152,68 +153,132 @@ Fields final_fields(Simulation& sim) {
   return {p.column(rho), p.column(pr)};
 }
 
-// Hydrostatic column. At rest dp/dz = -rho g with p = p_rest + k_gas (rho - rho_rest): rho(z) =
-// rho_rest exp(g (z_s - z) / k_gas) below the free surface z_s. The surface is taken from the column
-// itself, half a layer above its top layer: z_s = z_top + s/2, with s = (M / rho_rest)^(1/3) and z_top the
-// mean height of the interior particles within s/2 of the highest. (The mass over the floor would place it
-// too high: with no wall particles, the particles next to the walls read low densities and pack closer, so
-// the interior column holds less than its share; docs/validation.md.) Compared at the end over the interior
-// below the top two layers: more than h from the floor and the side walls, whose neighbourhoods are cut off,
-// and deeper than 2 s. Metrics: pressure RMS error over the exact pressure at the floor, and mean relative
-// density error; and the pressure error again with the plain mass-based surface (z_s from the column's
-// mass over the floor), which walls.particles, filling the walls' share of density, should make hold.
+// Hydrostatic column: the pressure of a column at rest against the model's equation of state integrated
+// up from dp/dz = -rho g, p = 0 at the free surface z_s, at depth d = z_s - z:
+//   sph (p = p_rest + k_gas (rho - rho_rest)):  rho = rho_rest exp(g d / k_gas),  p = k_gas (rho - rho_rest);
+//   wcsph (Tait, p = B ((rho / rho0)^7 - 1)):    p = B ((1 + (6/7) rho0 g d / B)^(7/6) - 1),
+// the latter within 0.1% of rho0 g d at the cases' depths (rho0 g d / B = 7 g d / c0^2). The surface is
+// taken from the column itself, half a layer above its top layer: z_s = z_top + s/2, with s = (M /
+// rho_rest)^(1/3) and z_top the mean height of the interior particles within s/2 of the highest. (The mass
+// over the floor would place it too high for sph between penalty walls: the particles next to the walls
+// read low densities and pack closer, so the interior holds less than its share; docs/validation.md.)
+// The column stands on block 0's floor and between its side faces: for sph those are the domain's walls,
+// for a model with boundary particles the tank's inner faces.
+// Metrics, at the end, over the interior (more than the model's reach from the floor and the sides, and
+// deeper than 2 s): the pressure's RMS error over the exact pressure at the floor, and the mean relative
+// density error; the pressure error again with the plain mass-based surface (z_s from the column's mass
+// over the floor); and over every fluid particle, with its pressure averaged over the run's second half
+// (against the acoustic ringing of a weakly compressible column), by layers of thickness s below the top
+// one: the largest relative error of a layer's mean pressure, and the same over the particles within 2 s
+// of a side face alone (next to the walls).
 CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
-  require_model(scene, "sph", "hydrostatic");
-  const double kgas = model_param(scene, "gas_stiffness"), rho0 = model_param(scene, "rest_density");
-  const double p_rest = model_param(scene, "rest_pressure"), h = model_param(scene, "kernel_length");
-  const double M = model_param(scene, "particle_mass"), g = std::abs(scene.gravity[2]);
-  if (!(kgas > 0.0) || !(g > 0.0) || scene.gravity[0] != 0.0 || scene.gravity[1] != 0.0)
+  const bool tait = scene.model == "wcsph";
+  if (!tait) require_model(scene, "sph", "hydrostatic");
+  const double rho0 = model_param(scene, "rest_density"), M = model_param(scene, "particle_mass");
+  const double kgas = tait ? 0.0 : model_param(scene, "gas_stiffness");
+  const double p_rest = tait ? 0.0 : model_param(scene, "rest_pressure");
+  const double c0 = tait ? model_param(scene, "sound_speed") : 0.0, B = c0 * c0 * rho0 / 7.0;
+  const double g = std::abs(scene.gravity[2]);
+  if (!(tait || kgas > 0.0) || !(g > 0.0) || scene.gravity[0] != 0.0 || scene.gravity[1] != 0.0)
     throw InputError(
-        fmt::format("{}: the hydrostatic case needs k_gas > 0 and gravity along -z", scene.source));
+        fmt::format("{}: the hydrostatic case needs gravity along -z (and for sph k_gas > 0)", scene.source));
+  if (tait && scene.blocks.empty())
+    throw InputError(scene.source + ": the hydrostatic case needs the column as block 0");
+  auto rho_exact = [&](double depth) {
+    return tait ? rho0 * std::pow(1.0 + (6.0 / 7.0) * rho0 * g * depth / B, 1.0 / 6.0)
+                : rho0 * std::exp(g * depth / kgas);
+  };
+  auto p_exact = [&](double depth) {
+    return tait ? B * (std::pow(1.0 + (6.0 / 7.0) * rho0 * g * depth / B, 7.0 / 6.0) - 1.0)
+                : kgas * (rho_exact(depth) - rho0);
+  };
   Simulation sim = make_simulation(scene, registry, make_particles(scene));
-  CaseResult r = run_scene(sim, scene, [](const Simulation&, double) { return true; });
-  if (!r.failure.empty()) return with_nan_metrics(r, 3);
+  const std::size_t pressure_column = sim.particles().find_column("pressure");
+  if (pressure_column == ParticleSet::npos)
+    throw InputError("this case needs a model with density and pressure (sph)");
+  const double half = 0.5 * (scene.end_time ? *scene.end_time : double(scene.steps) * scene.dt);
+  std::vector<double> mean_pressure(sim.particles().size(), 0.0);
+  long samples = 0;
+  CaseResult r = run_scene(sim, scene, [&](const Simulation& s, double) {
+    if (s.time() > half) {
+      const ParticleSet& q = s.particles();  // by id: the grid reorders the particles
+      const auto pr = q.column(pressure_column);
+      for (std::size_t i = 0; i < q.size(); ++i) mean_pressure[q.id[i]] += double(pr[i]) - p_rest;
+      ++samples;
+    }
+    return true;
+  });
+  if (!r.failure.empty()) return with_nan_metrics(r, 5);
   const Fields f = final_fields(sim);
   const ParticleSet& p = sim.particles();
-  const double floor = scene.domain_min[2], s = std::cbrt(M / rho0);
+  const float* kind = p.kinds() == ParticleSet::npos ? nullptr : p.column(p.kinds()).data();
+  auto fluid = [&](std::size_t i) { return !kind || kind[i] == float(std::uint8_t(Kind::kFluid)); };
+  // The column's floor and side faces, and the reach within which a neighbourhood is cut off.
+  Vec3d lo = scene.domain_min, hi = scene.domain_max;
+  if (tait) {
+    const Block& b = scene.blocks[0];
+    for (int k = 0; k < 3; ++k) lo[k] = b.min[k], hi[k] = b.min[k] + double(b.count[k]) * b.spacing;
+  }
+  const double h = tait ? double(sim.model().interaction_radius()) : model_param(scene, "kernel_length");
+  const double floor = lo[2], s = std::cbrt(M / rho0);
   auto interior = [&](std::size_t i) {  // more than h from the floor and the side walls
-    return double(p.z[i]) - floor > h && double(p.x[i]) - scene.domain_min[0] > h &&
-           scene.domain_max[0] - double(p.x[i]) > h && double(p.y[i]) - scene.domain_min[1] > h &&
-           scene.domain_max[1] - double(p.y[i]) > h;
+    return fluid(i) && double(p.z[i]) - floor > h && double(p.x[i]) - lo[0] > h &&
+           hi[0] - double(p.x[i]) > h && double(p.y[i]) - lo[1] > h && hi[1] - double(p.y[i]) > h;
   };
   double z_max = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < p.size(); ++i)
     if (interior(i)) z_max = std::max(z_max, double(p.z[i]));
   double top = 0.0;
-  long n_top = 0;
-  for (std::size_t i = 0; i < p.size(); ++i)
+  long n_top = 0, n_fluid = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
     if (interior(i) && double(p.z[i]) > z_max - 0.5 * s) top += double(p.z[i]), ++n_top;
+    n_fluid += fluid(i);
+  }
   const double zs = top / double(n_top) + 0.5 * s - floor;  // NaN without interior particles: n = 0 below
-  // The plain mass-based surface: the height at which the profile holds the column's mass over the box's
-  // floor, N M / A = integral of rho dz = rho_rest (k_gas / g) (exp(g z_s / k_gas) - 1).
-  const double area =
-      (scene.domain_max[0] - scene.domain_min[0]) * (scene.domain_max[1] - scene.domain_min[1]);
-  const double zs_mass = kgas / g * std::log1p(g * double(p.size()) * M / (area * rho0 * kgas));
+  // The plain mass-based surface: the height at which the profile holds the column's mass over the floor,
+  // N M / A = integral of rho dz; sph: rho_rest (k_gas / g) (exp(g z_s / k_gas) - 1); Tait: rho0 z_s to
+  // within the 0.1% of its compression.
+  const double area = (hi[0] - lo[0]) * (hi[1] - lo[1]);
+  const double zs_mass = tait ? double(n_fluid) * M / (area * rho0)
+                              : kgas / g * std::log1p(g * double(p.size()) * M / (area * rho0 * kgas));
   // The pressure RMS error over the exact pressure at the floor, and the mean relative density error, over
   // the interior below the surface z_s.
   auto errors = [&](double z_surface) -> std::array<double, 2> {
-    const double p_floor = kgas * rho0 * std::expm1(g * z_surface / kgas);
+    const double p_floor = tait ? p_exact(z_surface) : kgas * rho0 * std::expm1(g * z_surface / kgas);
     double sq = 0.0, rel = 0.0;
     long n = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
       const double depth = z_surface - (double(p.z[i]) - floor);
       if (!interior(i) || depth <= 2.0 * s) continue;
-      const double rho_exact = rho0 * std::exp(g * depth / kgas);
-      const double p_exact = kgas * (rho_exact - rho0);
-      sq += (double(f.pressure[i]) - p_rest - p_exact) * (double(f.pressure[i]) - p_rest - p_exact);
-      rel += std::abs(f.density[i] / rho_exact - 1.0);
+      const double e = double(f.pressure[i]) - p_rest - p_exact(depth);
+      sq += e * e;
+      rel += std::abs(f.density[i] / rho_exact(depth) - 1.0);
       ++n;
     }
     if (!(n > 0 && z_surface > 0.0)) return {kNaN, kNaN};
     return {std::sqrt(sq / double(n)) / p_floor, rel / double(n)};
   };
+  // The worst layer below the top one, of the particles for which near(i) holds: each layer's summed mean
+  // pressure against its summed exact pressure.
+  auto worst_layer = [&](auto&& near) {
+    std::map<long, std::array<double, 2>> layers;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double depth = zs - (double(p.z[i]) - floor);
+      if (!fluid(i) || !near(i) || !(depth > s)) continue;
+      auto& l = layers[long(std::floor(depth / s))];
+      l[0] += mean_pressure[p.id[i]] / double(samples), l[1] += p_exact(depth);
+    }
+    double worst = layers.empty() || samples == 0 ? kNaN : 0.0;
+    for (const auto& [k, l] : layers) worst = std::max(worst, std::abs(l[0] / l[1] - 1.0));
+    return worst;
+  };
   const auto at_top = errors(zs), at_mass = errors(zs_mass);
-  r.metrics = {at_top[0], at_top[1], at_mass[0]};
+  const double all = worst_layer([](std::size_t) { return true; });
+  const double walls = worst_layer([&](std::size_t i) {
+    const double x = double(p.x[i]), y = double(p.y[i]);
+    return std::min({x - lo[0], hi[0] - x, y - lo[1], hi[1] - y}) < 2.0 * s;
+  });
+  r.metrics = {at_top[0], at_top[1], at_mass[0], all, walls};
   return r;
 }
 
@@ -565,14 +630,14 @@ std::vector<FrontPoint> read_reference(const std::string& path, const std::strin
 
 namespace {
 // A dam break judged by its surge front (and, with a height file, its column's height) against published
-// points beside its scene: 5% on each.
+// points beside its scene: 3% on the front, 5% on the height.
 ValidationCase dam_break_case(const char* name, const char* description, const char* front,
                               const char* height, bool chooses_setting) {
   ValidationCase c{name,
                    description,
                    {"front_error", "front_error_rms"},
                    [=](const Scene& s, const Registry& r) { return dam_break(s, r, front, height); },
-                   {{"front_error", 0.05}},
+                   {{"front_error", 0.03}},
                    chooses_setting,
                    front};
   if (height) {
@@ -589,8 +654,9 @@ std::string scene_path(const std::string& dir, const std::string& name, const st
 }
 
 const std::vector<ValidationCase>& validation_cases() {
-  // Targets, the accuracy asked of a recommended setting: 5% on the dam breaks' fronts and heights against
-  // the experiments, 2% on the hydrostatic pressure, whose profile is exact.
+  // Targets, the accuracy asked of a recommended setting: 3% on the dam breaks' fronts and 5% on their
+  // heights against the experiments; on the hydrostatic pressure, whose profile is exact, 2% in the interior
+  // and 1% on every layer's, next to the walls included.
   static const std::vector<ValidationCase> cases = {
       {"spring_pair",
        "head-on contact against the linear spring-dashpot solution",
@@ -602,9 +668,13 @@ const std::vector<ValidationCase>& validation_cases() {
        oscillator},
       {"hydrostatic",
        "a settled column against the equation of state's exponential profile",
-       {"pressure_error", "density_error", "pressure_error_mass_surface"},
+       {"pressure_error", "density_error", "pressure_error_mass_surface", "layer_pressure_error",
+        "wall_pressure_error"},
        hydrostatic,
-       {{"pressure_error", 0.02}, {"pressure_error_mass_surface", 0.02}}},
+       {{"pressure_error", 0.02},
+        {"pressure_error_mass_surface", 0.02},
+        {"layer_pressure_error", 0.01},
+        {"wall_pressure_error", 0.01}}},
       dam_break_case("dam_break",
                      "the surge front and the column's height against Martin & Moyce (1952), their 2.25 in "
                      "column",
