@@ -1,7 +1,5 @@
 #include "validation/plans.h"
 
-#include <string_view>
-
 namespace forcelab {
 
 std::vector<SweepRun> sweep_runs(const std::string& case_name, const std::string& model,
@@ -135,13 +133,16 @@ std::vector<SweepRun> sph_plan(bool full) {
   return runs;
 }
 
-// wcsph's runs: the dam breaks in their tanks of boundary particles (CASE.wcsph.toml), at their scenes'
-// setting; the two that cost most (14 and 66 s on 2 threads, against dam_break's 20) in the full sweep only,
-// since every test of the own-setting sweep runs them.
+// wcsph's runs: every case with its scene for wcsph (CASE.wcsph.toml: tanks of boundary particles), at
+// the scenes' setting; those that cost most (dam_break_small 14 s and dam_break_ko 66 s on 2 threads,
+// against dam_break's 20, and SPHERIC Test 2's 6 s on its large tank) in the full sweep only, since every
+// test of the own-setting sweep runs them.
 std::vector<SweepRun> wcsph_plan(bool full) {
   std::vector<SweepRun> runs;
-  for (const char* c : {"dam_break", "dam_break_small", "dam_break_ko"})
-    if (full || std::string_view(c) == "dam_break")
+  for (const char* c : {"hydrostatic", "dam_break", "lobovsky_2014"})
+    for (auto& r : sweep_runs(c, "wcsph", {"leapfrog"}, {1}, {1.0}, {}, true)) runs.push_back(std::move(r));
+  if (full)
+    for (const char* c : {"dam_break_small", "dam_break_ko", "spheric_test2"})
       for (auto& r : sweep_runs(c, "wcsph", {"leapfrog"}, {1}, {1.0}, {}, true)) runs.push_back(std::move(r));
   return runs;
 }

@@ -228,7 +228,8 @@ std::vector<SweepRun> select_sweep(const Registry& registry, const SweepSelectio
       sets.set("simulation.model", r.model);
       SweepRun q;
       q.case_name = r.case_name, q.model = r.model;
-      q.integrator = load_scene(o.scenes + "/" + r.case_name + ".toml", sets.lines(), registry).integrator;
+      q.integrator =
+          load_scene(scene_path(o.scenes, r.case_name, r.model), sets.lines(), registry).integrator;
       own.push_back(std::move(q));
     }
   return own;
