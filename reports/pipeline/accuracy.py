@@ -52,40 +52,42 @@ def own_spacing(rows):
 
 
 def recommended(rows, cases):
-    """The run at dt "auto" and its scene's spacing with the lowest headline error on the case that chooses
-    the setting: its model and setting."""
+    """Each model's recommended setting: its run at dt "auto" and its scene's spacing with the lowest headline
+    error on the case that chooses the setting. A list of {case, model, setting}, in the rows' model order."""
     spacing = own_spacing(rows)
     choose = [c for c in cases.values() if c["chooses_setting"]]
     if not choose:
-        return None
+        return []
     case = choose[0]
     ok = [r for r in rows if r["case"] == case["name"] and r["status"] == "ok" and r.get("dt_auto")
           and r.get(case["headline"]) and r["spacing"] == spacing.get((r["case"], r["model"]))]
-    if not ok:
-        return None
-    best = min(ok, key=lambda r: float(r[case["headline"]]))
-    return dict(case=case["name"], model=best["model"], setting=best["setting"])
+    recs = []
+    for model in dict.fromkeys(r["model"] for r in ok):
+        best = min((r for r in ok if r["model"] == model), key=lambda r: float(r[case["headline"]]))
+        recs.append(dict(case=case["name"], model=model, setting=best["setting"]))
+    return recs
 
 
-def per_case(rows, cases, rec):
-    """Each case's headline and targeted metrics at the recommended setting (at its own spacing) and at its
-    seed setting, against its targets."""
+def per_case(rows, cases, recs):
+    """Each model's headline and targeted metrics on each case at its recommended setting (at the case's own
+    spacing) and at its seed setting, against the case's targets."""
     spacing = own_spacing(rows)
     table = []
-    for name, case in cases.items():
-        here = [r for r in rows if r["case"] == name and r["model"] == rec["model"]]
-        seed = next((r for r in here if r["seed"] == "1"), None)
-        at = next((r for r in here if r["setting"] == rec["setting"]
-                   and r["spacing"] == spacing.get((name, rec["model"]))), None)
-        if not (at or seed):
-            continue
-        for metric in dict.fromkeys([case["headline"]] + list(case["targets"])):
-            goal = case["targets"].get(metric)
-            met = "–"
-            if goal and at and at["status"] == "ok" and at.get(metric):
-                met = "met" if float(at[metric]) <= goal else f"not met ({float(at[metric]):.3g})"
-            table.append([name, rec["model"], metric, value(at, metric) if at else "not run",
-                          value(seed, metric) if seed else "not run", f"<= {goal:g}" if goal else "–", met])
+    for rec in recs:
+        for name, case in cases.items():
+            here = [r for r in rows if r["case"] == name and r["model"] == rec["model"]]
+            seed = next((r for r in here if r["seed"] == "1"), None)
+            at = next((r for r in here if r["setting"] == rec["setting"]
+                       and r["spacing"] == spacing.get((name, rec["model"]))), None)
+            if not (at or seed):
+                continue
+            for metric in dict.fromkeys([case["headline"]] + list(case["targets"])):
+                goal = case["targets"].get(metric)
+                met = "–"
+                if goal and at and at["status"] == "ok" and at.get(metric):
+                    met = "met" if float(at[metric]) <= goal else f"not met ({float(at[metric]):.3g})"
+                table.append([name, rec["model"], metric, value(at, metric) if at else "not run",
+                              value(seed, metric) if seed else "not run", f"<= {goal:g}" if goal else "–", met])
     return (["case", "model", "metric", "recommended setting", "seed setting", "target", "met"], table)
 
 

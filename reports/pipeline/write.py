@@ -81,17 +81,19 @@ def accuracy_section(doc, groups, rows, cases, wp_figs, curve_fig):
              "second of the cheapest run that reaches each error, and where the front bends (its cheapest run "
              "within 1.25 times the best error).")
     doc.table(*accuracy.costs(groups, cases))
-    rec = accuracy.recommended(rows, cases)
-    if rec:
-        doc.para(f"The recommended accurate setting, chosen on `{rec['case']}` as its lowest headline error at "
-                 f"dt = \"auto\" and the scene's spacing: {rec['model']}, {rec['setting']}. Every case at it and "
-                 "at its scene's own setting (the seed's), without retuning; targets from the validation cases:")
-        doc.table(*accuracy.per_case(rows, cases, rec))
+    recs = accuracy.recommended(rows, cases)
+    if recs:
+        doc.para(f"Each model's recommended accurate setting, chosen on `{recs[0]['case']}` as its lowest headline "
+                 "error at dt = \"auto\" and the scene's spacing: "
+                 + "; ".join(f"{r['model']}, {r['setting']}" for r in recs)
+                 + ". Every case at it and at its scene's own setting, without retuning; targets from the "
+                 "validation cases:")
+        doc.table(*accuracy.per_case(rows, cases, recs))
     for item, (header, table) in accuracy.option_effects(rows, cases).items():
         doc.para(f"`{item}` against its absence, each pair of runs otherwise alike at dt = \"auto\" and its "
                  "scene's spacing:")
         doc.table(header, table)
-    return rec
+    return recs
 
 
 def stability_section(doc, critical, figs):
@@ -122,7 +124,8 @@ def write(out, size_name, info, records, model_info, bench_part, sweep_part, sta
     doc = Document("forcelab: model comparison report")
     machine_section(doc, info, size_name, records)
     found = seed_section(doc, steps, scaling, bench_figs, seed_rows, models, names, seed_stiffness)
-    rec = accuracy_section(doc, groups, rows, cases, wp_figs, curve_fig)
+    recs = accuracy_section(doc, groups, rows, cases, wp_figs, curve_fig)
+    chosen = recs[0]["case"] if recs else None
     for m in models:
         if not any(r["model"] == m for r in rows):
             doc.para(f"{m} has no validation case, so no error is measured for it here: its speed is in section 2 "
@@ -143,12 +146,12 @@ def write(out, size_name, info, records, model_info, bench_part, sweep_part, sta
     conc = []
     for m in models:
         r = steps.get((m, n, threads))
-        best = min((g for g in groups.get((rec["case"], m), []) if g["error"] == g["error"]),
-                   key=lambda g: g["error"], default=None) if rec else None
+        best = min((g for g in groups.get((chosen, m), []) if g["error"] == g["error"]),
+                   key=lambda g: g["error"], default=None) if chosen else None
         unit = f" {model_info[m]['unit']}" if model_info[m]["unit"] else ""
         lf = [c for c in critical if c["model"] == m and c["integrator"] == "leapfrog"]
         conc.append([m, f"{r.fastest:.1f} ms/step at {n:,} particles ({threads} threads)" if r else "–",
-                     f"{rec['case']} {cases[rec['case']]['headline']} {best['error']:.3f} "
+                     f"{chosen} {cases[chosen]['headline']} {best['error']:.3f} "
                      f"({work_precision.setting(best)})" if best else "–",
                      "leapfrog's critical dt " + ", ".join(f"{c['measured_dt'] * 1e3:.3g} ms at {names[m]} "
                                                            f"{c['stiffness']:g}{unit}" for c in lf)])
