@@ -193,6 +193,12 @@ TEST_CASE("a sweep run at dt auto covers its scene's simulated time at half the 
   CHECK(*s.scene.end_time == Approx(800 * 0.0005));  // the scene's 800 steps of 0.5 ms
   CHECK_FALSE(s.own_setting);
   CHECK(param(s.scene.model_parameters, "gas_stiffness") == 96.0);
+  // A scene at dt = "auto" (wcsph's, at dt_safety 0.5): the run at its dt_safety is its own setting, one at
+  // another is not.
+  SweepRun own{"dam_break", "wcsph", "leapfrog", 1.0, 1.0, {}, true, {}};
+  CHECK(sweep_scene(own, test::source_path("scenes/validation"), reg).own_setting);
+  own.dt_factor = 0.5;
+  CHECK_FALSE(sweep_scene(own, test::source_path("scenes/validation"), reg).own_setting);
 }
 
 TEST_CASE("forcelab sweep writes one row per run with every column", "[validation][cli]") {

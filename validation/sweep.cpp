@@ -82,8 +82,10 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
   for (const auto& [name, value] : run.parameters) set(run.model + "." + name, value);
   overrides.add(run.scene);
   Scene scene = load_scene(path, overrides.lines(), registry);
-  bool own = base.integrator == load_scene(path, extra, registry).integrator && !run.auto_dt &&
-             run.scene.empty() && scene.dt == base.dt && scene.model_parameters == base.model_parameters;
+  // The scene's own setting: its dt, or for a scene at dt = "auto" a run at its dt_safety.
+  const bool own_dt = !run.auto_dt || (base.auto_dt && scene.dt_safety == base.dt_safety);
+  bool own = base.integrator == load_scene(path, extra, registry).integrator && own_dt && run.scene.empty() &&
+             scene.dt == base.dt && scene.model_parameters == base.model_parameters;
   for (std::size_t b = 0; b < base.blocks.size(); ++b)
     own = own && scene.blocks[b].spacing == base.blocks[b].spacing;
   return {std::move(scene), own, model->testing.stiffness, setting_of(run)};
