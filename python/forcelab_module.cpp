@@ -17,6 +17,7 @@
 #include <chrono>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <fmt/core.h>
@@ -231,11 +232,16 @@ class PySimulation {
   std::vector<DiagnosticsRow> rows_;
 };
 
-SweepSelection selection_of(const std::optional<std::string>& case_name,
-                            const std::optional<std::string>& model, bool full, bool own,
-                            const py::dict& sets, const std::string& scenes) {
+// A sweep's `case`: one case's name, or a list of them.
+using Cases = std::variant<std::string, std::vector<std::string>>;
+
+SweepSelection selection_of(const std::optional<Cases>& case_name, const std::optional<std::string>& model,
+                            bool full, bool own, const py::dict& sets, const std::string& scenes) {
   SweepSelection s;
-  if (case_name) s.cases = {*case_name};
+  if (case_name)
+    s.cases = std::holds_alternative<std::string>(*case_name)
+                  ? std::vector{std::get<std::string>(*case_name)}
+                  : std::get<std::vector<std::string>>(*case_name);
   if (model) s.models = {*model};
   s.full = full, s.own = own, s.sets = overrides_of(sets), s.scenes = scenes;
   return s;
@@ -367,7 +373,7 @@ PYBIND11_MODULE(forcelab, m) {
       "Load a plug-in's models and integrators (as --plugin)");
   m.def(
       "sweep_plan",
-      [](std::optional<std::string> case_name, std::optional<std::string> model, bool full, bool own,
+      [](std::optional<Cases> case_name, std::optional<std::string> model, bool full, bool own,
          const py::dict& sets, const std::string& scenes) {
         const SweepSelection s = selection_of(case_name, model, full, own, sets, scenes);
         py::list plan;
@@ -390,7 +396,7 @@ PYBIND11_MODULE(forcelab, m) {
       "steps it will take (estimated from the first state's stable step for dt \"auto\")");
   m.def(
       "sweep",
-      [](std::optional<std::string> case_name, std::optional<std::string> model, bool full, bool own,
+      [](std::optional<Cases> case_name, std::optional<std::string> model, bool full, bool own,
          const py::dict& sets, const std::string& scenes, std::optional<std::vector<std::size_t>> index) {
         const SweepSelection s = selection_of(case_name, model, full, own, sets, scenes);
         std::vector<SweepRun> runs = select_sweep(registry(), s);
@@ -420,7 +426,8 @@ PYBIND11_MODULE(forcelab, m) {
       py::arg("own") = false, py::arg("set") = py::dict(), py::arg("scenes") = "scenes/validation",
       py::arg("index") = py::none(),
       "The sweep's runs (forcelab sweep), each row a dict of the CSV's columns (strings, as written) and "
-      "'curve', the points --curves writes; index: only these runs of the selection (sweep_plan's order)");
+      "'curve', the points --curves writes; case: a case's name or a list of them; index: only these runs of "
+      "the selection (sweep_plan's order)");
   m.def(
       "stability",
       [](const std::string& model, double stiffness, std::optional<std::vector<std::string>> integrators,

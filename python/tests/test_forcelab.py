@@ -141,13 +141,19 @@ def test_checkpoint_and_resume_from_python_give_the_uninterrupted_run(tmp_path):
 
 
 def test_sweep_rows_are_the_command_lines_csv_rows(tmp_path):
-    # every case's own setting, both ways: every column the same but the wall time
-    rows = forcelab.sweep(own=True, scenes=SCENES)
-    cli("sweep", "--own", "--scenes", SCENES, "--out", str(tmp_path / "s.csv"), "--curves", str(tmp_path / "c.csv"))
+    # sph's own setting on every case it runs, both ways: every column the same but the wall time (wcsph's
+    # tanks would add minutes)
+    rows = forcelab.sweep(own=True, model="sph", scenes=SCENES)
+    cli("sweep", "--own", "--model", "sph", "--scenes", SCENES, "--out", str(tmp_path / "s.csv"), "--curves",
+        str(tmp_path / "c.csv"))
     import csv
     with open(tmp_path / "s.csv", newline="") as f:
         written = list(csv.DictReader(f))
-    assert len(rows) == len(written) >= 10
+    assert len(rows) == len(written) >= 5
+    # a list of cases selects each, in the sweep's order
+    assert forcelab.sweep_plan(own=True, case=["oscillator", "spring_pair"], scenes=SCENES) == \
+        forcelab.sweep_plan(own=True, case="spring_pair", scenes=SCENES) + \
+        forcelab.sweep_plan(own=True, case="oscillator", scenes=SCENES)
     for mine, theirs in zip(rows, written):
         for key, value in theirs.items():
             if key != "wall_s":
