@@ -53,6 +53,30 @@ struct PairKernel {
   }
 };
 
+// Adami et al.'s (2012) wall pressure, as sums over each particle's fluid neighbours (the weight input:
+// 1 for fluid, 0 for boundary): sum_f W p_f, sum_f W g . (x_i - x_f) and sum_f W, with W the Wendland C2
+// kernel less its constant (Shepard's normalisation divides it out). Inputs: the fluid's pressure (0 on the
+// boundary, so that i's sum has p_f alone: i takes W (p_i + p_f) w_f) and the weight. Meaningful on the
+// boundary particles only. Per pair: one square root, ~15 flops.
+struct WallKernel {
+  enum Input : int { kFluidPressure, kFluid };
+  static constexpr int kInputs = 2, kOutputs = 3, kWeight = kFluid;
+  static constexpr std::array<int, kOutputs> kShare = {Share::kSymmetric, Share::kOpposite,
+                                                       Share::kSymmetric};
+  static constexpr bool kZeroBeyondCutoff = true;
+  float cutoff2;     // (2h)^2
+  float half_inv_h;  // 1 / (2h)
+  float gravity[3];  // m/s^2
+  template <class V>
+  void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
+    const V t = Max(1.0f - half_inv_h * Sqrt(p.r2), 0.0f);  // 1 - q/2, so 2q + 1 = 5 - 4t
+    const V t2 = t * t, w = t2 * t2 * (5.0f - 4.0f * t);
+    out[0] = w * (p.i[kFluidPressure] + p.j[kFluidPressure]);
+    out[1] = -w * MulAdd(gravity[2], p.dz, MulAdd(gravity[1], p.dy, gravity[0] * p.dx));  // g . (x_i - x_j)
+    out[2] = w;
+  }
+};
+
 class Wcsph final : public ForceModel {
  public:
   static constexpr std::string_view kName = "wcsph",
@@ -78,6 +102,10 @@ class Wcsph final : public ForceModel {
         {"pressure_floor", -kInf, "Pa", -kInf, kInf, false,
          "least pressure; default none (Tait's tension, as DualSPHysics and PySPH); 0 holds no tension, "
          "against a splash's thinned particles collapsing"},
+        {"wall_extrapolation", 0.0, "1", 0.0, 1.0, false,
+         "1: a boundary particle's pressure extrapolated from its fluid neighbours' (Adami et al. 2012), "
+         "p_w = sum_f (p_f + rho0 g . (x_w - x_f)) W / sum_f W, at least 0, and its density Tait's for it; "
+         "0: its own density by the continuity equation (the dynamic boundary condition)"},
         {"laminar_viscosity", 0.0, "m^2/s", 0.0, kInf, false,
          "kinematic viscosity nu of Lo & Shao's (2002) laminar term; 0 skips it (water: 1e-6)"},
     };
@@ -103,6 +131,7 @@ class Wcsph final : public ForceModel {
         alpha_(param(v, "alpha")),
         delta_(param(v, "delta")),
         nu_(param(v, "laminar_viscosity")),
+        extrapolate_(param(v, "wall_extrapolation") >= 0.5),
         floor_(param(v, "pressure_floor")) {}
 
   std::string_view name() const override { return kName; }
@@ -139,18 +168,51 @@ class Wcsph final : public ForceModel {
       rho = wall_density_.data();
     }
     float *pressure = p.column(pressure_).data(), *inv = inv_density_.data();
-    // One timer for the state's pressures and the pair pass: the profile's entries of a model are its
-    // passes (the bench's pairs per second per pass).
-    ScopedTimer t(profile, "wcsph.pair");
-    for_each_chunk(n, [&](std::size_t b, std::size_t m) {
-      for (std::size_t i = b; i < b + m; ++i) {
-        float r = state[i];
-        if (kind && kind[i] != float(std::uint8_t(Kind::kFluid))) r = std::max(r, float(rho0_));
-        if (kind) wall_density_[i] = r;
-        pressure[i] = pressure_of(r);
-        inv[i] = 1.0f / r;
+    const bool walls = kind && extrapolate_;
+    if (walls) {
+      wall_input_.resize(2 * (n + ParticleSet::kSlack));
+      for (auto& v : wall_sums_) v.resize(n + ParticleSet::kSlack);
+    }
+    float *fluid_pressure = wall_input_.data(),
+          *fluid = fluid_pressure + (walls ? n + ParticleSet::kSlack : 0);
+    {
+      // One timer for the state's pressures and the walls' pass where there is one, and one for the pair
+      // pass: the profile's entries of a model are its passes (the bench's pairs per second per pass).
+      ScopedTimer t(profile, walls ? "wcsph.walls" : "wcsph.pair");
+      for_each_chunk(n, [&](std::size_t b, std::size_t m) {
+        for (std::size_t i = b; i < b + m; ++i) {
+          float r = state[i];
+          const bool is_fluid = !kind || kind[i] == float(std::uint8_t(Kind::kFluid));
+          if (!is_fluid) r = std::max(r, float(rho0_));
+          if (kind) wall_density_[i] = r;
+          pressure[i] = pressure_of(r);
+          inv[i] = 1.0f / r;
+          if (walls) fluid_pressure[i] = is_fluid ? pressure[i] : 0.0f, fluid[i] = is_fluid ? 1.0f : 0.0f;
+        }
+      });
+      if (walls) {
+        // Each boundary particle's pressure and density as soon as its sums are final (the pass reads
+        // fluid_pressure, not these).
+        const auto wall_done = [&](std::uint32_t b, std::uint32_t e) {
+          for (std::uint32_t i = b; i < e; ++i)
+            if (fluid[i] == 0.0f) {
+              const float pw = wall_pressure(wall_sums_[0][i], wall_sums_[1][i], wall_sums_[2][i]);
+              pressure[i] = pw;
+              wall_density_[i] = density_of(pw);
+              inv[i] = 1.0f / wall_density_[i];
+            }
+        };
+        engine::block_pass(grid, walls_schedule_, wall_kernel(),
+                           PassColumns<WallKernel::kInputs, 3>{
+                               p.x.data(),
+                               p.y.data(),
+                               p.z.data(),
+                               {fluid_pressure, fluid},
+                               {wall_sums_[0].data(), wall_sums_[1].data(), wall_sums_[2].data()}},
+                           n, PassPhases{.when_final = wall_done});
       }
-    });
+    }
+    ScopedTimer t(profile, "wcsph.pair");
     float *rate = p.column(density_.rate).data(), *diffusion = diffusion_.data();
     const Finish done = [&](std::uint32_t b, std::uint32_t e) {
       for (std::uint32_t i = b; i < e; ++i) {
@@ -182,12 +244,32 @@ class Wcsph final : public ForceModel {
     ReferenceState s(p);
     const std::size_t n = p.size(), kinds = p.kinds();
     std::vector<double> pressure(n), inv(n), rho(n), kind(n, 0.0), rate(n), diffusion(n);
+    std::vector<double> fluid_pressure(n), fluid(n);
     for (std::size_t i = 0; i < n; ++i) {
       kind[i] = kinds == ParticleSet::npos ? 0.0 : p.column(kinds)[i];
       rho[i] = p.column(density_.value)[i];
       if (kind[i] != 0.0) rho[i] = std::max(rho[i], rho0_);
       pressure[i] = pressure_of(rho[i]);
       inv[i] = 1.0 / rho[i];
+      fluid[i] = kind[i] == 0.0 ? 1.0 : 0.0, fluid_pressure[i] = fluid[i] * pressure[i];
+    }
+    if (kinds != ParticleSet::npos && extrapolate_) {
+      std::array<std::vector<double>, 3> sums;
+      for (auto& v : sums) v.assign(n, 0.0);
+      engine::reference_pass(
+          wall_kernel(),
+          ReferenceColumns<WallKernel::kInputs, 3>{s.x.data(),
+                                                   s.y.data(),
+                                                   s.z.data(),
+                                                   {fluid_pressure.data(), fluid.data()},
+                                                   {sums[0].data(), sums[1].data(), sums[2].data()}},
+          n, grid.periodic());
+      for (std::size_t i = 0; i < n; ++i)
+        if (fluid[i] == 0.0) {
+          pressure[i] = wall_pressure(sums[0][i], sums[1][i], sums[2][i]);
+          rho[i] = density_of(pressure[i]);
+          inv[i] = 1.0 / rho[i];
+        }
     }
     engine::with_flags(
         [&]<bool kKinds, bool kLaminar>() {
@@ -266,6 +348,22 @@ class Wcsph final : public ForceModel {
       }
   }
 
+  // Adami et al.'s wall pressure from WallKernel's sums, at least 0 (a wall pushes, never pulls), and 0
+  // with no fluid in reach.
+  template <class T>
+  T wall_pressure(T pressure_sum, T hydrostatic_sum, T weight_sum) const {
+    return weight_sum > T(0) ? std::max(T(0), (pressure_sum + T(rho0_) * hydrostatic_sum) / weight_sum)
+                             : T(0);
+  }
+  // Tait's density for pressure p.
+  template <class T>
+  T density_of(T pressure) const {
+    return T(rho0_) * T(std::pow(1.0 + double(pressure) / (c0_ * c0_ * rho0_ / 7.0), 1.0 / 7.0));
+  }
+  WallKernel wall_kernel() const {
+    return {
+        float(4.0 * h_ * h_), float(0.5 / h_), {float(gravity_[0]), float(gravity_[1]), float(gravity_[2])}};
+  }
   template <class T>
   T pressure_of(T rho) const {
     const T r = rho / T(rho0_), r2 = r * r, r4 = r2 * r2;
@@ -285,13 +383,17 @@ class Wcsph final : public ForceModel {
         float(4.0 * nu_)};
   }
 
-  double mass_, rho0_, c0_, h_, alpha_, delta_, nu_, floor_;
+  double mass_, rho0_, c0_, h_, alpha_, delta_, nu_;
+  bool extrapolate_;
+  double floor_;
   std::array<double, 3> gravity_{};
   ParticleSet::Integrated density_{};
   std::size_t pressure_ = ParticleSet::npos;
   std::vector<float> inv_density_, diffusion_;  // scratch: 1 / rho, and the diffusion's sums
   std::vector<float> wall_density_;             // scratch: the densities the pass reads, walls' at >= rho0
-  LayerSchedule schedule_;
+  std::vector<float> wall_input_;               // scratch: the fluid's pressure (0 on walls), then 1 on fluid
+  std::array<std::vector<float>, 3> wall_sums_;  // scratch: WallKernel's sums
+  LayerSchedule schedule_, walls_schedule_;
 };
 
 FORCELAB_MODEL_END(wcsph, Wcsph)
