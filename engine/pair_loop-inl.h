@@ -471,6 +471,23 @@ HWY_INLINE void block_group(std::uint32_t count, const Kernel& kernel,
   block_homes<K, kPeriodic>(kernel, c, w, r, a);
 }
 
+// With PassPhases::across_classes (first[i]: the first class's particles before i): empties each range of
+// r that holds no particle of the class other than one of the homes a .. a + k - 1 has, leaving each in its
+// place (the first is the homes' own row); false if none is left.
+HWY_INLINE bool across_classes(const std::uint32_t* first, std::uint32_t a, std::uint32_t k, Ranges& r) {
+  const std::uint32_t homes_first = first[a + k] - first[a], homes_second = k - homes_first;
+  bool any = false;
+  for (int q = 0; q < r.count; ++q) {
+    const std::uint32_t in_first = first[r.end[q]] - first[r.begin[q]],
+                        in_second = r.end[q] - r.begin[q] - in_first;
+    if ((homes_first > 0 && in_second > 0) || (homes_second > 0 && in_first > 0))
+      any = true;
+    else
+      r.end[q] = r.begin[q];
+  }
+  return any;
+}
+
 // Every pair of particles closer than the kernel's cutoff, once: the out columns are cleared and receive
 // the kernel's terms of every pair on both particles, i's and j's (kShare times i's). Each cell's
 // particles go up to kHomes at a time against their forward ranges, sharing each block's loads. Then the
@@ -494,9 +511,12 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
         schedule.for_each_cell_in_layers(
             grid,
             [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
-              for (std::uint32_t a = begin; a < end; a += kHomes)
-                block_group<kHomes, kPeriodic>(std::min<std::uint32_t>(end - a, kHomes), kernel, c, w,
-                                               forward_ranges(grid, cell, a + 1), a);
+              for (std::uint32_t a = begin; a < end; a += kHomes) {
+                const std::uint32_t k = std::min<std::uint32_t>(end - a, kHomes);
+                Ranges r = forward_ranges(grid, cell, a + 1);
+                if (phases.across_classes && !across_classes(phases.across_classes, a, k, r)) continue;
+                block_group<kHomes, kPeriodic>(k, kernel, c, w, r, a);
+              }
             },
             clear, phases.when_final);
       },

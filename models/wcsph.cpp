@@ -191,6 +191,11 @@ class Wcsph final : public ForceModel {
         }
       });
       if (walls) {
+        // The pass meets only the groups of pairs with fluid against boundary (the fluid's count before each
+        // particle), the only ones whose terms the boundary's sums take.
+        fluid_before_.resize(n + 1);
+        fluid_before_[0] = 0;
+        for (std::size_t i = 0; i < n; ++i) fluid_before_[i + 1] = fluid_before_[i] + (fluid[i] != 0.0f);
         // Each boundary particle's pressure and density as soon as its sums are final (the pass reads
         // fluid_pressure, not these).
         const auto wall_done = [&](std::uint32_t b, std::uint32_t e) {
@@ -209,7 +214,7 @@ class Wcsph final : public ForceModel {
                                p.z.data(),
                                {fluid_pressure, fluid},
                                {wall_sums_[0].data(), wall_sums_[1].data(), wall_sums_[2].data()}},
-                           n, PassPhases{.when_final = wall_done});
+                           n, PassPhases{.when_final = wall_done, .across_classes = fluid_before_.data()});
       }
     }
     ScopedTimer t(profile, "wcsph.pair");
@@ -393,6 +398,7 @@ class Wcsph final : public ForceModel {
   std::vector<float> wall_density_;             // scratch: the densities the pass reads, walls' at >= rho0
   std::vector<float> wall_input_;               // scratch: the fluid's pressure (0 on walls), then 1 on fluid
   std::array<std::vector<float>, 3> wall_sums_;  // scratch: WallKernel's sums
+  std::vector<std::uint32_t> fluid_before_;      // scratch: the fluid particles before each
   LayerSchedule schedule_, walls_schedule_;
 };
 
