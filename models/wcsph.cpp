@@ -102,10 +102,11 @@ class Wcsph final : public ForceModel {
         {"pressure_floor", -kInf, "Pa", -kInf, kInf, false,
          "least pressure; default none (Tait's tension, as DualSPHysics and PySPH); 0 holds no tension, "
          "against a splash's thinned particles collapsing"},
-        {"wall_extrapolation", 0.0, "1", 0.0, 1.0, false,
+        {"wall_extrapolation", 1.0, "1", 0.0, 1.0, false,
          "1: a boundary particle's pressure extrapolated from its fluid neighbours' (Adami et al. 2012), "
          "p_w = sum_f (p_f + rho0 g . (x_w - x_f)) W / sum_f W, at least 0, and its density Tait's for it; "
-         "0: its own density by the continuity equation (the dynamic boundary condition)"},
+         "0: its own density by the continuity equation (the dynamic boundary condition, Crespo et al. "
+         "2007)"},
         {"laminar_viscosity", 0.0, "m^2/s", 0.0, kInf, false,
          "kinematic viscosity nu of Lo & Shao's (2002) laminar term; 0 skips it (water: 1e-6)"},
     };

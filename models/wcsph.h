@@ -2,8 +2,9 @@
 // wcsph: weakly compressible SPH water in the formulation the established codes validate against dam
 // breaks (DualSPHysics, and in parts PySPH, SPHinXsys and TrixiParticles): density by the continuity
 // equation, Tait's equation of state, Monaghan's artificial viscosity, a density-diffusion term, and
-// boundary particles with the dynamic boundary condition. One pair pass per evaluation: every term of a
-// pair depends only on the state the evaluation starts from (the densities are integrated state).
+// boundary particles with Adami et al.'s pressure or the dynamic boundary condition. One pair pass per
+// evaluation (and with Adami's walls a pass over the pairs of fluid and boundary before it): every term of
+// a pair depends only on the state the evaluation starts from (the densities are integrated state).
 //
 // The Wendland C2 kernel (Wendland 1995; Dehnen & Aly 2012), support 2h, h = h_factor dp with the spacing
 // dp = (M / rho0)^(1/3):
@@ -19,9 +20,12 @@
 // The diffusion is Molteni & Colagrossi's (2009) with Fourtakas et al.'s (2019) hydrostatic correction (the
 // linearised hydrostatic density difference rho0 g . x_ji / c0^2 taken out, and only between fluid
 // particles), with V_j = 2 M / (rho_i + rho_j), so that the pair's two shares are equal and opposite.
-// Boundary particles (Crespo et al. 2007's dynamic boundary condition, as DualSPHysics has it): their
-// density follows the continuity equation with their fluid neighbours, their pressure is the equation of
-// state's at no less than rho0 (a wall pushes, never pulls), and they do not move. Every parameter's unit,
+// Boundary particles do not move. By default (wall_extrapolation = 1, Adami et al. 2012) a boundary
+// particle's pressure is its fluid neighbours' extrapolated to it,
+//   p_w = sum_f (p_f + rho0 g . (x_w - x_f)) W_wf / sum_f W_wf,  at least 0 (a wall pushes, never pulls),
+// and its density Tait's for p_w. With wall_extrapolation = 0 (Crespo et al. 2007's dynamic boundary
+// condition, as DualSPHysics has it) its density follows the continuity equation with its fluid
+// neighbours, and its pressure is the equation of state's at no less than rho0. Every parameter's unit,
 // default and source: `forcelab list`.
 #include "core/registry.h"
 

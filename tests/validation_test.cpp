@@ -79,17 +79,18 @@ TEST_CASE("hydrostatic column: pressure follows the equation of state's exponent
 
 TEST_CASE("hydrostatic column: wcsph in a tank of boundary particles holds Tait's profile",
           "[validation][wcsph]") {
-  // Measured (hydrostatic.wcsph.toml, 0.5 s): the interior's pressure RMS 0.0033 of the floor's, its
-  // density 5e-6; by layers below the top one, the pressure averaged over the second half, the worst layer
-  // 0.026 and the worst layer next to the side walls 0.030, both near the surface (at alpha 0.01 below the
-  // fifth layer within 1% and 2%). Bounds about 1.4x those: a sign or scale error in gravity, the equation of
-  // state or the hydrostatic start gives errors of order 1. The density bound: Tait's compression is
-  // rho0 g d / c0^2 = 1.8e-3 at the floor, so a column left at rho0 would score about 9e-4.
+  // Measured (hydrostatic.wcsph.toml, 0.5 s, Adami's walls): the interior's pressure RMS 0.0050 of the
+  // floor's, its density 7e-6; by layers below the top one, the pressure averaged over the second half, the
+  // worst layer 0.019 and the worst layer next to the side walls 0.020, both near the surface (with the
+  // dynamic boundary condition: 0.0033, 0.026, 0.030). Bounds about 1.4x those: a sign or scale error in
+  // gravity, the equation of state, the walls' extrapolation or the hydrostatic start gives errors of order
+  // 1. The density bound: Tait's compression is rho0 g d / c0^2 = 1.8e-3 at the floor, so a column left at
+  // rho0 would score about 9e-4.
   const CaseResult r = run_case("hydrostatic", {}, "wcsph");
-  CHECK(r.metrics[0] < 0.005);
+  CHECK(r.metrics[0] < 0.007);
   CHECK(r.metrics[1] < 1e-4);
-  CHECK(r.metrics[3] < 0.037);
-  CHECK(r.metrics[4] < 0.042);
+  CHECK(r.metrics[3] < 0.027);
+  CHECK(r.metrics[4] < 0.029);
 }
 
 TEST_CASE("dam break: both models' surge fronts against Martin & Moyce", "[validation]") {
@@ -105,9 +106,9 @@ TEST_CASE("dam break: both models' surge fronts against Martin & Moyce", "[valid
 }
 
 TEST_CASE("dam break: wcsph's front and column in a tank of boundary particles", "[validation][wcsph]") {
-  // Measured: the front's mean relative error 0.074 over the points with T <= 5 (ahead of the data), its
-  // RMS 0.061, the column's height 0.054 (0.083, 0.068, 0.058 at alpha 0.01); bounds about 1.4-1.6x those,
-  // as above. The case measures the water
+  // Measured: the front's mean relative error 0.069 over the points with T <= 5 (ahead of the data), its
+  // RMS 0.061, the column's height 0.050 (with the dynamic boundary condition 0.074, 0.061, 0.054); bounds
+  // about 1.6x those, as above. The case measures the water
   // alone: counted with its tank, the front stood at the tank's far wall (error 5.9).
   const CaseResult r = run_case("dam_break", {}, "wcsph");
   CHECK(r.metrics[0] < 0.12);

@@ -42,8 +42,8 @@ TEST_CASE("wcsph: a layer on a floor of boundary particles holds rho0 g d from i
   // Tait's density for rho0 g d at each particle's depth, interpolated at the probes in float: the start
   // is exact to a few parts in 1e4 (measured 0 at these probes). Then the discrete pressure gradient of
   // the layers next to the floor and the surface, which no density makes exactly rho0 g, sets it ringing
-  // at the sound's period: measured 5.2% at most (in its first steps), 0.84% after 0.3 s, sampled every 100
-  // steps.
+  // at the sound's period: measured 4.8% at most (in its first steps), 1.6% after 0.3 s, sampled every 100
+  // steps (with the dynamic boundary condition's floor 5.2% and 0.84%).
   // A layer that starts at rho0 falls into its compression and rings at 15-28%.
   CHECK(start < 1e-3);
   CHECK(worst < 0.06);
