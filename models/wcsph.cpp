@@ -198,7 +198,8 @@ class Wcsph final : public ForceModel {
         fluid_before_[0] = 0;
         for (std::size_t i = 0; i < n; ++i) fluid_before_[i + 1] = fluid_before_[i] + (fluid[i] != 0.0f);
         // Each boundary particle's pressure and density as soon as its sums are final (the pass reads
-        // fluid_pressure, not these).
+        // fluid_pressure, not these). Its integrated density goes on by the continuity equation, read by
+        // nothing but the probes' weights V_j = M / rho_j.
         const auto wall_done = [&](std::uint32_t b, std::uint32_t e) {
           for (std::uint32_t i = b; i < e; ++i)
             if (fluid[i] == 0.0f) {
