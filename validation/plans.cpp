@@ -134,9 +134,9 @@ std::vector<SweepRun> sph_plan(bool full) {
 }
 
 // wcsph's runs: every case with its scene for wcsph (CASE.wcsph.toml: tanks of boundary particles), at
-// the scenes' setting; those that cost most (dam_break_small 14 s and dam_break_ko 66 s on 2 threads,
-// against dam_break's 20, and SPHERIC Test 2's 6 s on its large tank) in the full sweep only, since every
-// test of the own-setting sweep runs them.
+// the scenes' setting. The default holds the hydrostatic column, dam_break and Lobovsky's tank (46, 52 and
+// 135 s on one core with Adami's walls), so that `make compare` takes its ten minutes; the small and
+// Koshizuka & Oka columns and SPHERIC Test 2's large tank are in the full sweep.
 std::vector<SweepRun> wcsph_plan(bool full) {
   std::vector<SweepRun> runs;
   for (const char* c : {"hydrostatic", "dam_break", "lobovsky_2014"})
