@@ -82,7 +82,8 @@ class Wcsph final : public ForceModel {
   static constexpr std::string_view kName = "wcsph",
                                     kDescription =
                                         "weakly compressible SPH: Wendland C2, continuity with density "
-                                        "diffusion, Tait, artificial viscosity, dynamic boundary particles";
+                                        "diffusion, Tait, artificial viscosity, boundary particles at "
+                                        "Adami's pressure";
   static std::vector<ParamSpec> parameters() {
     return {
         {"particle_mass", 1000.0 * 0.0036535 * 0.0036535 * 0.0036535, "kg", 0.0, kInf, true,
@@ -128,6 +129,7 @@ class Wcsph final : public ForceModel {
       : mass_(param(v, "particle_mass")),
         rho0_(param(v, "rest_density")),
         c0_(param(v, "sound_speed")),
+        b_(c0_ * c0_ * rho0_ / 7.0),
         h_(param(v, "smoothing_length") * std::cbrt(mass_ / rho0_)),
         alpha_(param(v, "alpha")),
         delta_(param(v, "delta")),
@@ -347,11 +349,10 @@ class Wcsph final : public ForceModel {
         if (!fresh) it->second = std::max(it->second, double(p.z[i]));
       }
     float* rho = p.column(density_.value).data();
-    const double b = c0_ * c0_ * rho0_ / 7.0;
     for (std::size_t i = 0; i < p.size(); ++i)
       if (const auto at = top.find(column(i)); at != top.end()) {
         const double depth = std::max(0.0, at->second + 0.5 * dp - p.z[i]);
-        rho[i] = float(rho0_ * std::pow(1.0 + rho0_ * g * depth / b, 1.0 / 7.0));
+        rho[i] = float(density_of(rho0_ * g * depth));
       }
   }
 
@@ -365,7 +366,7 @@ class Wcsph final : public ForceModel {
   // Tait's density for pressure p.
   template <class T>
   T density_of(T pressure) const {
-    return T(rho0_) * T(std::pow(1.0 + double(pressure) / (c0_ * c0_ * rho0_ / 7.0), 1.0 / 7.0));
+    return T(rho0_) * T(std::pow(1.0 + double(pressure) / b_, 1.0 / 7.0));
   }
   WallKernel wall_kernel() const {
     return {
@@ -374,7 +375,7 @@ class Wcsph final : public ForceModel {
   template <class T>
   T pressure_of(T rho) const {
     const T r = rho / T(rho0_), r2 = r * r, r4 = r2 * r2;
-    return std::max(T(floor_), T(c0_ * c0_ * rho0_ / 7.0) * (r4 * r2 * r - T(1)));
+    return std::max(T(floor_), T(b_) * (r4 * r2 * r - T(1)));
   }
   template <bool kKinds, bool kLaminar>
   PairKernel<kKinds, kLaminar> kernel() const {
@@ -390,7 +391,7 @@ class Wcsph final : public ForceModel {
         float(4.0 * nu_)};
   }
 
-  double mass_, rho0_, c0_, h_, alpha_, delta_, nu_;
+  double mass_, rho0_, c0_, b_, h_, alpha_, delta_, nu_;  // b_: Tait's B = c0^2 rho0 / 7
   bool extrapolate_;
   double floor_;
   std::array<double, 3> gravity_{};
