@@ -48,4 +48,19 @@ inline Scene seed_scene(const std::string& model, long n, std::vector<std::strin
   return load_scene(std::string(FORCELAB_SOURCE_DIR) + "/scenes/seed_water.toml", overrides, registry());
 }
 
+// The seed scene's block at the same count in a tank of boundary particles in place of the penalty walls:
+// the box's floor and sides (3 layers outward from the seed's box, open at the top), the domain grown to
+// hold them. A model's passes over the boundary run on it.
+inline Scene seed_tank_scene(const std::string& model, long n) {
+  const double s = 0.0036535, pad = 3 * s;  // the seed's spacing; the tank's 3 layers
+  const std::string lo = std::to_string(-pad);
+  return seed_scene(
+      model, n,
+      {"domain.min=[" + lo + "," + lo + "," + lo + "]",
+       "domain.max=[" + std::to_string(0.935296 + pad) + "," + std::to_string(0.233824 + pad) + ",0.467648]",
+       "walls.enabled=false",
+       "box=[{min=[0.0,0.0,0.0],max=[0.935296,0.233824,0.467648],spacing=0.0036535,"
+       "hollow=true,open=[\"z+\"]}]"});
+}
+
 }  // namespace forcelab::bench

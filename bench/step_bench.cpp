@@ -3,11 +3,15 @@
 // (BM_Step, BM_BaselineStep); each phase on its own (BM_Phase). The ratios that the targets are about are
 // measured in pairs of runs made one right after the other on pinned cores (time_in_pairs): thread
 // scaling (BM_Threads), the baseline, sph and spring_mass (BM_Versus), 65,536 against 1,048,576 particles
-// (BM_Linear), and the seed scene with one piece of work skipped against the scene in full (BM_Skip).
+// (BM_Linear), and the seed scene with one piece of work skipped against the scene in full (BM_Skip). The
+// seed's block in a tank of boundary particles (BM_Walls) times the passes that only such a scene runs.
 //
 // Counters (per second of wall time): particles/s (particle-steps), pairs/s (neighbour pairs {i, j}, r <
-// radius, summed over passes), candidates/s (candidate pairs examined: see count_work), and the
-// mean ms per step of each phase (grid, each model pass, integrate) from the run's own profile.
+// radius, summed over passes), candidates/s (the candidate pairs of every pass: see count_work), and the
+// mean ms per step of each phase (grid, each model pass, integrate) from the run's own profile. Per model
+// pass PHASE: PHASE_pairs/s, its pair terms per second (the pairs it meets over its own time; a pass named
+// MODEL.walls meets the pairs across two kinds only, the rest every pair), and neighbours, the pairs per
+// particle (2 pairs / n) that explain two models' steps.
 // sim_s_cost_ms: ms of wall time per simulated second at the model's own largest stable dt.
 #include <algorithm>
 #include <chrono>
@@ -48,7 +52,7 @@ double step_dt(Simulation& sim) {
 }
 
 struct Work {
-  double pairs = 0, candidates = 0;  // per pass
+  double pairs = 0, across = 0, candidates = 0;  // per pass; across: the pairs of two kinds
 };
 
 // Neighbour pairs ({i, j}, r < radius, each once) and the candidate pairs a pass over the grid examines:
@@ -60,7 +64,10 @@ Work count_work(const Simulation& sim) {
   const float r = sim.model().interaction_radius(), r2 = r * r;
   Work w;
   for (std::uint32_t i = 0; i < p.size(); ++i)
-    g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) { w.pairs += j > i; });
+    g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) {
+      w.pairs += j > i;
+      w.across += j > i && p.kind(i) != p.kind(j);
+    });
   for (std::uint32_t c = 0; c < std::uint32_t(g.cell_count()); ++c)
     for (std::uint32_t a = g.first(c); a < g.end(c); ++a)
       g.for_each_forward_range(c, a + 1, [&](std::uint32_t b, std::uint32_t e) { w.candidates += e - b; });
@@ -71,36 +78,44 @@ Work count_work(const Simulation& sim) {
 void report(benchmark::State& state, const Simulation& sim, const Profile& before, double passes,
             const Work& w, double stable_dt) {
   const double steps = double(state.iterations());
+  const std::string prefix = std::string(sim.model().name()) + ".";
+  // The pairs a pass of the model meets (see the counters above).
+  auto met = [&](const std::string& phase) { return phase == prefix + "walls" ? w.across : w.pairs; };
+  double pairs = w.pairs * passes;  // per step
   if (passes == 0.0) {
-    const std::string prefix = std::string(sim.model().name()) + ".";
     for (const auto& ph : sim.profile().phases())
-      if (ph.name.starts_with(prefix)) passes += double(ph.calls - before.calls(ph.name)) / steps;
+      if (ph.name.starts_with(prefix)) {
+        const double calls = double(ph.calls - before.calls(ph.name)) / steps;
+        passes += calls;
+        pairs += calls * met(ph.name);
+      }
   }
   const double n = double(sim.particles().size());
   state.counters["particles/s"] = benchmark::Counter(n * steps, benchmark::Counter::kIsRate);
-  state.counters["pairs/s"] = benchmark::Counter(w.pairs * passes * steps, benchmark::Counter::kIsRate);
+  state.counters["pairs/s"] = benchmark::Counter(pairs * steps, benchmark::Counter::kIsRate);
   state.counters["candidates/s"] =
       benchmark::Counter(w.candidates * passes * steps, benchmark::Counter::kIsRate);
+  state.counters["neighbours"] = 2.0 * w.pairs / n;
   double total = 0.0;
   for (const auto& ph : sim.profile().phases()) {
     const double s = ph.seconds - before.seconds(ph.name);
     state.counters[ph.name + "_ms"] = 1e3 * s / steps;
     total += s;
+    if (ph.name.starts_with(prefix) && s > 0.0)
+      state.counters[ph.name + "_pairs/s"] = met(ph.name) * double(ph.calls - before.calls(ph.name)) / s;
   }
   // Of 13: the first build, 2 warm-up and 10 timed steps (the baseline sorts on its own and builds none).
   if (sim.model().interaction_radius() > 0.0f) state.counters["grid_builds"] = double(sim.grid().builds());
   for (const auto& ph : sim.profile().phases())  // how often each of the model's passes ran, of 13
-    if (ph.name.starts_with(std::string(sim.model().name()) + "."))
-      state.counters[ph.name + "_calls"] = double(ph.calls);
+    if (ph.name.starts_with(prefix)) state.counters[ph.name + "_calls"] = double(ph.calls);
   if (stable_dt > 0.0) {
     state.counters["stable_dt_ms"] = 1e3 * stable_dt;
     state.counters["sim_s_cost_ms"] = 1e3 * total / steps / stable_dt;
   }
 }
 
-void BM_Step(benchmark::State& state, const std::string& model) {
+void step_bench(benchmark::State& state, const Scene& scene) {
   omp_set_num_threads(int(state.range(1)));
-  const Scene scene = seed_scene(model, state.range(0));
   Simulation sim = make_simulation(scene, registry(), make_particles(scene));
   const double dt = step_dt(sim);
   for (int s = 0; s < 2; ++s) sim.step(dt);  // warm-up: the first evaluation and every allocation
@@ -108,6 +123,15 @@ void BM_Step(benchmark::State& state, const std::string& model) {
   for (auto _ : state) sim.step(dt);
   const double stable_dt = sim.model().max_stable_dt(sim.particles());
   report(state, sim, before, 0.0, count_work(sim), stable_dt);
+}
+
+void BM_Step(benchmark::State& state, const std::string& model) {
+  step_bench(state, seed_scene(model, state.range(0)));
+}
+
+// The seed's block in a tank of boundary particles (bench/seed_scene.h): the passes of the walls.
+void BM_Walls(benchmark::State& state, const std::string& model) {
+  step_bench(state, seed_tank_scene(model, state.range(0)));
 }
 
 // The seed scene run by the straightforward Algorithm 12 (bench/baseline_sph.h), compiled for the chosen
@@ -425,6 +449,14 @@ void register_benchmarks() {
   for (const auto& m : registry().models())
     configure(benchmark::RegisterBenchmark(("BM_Step/" + m.name).c_str(), BM_Step, m.name));
   configure(benchmark::RegisterBenchmark(("BM_BaselineStep/" + std::string("sph")).c_str(), BM_BaselineStep));
+  for (const auto& m : registry().models())
+    if (m.make(defaults_of(m.parameters))->supports(Kind::kBoundary))
+      benchmark::RegisterBenchmark(("BM_Walls/" + m.name).c_str(), BM_Walls, m.name)
+          ->ArgNames({"particles", "threads"})
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime()
+          ->Iterations(10)
+          ->Args({524288, 2});
   // More iterations per repetition where one takes milliseconds, fewer where it takes seconds.
   for (const auto& m : registry().models())
     for (long n : particle_counts())

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <utility>
 
 #include "engine/model.h"  // compiles this file once per SIMD target
@@ -178,10 +179,12 @@ class Wcsph final : public ForceModel {
     }
     float *fluid_pressure = wall_input_.data(),
           *fluid = fluid_pressure + (walls ? n + ParticleSet::kSlack : 0);
+    // One timer for the state's pressures and the walls' pass where there is one, and one for the pair
+    // pass (with the state's pressures where there is none): the profile's entries of a model are its
+    // passes, each timed once a call (the bench's pairs per second per pass).
+    std::optional<ScopedTimer> timer;
+    timer.emplace(profile, walls ? "wcsph.walls" : "wcsph.pair");
     {
-      // One timer for the state's pressures and the walls' pass where there is one, and one for the pair
-      // pass: the profile's entries of a model are its passes (the bench's pairs per second per pass).
-      ScopedTimer t(profile, walls ? "wcsph.walls" : "wcsph.pair");
       for_each_chunk(n, [&](std::size_t b, std::size_t m) {
         for (std::size_t i = b; i < b + m; ++i) {
           float r = state[i];
@@ -221,7 +224,7 @@ class Wcsph final : public ForceModel {
                            n, PassPhases{.when_final = wall_done, .across_classes = fluid_before_.data()});
       }
     }
-    ScopedTimer t(profile, "wcsph.pair");
+    if (walls) timer.emplace(profile, "wcsph.pair");
     float *rate = p.column(density_.rate).data(), *diffusion = diffusion_.data();
     const Finish done = [&](std::uint32_t b, std::uint32_t e) {
       for (std::uint32_t i = b; i < e; ++i) {

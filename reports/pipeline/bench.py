@@ -15,12 +15,15 @@ from .figures import save  # noqa: E402
 
 
 def run(build, simd, models, size):
-    """The benchmarks' JSON texts: BM_Step (bench.json) and BM_Threads (threads.json)."""
+    """The benchmarks' JSON texts: BM_Step and BM_Walls (bench.json), BM_Threads (threads.json)."""
     command = [os.path.join(build, "bench", "forcelab_bench")] + (["--simd", simd] if simd else [])
     counts = "|".join(str(n) for n in size["counts"])
     names = "|".join(re.escape(m) for m in models)
     texts, scratch = {}, tempfile.mkdtemp(prefix="forcelab-bench-")
-    for name, extra in (("bench.json", [f"--benchmark_filter=^BM_Step/({names})/particles:({counts})/threads:[12]/",
+    steps = f"BM_Step/({names})/particles:({counts})/threads:[12]"
+    # BM_Walls: the seed's block in a tank of boundary particles, at 524,288 particles and 2 threads.
+    walls = f"|BM_Walls/({names})/particles:524288/threads:2" if 524288 in size["counts"] else ""
+    for name, extra in (("bench.json", [f"--benchmark_filter=^({steps}{walls})/",
                                         f"--benchmark_repetitions={size['repetitions']}",
                                         "--benchmark_enable_random_interleaving=true"]),
                         # Thread scaling in pairs: its iterations make the statistics, one repetition is enough.
@@ -37,16 +40,18 @@ def run(build, simd, models, size):
 
 def load(texts, out, models):
     """Writes the JSON files into the report's folder, and from their texts the steps by (model,
-    particles, threads) and the thread scaling by (model, particles)."""
+    particles, threads), the thread scaling by (model, particles) and the steps in the tank (BM_Walls) by
+    model."""
     for name, text in texts.items():
         with open(os.path.join(out, name), "w") as f:
             f.write(text)
     _, rows = bench_summary.parse(texts["bench.json"])
     steps = {(m, n, t): r for (kind, m, n, t), r in rows.items() if kind == "BM_Step"}
+    tank = {m: r for (kind, m, _, _), r in rows.items() if kind == "BM_Walls"}
     _, rows = bench_summary.parse(texts["threads.json"])
     counts = sorted({n for (_, n, _) in steps})
     scaling = {(m, n): bench_summary.speedup(rows, m, n) for m in models for n in counts}
-    return steps, scaling
+    return steps, scaling, tank
 
 
 def threads_of(steps):
@@ -147,3 +152,22 @@ def table(steps, scaling, models):
               + [f"{m} 1÷2 threads (cores alike)" for m in models]
               + [f"{m} stable_dt estimate ms" for m in models])
     return header, rows
+
+
+def pass_table(steps, tank, models):
+    """Every pass of every model at 524,288 particles and 2 threads, on the seed scene and in the tank: its
+    ms per step, the neighbours per particle and its pair terms per second (the pairs it meets over its
+    time: the walls' pass meets the pairs of fluid against boundary alone)."""
+    rows = []
+    for scene, runs in (("seed", {m: steps.get((m, 524288, 2)) for m in models}), ("tank", tank)):
+        for m in models:
+            r = runs.get(m)
+            if not r:
+                continue
+            for k in sorted(r.counters):
+                if k.startswith(m + ".") and k.endswith("_pairs/s"):
+                    phase = k[:-len("_pairs/s")]
+                    rows.append([scene, m, phase, f"{r.fastest:.2f}", f"{r[phase + '_ms']:.2f}",
+                                 f"{r['neighbours']:.1f}", f"{r[k] / 1e9:.3g}"])
+    return (["scene", "model", "pass", "ms per step", "pass ms per step", "neighbours per particle",
+             "pair terms per second (G)"], rows)
