@@ -101,9 +101,9 @@ class Wcsph final : public ForceModel {
          "after its impact (docs/validation.md)"},
         {"delta", 0.1, "1", 0.0, kInf, false,
          "density diffusion (Molteni & Colagrossi 2009; Fourtakas et al. 2019's hydrostatic correction)"},
-        {"pressure_floor", -kInf, "Pa", -kInf, kInf, false,
-         "least pressure; default none (Tait's tension, as DualSPHysics and PySPH); 0 holds no tension, "
-         "against a splash's thinned particles collapsing"},
+        {"pressure_floor", 0.0, "Pa", -kInf, kInf, false,
+         "least pressure: 0 holds no tension (SPHERIC Test 2 blew up at its impact with Tait's tension, as "
+         "DualSPHysics and PySPH keep it; -inf keeps it: docs/validation.md)"},
         {"wall_extrapolation", 1.0, "1", 0.0, 1.0, false,
          "1: a boundary particle's pressure extrapolated from its fluid neighbours' (Adami et al. 2012), "
          "p_w = sum_f (p_f + rho0 g . (x_w - x_f)) W / sum_f W, at least 0, and its density Tait's for it; "

@@ -134,16 +134,16 @@ std::vector<SweepRun> sph_plan(bool full) {
 }
 
 // wcsph's runs: every case with its scene for wcsph (CASE.wcsph.toml: tanks of boundary particles), at
-// the scenes' setting. The default holds the hydrostatic column, dam_break and Lobovsky's tank (46, 52 and
-// 135 s on one core with Adami's walls), so that `make compare` takes its ten minutes; the small and
-// Koshizuka & Oka columns and SPHERIC Test 2's large tank are in the full sweep.
+// the scenes' setting. The default holds every case but SPHERIC Test 2's large tank (on one core with
+// Adami's walls: the hydrostatic column 46 s, the dam breaks 52, 42 and 213 s, Lobovsky's tank 135 s), so
+// that `make compare` takes its ten minutes; the tank is in the full sweep.
 std::vector<SweepRun> wcsph_plan(bool full) {
   std::vector<SweepRun> runs;
-  for (const char* c : {"hydrostatic", "dam_break", "lobovsky_2014"})
+  for (const char* c : {"hydrostatic", "dam_break", "dam_break_small", "dam_break_ko", "lobovsky_2014"})
     for (auto& r : sweep_runs(c, "wcsph", {"leapfrog"}, {1}, {1.0}, {}, true)) runs.push_back(std::move(r));
   if (full)
-    for (const char* c : {"dam_break_small", "dam_break_ko", "spheric_test2"})
-      for (auto& r : sweep_runs(c, "wcsph", {"leapfrog"}, {1}, {1.0}, {}, true)) runs.push_back(std::move(r));
+    for (auto& r : sweep_runs("spheric_test2", "wcsph", {"leapfrog"}, {1}, {1.0}, {}, true))
+      runs.push_back(std::move(r));
   return runs;
 }
 
