@@ -72,6 +72,10 @@ class ForceModel {
   // finish on every particle once its acceleration is final (Finish). The grid was built from these
   // positions. Each pass is timed into the profile under "<model>.<pass>".
   virtual void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) = 0;
+  // Once each step, after the integrator has advanced the state dt [s]: a correction to the positions
+  // from the step's last evaluation (particle shifting), which leaves the accelerations as they are (the
+  // next step starts from them, as it would without).
+  virtual void after_step(ParticleSet&, double /*dt*/) {}
   // Largest time step [s] at which an explicit integrator stays stable, for a state with these extremes
   // (the estimate, with its safety factors; README "Stability").
   virtual double stable_dt(const StateBounds& b) const = 0;

@@ -167,6 +167,7 @@ void Simulation::step(double dt) {
     evaluate_into(p, before, then, scan);
   };
   integrator_->advance(particles_, static_cast<float>(dt), evaluate);
+  model_->after_step(particles_, dt);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   profile_.add("integrate", total - (evaluated() - evaluated_before));
   acceleration_current_ = integrator_->ends_with_current_acceleration();

@@ -14,13 +14,19 @@ FORCELAB_MODEL_BEGIN(wcsph)
 
 // One pair's terms (wcsph.h): i's acceleration, its density rate by the continuity equation, and the
 // density diffusion. Inputs: p, 1/rho, rho, the velocity, and with boundary particles the kind. Per pair:
-// one square root, one division, ~45 flops.
-template <bool kKinds, bool kLaminar>
+// one square root, one division, ~45 flops (with shifting's sums 4 more products).
+template <bool kKinds, bool kLaminar, bool kShifting = false>
 struct PairKernel {
   enum Input : int { kPressure, kInvDensity, kDensity, kVx, kVy, kVz, kKind };
-  static constexpr int kInputs = kKinds ? 7 : 6, kOutputs = 5;
-  static constexpr std::array<int, kOutputs> kShare = {Share::kOpposite, Share::kOpposite, Share::kOpposite,
-                                                       Share::kSymmetric, Share::kOpposite};
+  // With shifting, 4 more: rho0 grad C and rho0 div r (the spacing's volume taken as M / rho0).
+  static constexpr int kInputs = kKinds ? 7 : 6, kOutputs = kShifting ? 9 : 5;
+  static constexpr auto kShare = [] {
+    std::array<int, kOutputs> share;
+    share.fill(Share::kOpposite);
+    share[3] = Share::kSymmetric;
+    if constexpr (kShifting) share[8] = Share::kSymmetric;
+    return share;
+  }();
   static constexpr bool kZeroBeyondCutoff = true;
   float cutoff2;         // (2h)^2
   float half_inv_h;      // 1 / (2h)
@@ -51,6 +57,10 @@ struct PairKernel {
     V d = diffusion * (p.j[kDensity] - p.i[kDensity] - hydrostatic_difference) * g * p.r2 * soft;
     if constexpr (kKinds) d = d * ((1.0f - p.i[kKind]) * (1.0f - p.j[kKind]));  // fluid pairs only
     out[4] = d;
+    if constexpr (kShifting) {  // M grad_i W_ij = G M (x_j - x_i), and -M x_ij . grad_i W_ij = G M r^2
+      out[5] = g * p.dx, out[6] = g * p.dy, out[7] = g * p.dz;
+      out[8] = g * p.r2;
+    }
   }
 };
 
@@ -111,6 +121,12 @@ class Wcsph final : public ForceModel {
          "2007)"},
         {"laminar_viscosity", 0.0, "m^2/s", 0.0, kInf, false,
          "kinematic viscosity nu of Lo & Shao's (2002) laminar term; 0 skips it (water: 1e-6)"},
+        {"shifting", 0.0, "1", 0.0, kInf, false,
+         "A of particle shifting (Lind et al. 2012, in Skillen et al.'s 2013 form, as DualSPHysics's 2): "
+         "each step the fluid moves by -A h |v| dt grad C; 0 skips it"},
+        {"shifting_surface", 2.75, "1", 0.0, 3.0, false,
+         "shifting's free-surface threshold on div r (3 inside the fluid): none below it, in full from 3, "
+         "linear between (DualSPHysics's 2.75 for 3D)"},
     };
   }
 
@@ -136,7 +152,9 @@ class Wcsph final : public ForceModel {
         delta_(param(v, "delta")),
         nu_(param(v, "laminar_viscosity")),
         extrapolate_(param(v, "wall_extrapolation") >= 0.5),
-        floor_(param(v, "pressure_floor")) {}
+        floor_(param(v, "pressure_floor")),
+        shift_(param(v, "shifting")),
+        shift_surface_(param(v, "shifting_surface")) {}
 
   std::string_view name() const override { return kName; }
   double particle_mass() const override { return mass_; }
@@ -235,19 +253,58 @@ class Wcsph final : public ForceModel {
       }
       finish(b, e);
     };
-    const std::array<float*, 5> out = {p.ax.data(), p.ay.data(), p.az.data(), rate, diffusion};
+    if (shift_ > 0.0)
+      for (auto& v : shift_sums_) v.resize(n + ParticleSet::kSlack);
+    const std::array<float*, 9> outputs = {p.ax.data(),
+                                           p.ay.data(),
+                                           p.az.data(),
+                                           rate,
+                                           diffusion,
+                                           shift_sums_[0].data(),
+                                           shift_sums_[1].data(),
+                                           shift_sums_[2].data(),
+                                           shift_sums_[3].data()};
     engine::with_flags(
-        [&]<bool kKinds, bool kLaminar>() {
-          using K = PairKernel<kKinds, kLaminar>;
+        [&]<bool kKinds, bool kLaminar, bool kShifting>() {
+          using K = PairKernel<kKinds, kLaminar, kShifting>;
           std::array<const float*, K::kInputs> in;
           const std::array<const float*, 7> all = {pressure,    inv,         rho, p.vx.data(),
                                                    p.vy.data(), p.vz.data(), kind};
           std::copy_n(all.begin(), K::kInputs, in.begin());
-          engine::block_pass(grid, schedule_, kernel<kKinds, kLaminar>(),
-                             PassColumns<K::kInputs, 5>{p.x.data(), p.y.data(), p.z.data(), in, out}, n,
-                             PassPhases{.after_pass = &done});
+          std::array<float*, K::kOutputs> out;
+          std::copy_n(outputs.begin(), K::kOutputs, out.begin());
+          engine::block_pass(
+              grid, schedule_, kernel<kKinds, kLaminar, kShifting>(),
+              PassColumns<K::kInputs, K::kOutputs>{p.x.data(), p.y.data(), p.z.data(), in, out}, n,
+              PassPhases{.after_pass = &done});
         },
-        kind != nullptr, nu_ > 0.0);
+        kind != nullptr, nu_ > 0.0, shift_ > 0.0);
+  }
+
+  // Particle shifting (Lind et al. 2012; Skillen et al. 2013), from the step's last evaluation: each fluid
+  // particle moves by dr = -A h |v| dt grad C, grad C = sum_j V_j grad_i W_ij with V_j = M / rho0, each
+  // component at most 0.1 dp; near the free surface, where div r = -sum_j V_j x_ij . grad_i W_ij falls
+  // from its 3 inside the fluid, by the factor (div r - s) / (3 - s), none below s = shifting_surface
+  // (DualSPHysics's form; its ShiftCoef -2 is A = 2).
+  void after_step(ParticleSet& p, double dt) override {
+    if (!(shift_ > 0.0)) return;
+    const std::size_t kinds = p.kinds();
+    const float* kind = kinds == ParticleSet::npos ? nullptr : p.column(kinds).data();
+    const double dp = std::cbrt(mass_ / rho0_), limit = 0.1 * dp, scale = shift_ * h_ * dt / rho0_;
+    for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
+      for (std::size_t i = b; i < b + m; ++i) {
+        if (kind && kind[i] != float(std::uint8_t(Kind::kFluid))) continue;
+        const double div = shift_sums_[3][i] / rho0_;
+        if (div <= shift_surface_) continue;
+        const double ramp = std::min(1.0, (div - shift_surface_) / (3.0 - shift_surface_));
+        const double speed =
+            std::sqrt(double(p.vx[i]) * p.vx[i] + double(p.vy[i]) * p.vy[i] + double(p.vz[i]) * p.vz[i]);
+        const double f = -scale * speed * ramp;
+        float* x[3] = {&p.x[i], &p.y[i], &p.z[i]};
+        for (int a = 0; a < 3; ++a)
+          *x[a] += float(std::clamp(f * double(shift_sums_[std::size_t(a)][i]), -limit, limit));
+      }
+    });
   }
 
   // The pass's kernel over every pair in double precision, from the same densities.
@@ -380,8 +437,8 @@ class Wcsph final : public ForceModel {
     const T r = rho / T(rho0_), r2 = r * r, r4 = r2 * r2;
     return std::max(T(floor_), T(b_) * (r4 * r2 * r - T(1)));
   }
-  template <bool kKinds, bool kLaminar>
-  PairKernel<kKinds, kLaminar> kernel() const {
+  template <bool kKinds, bool kLaminar, bool kShifting = false>
+  PairKernel<kKinds, kLaminar, kShifting> kernel() const {
     const double c2 = c0_ * c0_;
     return {
         float(4.0 * h_ * h_),
@@ -396,15 +453,16 @@ class Wcsph final : public ForceModel {
 
   double mass_, rho0_, c0_, b_, h_, alpha_, delta_, nu_;  // b_: Tait's B = c0^2 rho0 / 7
   bool extrapolate_;
-  double floor_;
+  double floor_, shift_, shift_surface_;
   std::array<double, 3> gravity_{};
   ParticleSet::Integrated density_{};
   std::size_t pressure_ = ParticleSet::npos;
   std::vector<float> inv_density_, diffusion_;  // scratch: 1 / rho, and the diffusion's sums
   std::vector<float> wall_density_;             // scratch: the densities the pass reads, walls' at >= rho0
   std::vector<float> wall_input_;               // scratch: the fluid's pressure (0 on walls), then 1 on fluid
-  std::array<std::vector<float>, 3> wall_sums_;  // scratch: WallKernel's sums
-  std::vector<std::uint32_t> fluid_before_;      // scratch: the fluid particles before each
+  std::array<std::vector<float>, 3> wall_sums_;   // scratch: WallKernel's sums
+  std::vector<std::uint32_t> fluid_before_;       // scratch: the fluid particles before each
+  std::array<std::vector<float>, 4> shift_sums_;  // the last evaluation's rho0 grad C and rho0 div r
   LayerSchedule schedule_, walls_schedule_;
 };
 

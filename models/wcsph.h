@@ -25,8 +25,14 @@
 //   p_w = sum_f (p_f + rho0 g . (x_w - x_f)) W_wf / sum_f W_wf,  at least 0 (a wall pushes, never pulls),
 // and its density Tait's for p_w. With wall_extrapolation = 0 (Crespo et al. 2007's dynamic boundary
 // condition, as DualSPHysics has it) its density follows the continuity equation with its fluid
-// neighbours, and its pressure is the equation of state's at no less than rho0. Every parameter's unit,
-// default and source: `forcelab list`.
+// neighbours, and its pressure is the equation of state's at no less than rho0.
+// Particle shifting (shifting = A > 0, off by default; Lind et al. 2012 in Skillen et al.'s 2013 form, as
+// DualSPHysics has it): after each step every fluid particle moves by
+//   dr_i = -A h |v_i| dt grad C_i,  grad C_i = sum_j V_j grad_i W_ij,  V_j = M / rho0,
+// each component at most 0.1 dp, times (div r_i - s) / (3 - s) near the free surface, where
+// div r_i = -sum_j V_j x_ij . grad_i W_ij falls from its 3 inside the fluid, and none below s
+// (shifting_surface); the sums over fluid and boundary neighbours, from the step's last evaluation.
+// Every parameter's unit, default and source: `forcelab list`.
 #include "core/registry.h"
 
 namespace forcelab {

@@ -1,8 +1,13 @@
 // wcsph: a layer of water at rest on a floor of boundary particles holds its hydrostatic pressure, and
-// starts in balance.
+// starts in balance; particle shifting evens out a disordered block and leaves its free surface in place.
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
 
 #include <catch2/catch.hpp>
 
@@ -109,4 +114,98 @@ TEST_CASE("wcsph: with extrapolated walls the passes equal the double reference,
   REQUIRE(scale > 0.0);
   CHECK(diff <= 5e-4 * scale);
   test::require_same_bits_everywhere(scene, reg);
+}
+
+namespace {
+
+// A jittered block of water moving at 1 m/s in zero gravity: periodic on every axis (no surface), or
+// across x and y only (free surfaces at its top and bottom).
+Scene shifting_block(const Registry& reg, bool surface, std::vector<std::string> overrides) {
+  const std::string text =
+      fmt::format(R"(
+[simulation]
+model = "wcsph"
+integrator = "leapfrog"
+dt = 1.0e-5
+steps = 1000
+[domain]
+min = [0.0, 0.0, {z0}]
+max = [0.043842, 0.043842, {z1}]
+gravity = [0.0, 0.0, 0.0]
+periodic = [true, true, {periodic}]
+[walls]
+enabled = false
+[[block]]
+min = [0.0, 0.0, 0.0]
+count = [12, 12, {nz}]
+spacing = 0.0036535
+jitter = 0.3
+velocity = [1.0, 0.0, 0.0]
+)",
+                  fmt::arg("z0", surface ? -0.02 : 0.0), fmt::arg("z1", surface ? 0.05 : 0.043842),
+                  fmt::arg("periodic", surface ? "false" : "true"), fmt::arg("nz", surface ? 6 : 12));
+  return parse_scene(text, "shifting block", overrides, reg);
+}
+
+// The spread of C_i = sum_j V_j W_ij (V_j = dp^3) over the particles, by every pair in the periodic box
+// (minimum image on x and y, and on z where periodic): 0 on a lattice.
+double concentration_spread(const ParticleSet& p, bool periodic_z) {
+  const double dp = 0.0036535, h = 1.3 * dp, L = 12 * dp;
+  const double scale = dp * dp * dp * 21.0 / (16.0 * std::numbers::pi * h * h * h);
+  std::vector<double> c(p.size(), 0.0);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = 0; j < p.size(); ++j) {
+      double d[3] = {double(p.x[j]) - p.x[i], double(p.y[j]) - p.y[i], double(p.z[j]) - p.z[i]};
+      for (int a = 0; a < (periodic_z ? 3 : 2); ++a) d[a] -= L * std::round(d[a] / L);
+      const double q = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) / h,
+                   t = std::max(1.0 - 0.5 * q, 0.0);
+      c[i] += scale * t * t * t * t * (2.0 * q + 1.0);
+    }
+  double mean = 0.0, square = 0.0;
+  for (double v : c) mean += v / double(c.size());
+  for (double v : c) square += (v - mean) * (v - mean) / double(c.size());
+  return std::sqrt(square) / mean;
+}
+
+}  // namespace
+
+TEST_CASE("wcsph: shifting evens a jittered block out, the same bits everywhere", "[wcsph]") {
+  const Registry reg = builtin_registry();
+  auto spread_after = [&](const std::string& shifting) {
+    const Scene scene = shifting_block(reg, false, {"wcsph.shifting=" + shifting});
+    Simulation sim = make_simulation(scene, reg, make_particles(scene));
+    const double before = concentration_spread(sim.particles(), true);
+    for (long s = 0; s < scene.steps; ++s) sim.step(scene.dt);
+    return std::pair{before, concentration_spread(sim.particles(), true)};
+  };
+  const auto [start, without] = spread_after("0");
+  const auto [same_start, with] = spread_after("2");
+  INFO("spread of C: " << start << " at the start, " << without << " without shifting, " << with << " with");
+  // 1,000 steps of 10 us at 1 m/s: measured 0.0672 at the start, 0.0672 without shifting (the block moves
+  // as one), 0.0044 with A = 2. Half is far from both; a shift of the wrong sign would grow it.
+  CHECK(same_start == start);
+  CHECK(with < 0.5 * without);
+  test::require_same_bits_everywhere(shifting_block(reg, false, {"wcsph.shifting=2", "simulation.steps=50"}),
+                                     reg);
+}
+
+TEST_CASE("wcsph: shifting leaves a free surface where it is", "[wcsph]") {
+  const Registry reg = builtin_registry();
+  auto extent_after = [&](const std::vector<std::string>& overrides) {
+    const Scene scene = shifting_block(reg, true, overrides);
+    Simulation sim = make_simulation(scene, reg, make_particles(scene));
+    for (long s = 0; s < scene.steps; ++s) sim.step(scene.dt);
+    const ParticleSet& p = sim.particles();
+    const auto [lo, hi] = std::minmax_element(p.z.begin(), p.z.begin() + std::ptrdiff_t(p.size()));
+    return double(*hi - *lo);
+  };
+  const double without = extent_after({"wcsph.shifting=0"}), with = extent_after({"wcsph.shifting=2"}),
+               blind = extent_after({"wcsph.shifting=2", "wcsph.shifting_surface=0"});
+  INFO("the block's height: " << without << " m without shifting, " << with << " with, " << blind
+                              << " with the surface's threshold at 0");
+  // Measured: 0.02042 m both without shifting and with it (the surface particles' div r stays under 2.75,
+  // so none of them moves), 0.02975 m with the threshold at 0 (the surfaces pushed out by 2.6 spacings).
+  // A tenth of a spacing, the most a particle moves in one step, tells them apart.
+  CHECK(std::abs(with - without) < 0.1 * 0.0036535);
+  CHECK(blind - without > 0.1 * 0.0036535);
 }
