@@ -135,9 +135,9 @@ class Wcsph final : public ForceModel {
     ModelTesting t(free_block_scene(8, 0.0036535, "cubic", 0.05, 0.00002));
     t.stiffness = "sound_speed";
     t.stability_stiffnesses = {10.0, 20.0, 40.0};
-    // A column at rest in a tank of boundary particles (hydrostatic.wcsph.toml): the free block, whose
+    // A layer at rest on a floor of boundary particles (layer.wcsph.toml): the free block, whose
     // densities start at rho0 with no pressure, barely moves at any step.
-    t.stability_scene = "hydrostatic";
+    t.stability_scene = "layer";
     t.skips = {"wcsph.delta=0", "wcsph.alpha=0"};
     return t;
   }

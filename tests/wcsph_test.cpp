@@ -23,7 +23,7 @@ TEST_CASE("wcsph: a layer on a floor of boundary particles holds rho0 g d from i
           "[wcsph]") {
   const Registry reg = builtin_registry();
   // 20 spacings deep on a floor of boundary particles, periodic across: rho0 g d at every depth d.
-  const Scene scene = load_scene(test::source_path("tests/data/wcsph_layer.toml"), {}, reg);
+  const Scene scene = load_scene(test::source_path("scenes/validation/layer.wcsph.toml"), {}, reg);
   Simulation sim = make_simulation(scene, reg, make_particles(scene));
   const double surface = 20 * 0.0036535, g = 9.81, rho0 = 1000.0;
   double start = 0.0, worst = 0.0, late = 0.0;
@@ -65,7 +65,7 @@ TEST_CASE("wcsph: a wall's pressure extrapolated from the fluid is the hydrostat
   // 90-125 Pa. The dynamic boundary condition's walls start at the same Tait's density, so the check is
   // of the extrapolation's sums, not of the start.
   const Scene scene =
-      load_scene(test::source_path("tests/data/wcsph_layer.toml"), {"wcsph.wall_extrapolation=1"}, reg);
+      load_scene(test::source_path("scenes/validation/layer.wcsph.toml"), {"wcsph.wall_extrapolation=1"}, reg);
   Simulation sim = make_simulation(scene, reg, make_particles(scene));
   sim.evaluate();
   const ParticleSet& p = sim.particles();
@@ -91,7 +91,7 @@ TEST_CASE("wcsph: with extrapolated walls the passes equal the double reference,
   const Registry reg = builtin_registry();
   const std::vector<std::string> overrides = {"wcsph.wall_extrapolation=1", "block.0.jitter=0.2",
                                               "simulation.time=0.002"};
-  const Scene scene = load_scene(test::source_path("tests/data/wcsph_layer.toml"), overrides, reg);
+  const Scene scene = load_scene(test::source_path("scenes/validation/layer.wcsph.toml"), overrides, reg);
   Simulation sim = make_simulation(scene, reg, make_particles(scene));
   run_to_end(scene, sim, [](double) { return true; });
   sim.evaluate();
