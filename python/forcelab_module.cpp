@@ -61,6 +61,12 @@ std::string toml_value(const py::handle& v) {
   if (py::isinstance<py::int_>(v)) return std::to_string(v.cast<long long>());
   if (py::isinstance<py::float_>(v)) return fmt::format("{:.17g}", v.cast<double>());
   if (py::isinstance<py::str>(v)) return toml_string(v.cast<std::string>());
+  if (py::isinstance<py::dict>(v)) {  // an inline table: {"probe": [{"name": "P", "at": [0, 0, 0]}]}
+    std::string out = "{";
+    for (const auto& [k, e] : v.cast<py::dict>())
+      out += (out.size() > 1 ? "," : "") + toml_string(k.cast<std::string>()) + "=" + toml_value(e);
+    return out + "}";
+  }
   if (py::isinstance<py::sequence>(v)) {
     std::string out = "[";
     for (const auto& e : v.cast<py::sequence>()) out += (out.size() > 1 ? "," : "") + toml_value(e);
