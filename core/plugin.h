@@ -21,7 +21,7 @@ namespace forcelab {
 
 // The plug-in ABI: raised whenever a class a plug-in sees (ForceModel, Integrator, ParticleSet,
 // UniformGrid, Registry and its entries, the engine's columns) changes its layout or its virtual functions.
-inline constexpr int kPluginAbi = 7;
+inline constexpr int kPluginAbi = 8;
 
 // Loads the shared library at `path` and adds what it registers to `registry`. Throws InputError, one line
 // naming the file: no such file, not loadable, no entry point, another ABI, a name already registered.
