@@ -97,6 +97,9 @@ def accuracy_section(doc, groups, rows, cases, wp_figs, curve_fig):
                  + ". Every case at it and at its scene's own setting, without retuning; targets from the "
                  "validation cases:")
         doc.table(*accuracy.per_case(rows, cases, recs))
+        unrun = [name for name, c in cases.items() if c["targets"] and not any(r["case"] == name for r in rows)]
+        if unrun:
+            doc.para(f"Not run in this report (the full one's, `make compare FULL=1`): {', '.join(unrun)}.")
     for item, (header, table) in accuracy.option_effects(rows, cases).items():
         doc.para(f"`{item}` against its absence, each pair of runs otherwise alike at dt = \"auto\" and its "
                  "scene's spacing:")
