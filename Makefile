@@ -22,10 +22,11 @@ test: build
 # and has numpy; without one the report says what to install.
 PYTHON ?= $(shell for p in /usr/bin/python3 python3; do $$p -c 'import matplotlib, numpy' 2>/dev/null && echo $$p && exit; done; echo python3)
 
-# The comparison report, reports/latest/index.html (FULL=1: 1,048,576 particles, the larger sweep and the
-# maps' grid too; SIMD=NAME: every run on that SIMD target, as forcelab --simd NAME; PLUGINS=a.so:b.so: those
-# model plug-ins too, each as report.py --plugin). Each stage's result is cached in $(BUILD)/report-cache,
-# keyed by the build, the stage's inputs and these options; FRESH=1 runs every stage again.
+# The comparison report, reports/latest/index.html (FULL=1: 1,048,576 particles, the larger sweep, the maps'
+# grid and wcsph's resolution study, reports/resolution.py, too; SIMD=NAME: every run on that SIMD target, as
+# forcelab --simd NAME; PLUGINS=a.so:b.so: those model plug-ins too, each as report.py --plugin). Each
+# stage's result is cached in $(BUILD)/report-cache, keyed by the build, the stage's inputs and these
+# options; FRESH=1 runs every stage again.
 compare: build
 	@$(PYTHON) reports/report.py --build $(BUILD) --out reports/latest --size $(if $(FULL),full,default) \
 		$(if $(SIMD),--simd $(SIMD)) $(if $(FRESH),--fresh) $(foreach p,$(subst :, ,$(PLUGINS)),--plugin $(p))

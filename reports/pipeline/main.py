@@ -7,7 +7,7 @@ import sys
 import time
 import tomllib
 
-from . import accuracy, bench, machine, pictures, seedcost, stability, sweep, write
+from . import accuracy, bench, machine, pictures, resolution, seedcost, stability, sweep, write
 from .figures import pyplot
 from .stages import Stages, file_digest
 
@@ -123,6 +123,9 @@ def main():
                                               args.simd, scenes, size["stability"], p))
     shots = stages.run("pictures", "dam break and seed scene, every model, four frames each",
                        file_digest(scenes, seed_path), lambda p: pictures.run(fl, root, size, names, p))
+    study = (stages.run("resolution", "wcsph's dam break at its spacing x 1, 1/2, 1/4", file_digest(scenes),
+                        lambda p: resolution.run(fl, scenes, os.cpu_count(), lambda line: p.update(0.0, line)))
+             if args.size == "full" and "wcsph" in names else None)
 
     def report():
         colours = {m: f"C{i}" for i, m in enumerate(names)}
@@ -148,7 +151,7 @@ def main():
         pic_figs = pictures.figures(plt, shots[0], args.out)
         write.write(args.out, args.size, info, stages.records, models, (steps, scaling, tank, bench_figs),
                     (groups, table, cases, wp_figs, curve_fig), (critical, seed_rows, stab_figs),
-                    (pic_figs, shots[1]))
+                    (pic_figs, shots[1]), study)
 
     stages.uncached("report", "index.html and report.md", report)
     print(f"report: {os.path.join(args.out, 'index.html')} ({time.monotonic() - start:.0f} s)", file=sys.stderr)

@@ -1,7 +1,7 @@
 """Stage 6: the report, index.html and report.md, from every stage's data (document.py writes both)."""
 import os
 
-from . import accuracy, bench, seedcost, stability
+from . import accuracy, bench, resolution, seedcost, stability
 from .accuracy import work_precision
 from .document import Document
 from .stages import clock
@@ -122,7 +122,7 @@ def stability_section(doc, critical, figs):
     doc.table(*est)
 
 
-def write(out, size_name, info, records, model_info, bench_part, sweep_part, stab_part, pics):
+def write(out, size_name, info, records, model_info, bench_part, sweep_part, stab_part, pics, study=None):
     """model_info: the models in the registry's order, each with its stiffness parameter, that parameter's unit
     and the seed scene's stiffness."""
     models = list(model_info)
@@ -141,6 +141,11 @@ def write(out, size_name, info, records, model_info, bench_part, sweep_part, sta
         if not any(r["model"] == m for r in rows):
             doc.para(f"{m} has no validation case, so no error is measured for it here: its speed is in section 2 "
                      "and its stability in section 4.")
+    if study:
+        header, rows_, line = resolution.table(study)
+        doc.para("**Resolution.** " + resolution.__doc__.split("\n\n")[0].replace("\n", " ") + " "
+                 + line + ".")
+        doc.table(header, rows_)
     stability_section(doc, critical, stab_figs)
 
     doc.section("5. Pictures of the runs", "pictures")
