@@ -64,8 +64,8 @@ TEST_CASE("wcsph: a wall's pressure extrapolated from the fluid is the hydrostat
   // Float densities put p_f within 0.03 Pa of that (7 B 6e-8): a few parts in 1e4 of the floor's top layers'
   // 90-125 Pa. The dynamic boundary condition's walls start at the same Tait's density, so the check is
   // of the extrapolation's sums, not of the start.
-  const Scene scene =
-      load_scene(test::source_path("scenes/validation/layer.wcsph.toml"), {"wcsph.wall_extrapolation=1"}, reg);
+  const Scene scene = load_scene(test::source_path("scenes/validation/layer.wcsph.toml"),
+                                 {"wcsph.wall_extrapolation=1"}, reg);
   Simulation sim = make_simulation(scene, reg, make_particles(scene));
   sim.evaluate();
   const ParticleSet& p = sim.particles();
