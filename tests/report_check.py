@@ -14,7 +14,8 @@ import sys
 from html.parser import HTMLParser
 
 SECTIONS = ["machine", "seed", "accuracy", "stability", "pictures", "conclusions"]
-CASES = ["spring_pair", "oscillator", "hydrostatic", "dam_break", "dam_break_small", "dam_break_ko", "resting_block"]
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "reports"))
+from pipeline.main import TINY_CASES as CASES  # noqa: E402  the cases the tiny report runs
 DATA = ["bench.json", "threads.json", "sweep.csv", "sweep_curves.csv", "stability_map.csv",
         "stability_critical.csv", "seed_critical.csv", "work_precision.md", "report.md"]
 

@@ -14,13 +14,13 @@ from .stages import Stages, file_digest
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import work_precision  # noqa: E402
 
-TINY_CASES = ["spring_pair", "oscillator", "hydrostatic", "dam_break", "dam_break_small", "dam_break_ko",
-              "resting_block"]
+TINY_CASES = ["spring_pair", "oscillator", "hydrostatic", "dam_break", "dam_break_small", "resting_block"]
 
 # What each size runs. Block shapes for the pictures' seed scene are (x, y, z) particles at the seed spacing.
 SIZES = {
-    # tiny: each model's own stiffness only, on leapfrog, and each case once at its own setting, but for the
-    # tanks of Lobovsky and SPHERIC Test 2 (wcsph's Lobovsky takes two minutes on one core).
+    # tiny: each model's own stiffness only, on leapfrog, and each case once at its own setting, but for
+    # Koshizuka & Oka's column and the tanks of Lobovsky and SPHERIC Test 2 (wcsph's column and Lobovsky's
+    # tank take three and two minutes on one core).
     "tiny": dict(counts=[16384], repetitions=1, sweep=dict(own=True, case=TINY_CASES),
                  stability=dict(integrators=["leapfrog"], own=True), dam_steps=90, seed_steps=30,
                  seed_block=(16, 8, 16)),
