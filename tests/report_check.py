@@ -97,8 +97,8 @@ def main():
     simd = next(l for l in version.splitlines() if l.startswith("simd targets this CPU runs:")).split(":")[1]
     simd = simd.split(",")[0].strip()
     plugins = [w for p in args.plugin for w in ("--plugin", p)]
+    shutil.rmtree(args.out, ignore_errors=True)  # what a run before left there is not this one's
     cache = os.path.join(args.out, "cache")
-    shutil.rmtree(cache, ignore_errors=True)
     command = [args.python, os.path.join(root, "reports", "report.py"), "--size", "tiny", "--build", args.build,
                "--out", args.out, "--simd", simd, "--cache", cache] + plugins
     # Twice: the second run takes every stage but the machine's and the document from the cache, and writes
