@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "core/scene.h"
 
 namespace forcelab::bench {
@@ -52,15 +54,17 @@ inline Scene seed_scene(const std::string& model, long n, std::vector<std::strin
 // the box's floor and sides (3 layers outward from the seed's box, open at the top), the domain grown to
 // hold them. A model's passes over the boundary run on it.
 inline Scene seed_tank_scene(const std::string& model, long n) {
-  const double s = 0.0036535, pad = 3 * s;  // the seed's spacing; the tank's 3 layers
-  const std::string lo = std::to_string(-pad);
+  const Scene seed = seed_scene(model, n);
+  const double pad = 3 * seed.blocks[0].spacing;  // the tank's 3 layers
+  const Vec3d &lo = seed.domain_min, &hi = seed.domain_max;
   return seed_scene(
       model, n,
-      {"domain.min=[" + lo + "," + lo + "," + lo + "]",
-       "domain.max=[" + std::to_string(0.935296 + pad) + "," + std::to_string(0.233824 + pad) + ",0.467648]",
+      {fmt::format("domain.min=[{:.9g},{:.9g},{:.9g}]", lo[0] - pad, lo[1] - pad, lo[2] - pad),
+       fmt::format("domain.max=[{:.9g},{:.9g},{:.9g}]", hi[0] + pad, hi[1] + pad, hi[2]),
        "walls.enabled=false",
-       "box=[{min=[0.0,0.0,0.0],max=[0.935296,0.233824,0.467648],spacing=0.0036535,"
-       "hollow=true,open=[\"z+\"]}]"});
+       fmt::format("box=[{{min=[{:.9g},{:.9g},{:.9g}],max=[{:.9g},{:.9g},{:.9g}],spacing={:.9g},"
+                   "hollow=true,open=[\"z+\"]}}]",
+                   lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], seed.blocks[0].spacing)});
 }
 
 }  // namespace forcelab::bench
