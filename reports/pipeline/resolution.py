@@ -8,23 +8,31 @@ log2 of the rms difference between the first two over that between the last two.
 import math
 import os
 import time
+import tomllib
 
 import numpy as np
 
 from .sweep import reference_points
 
-SPACING, THICKNESS, MASS = 0.0036535, 0.029228, 1000.0 * 0.0036535 ** 3  # the scene's
 T_EARLY = 5.0  # the headline errors' end (validation/cases.cpp's kEarly)
 BIN = 0.005  # s, the wall pressure's bins
 
 
-def overrides(f):
-    """The scene at f times its spacing, its slab f times as thick, the back wall's probe."""
-    thick = THICKNESS * f
-    return {"block.0.spacing": SPACING * f, "block.0.max": [0.05715, thick, 0.1143],
-            "box.0.spacing": SPACING * f, "box.0.max": [0.913375, thick, 0.226517],
-            "domain.max": [0.9243355, thick, 0.25], "wcsph.particle_mass": MASS * f ** 3,
-            "probe": [{"name": "wall", "at": [0.0, 0.5 * thick, 0.01143]}]}  # a tenth of the column's height
+def overrides(scene, f):
+    """The scene at f times its spacing, its slab (y, periodic) f times as thick, its particles' mass f^3
+    times (wcsph's default, rho0 dp^3), and the back wall's probe at a tenth of the column's height."""
+    block, box, domain = scene["block"][0], scene["box"][0], scene["domain"]
+    s = block["spacing"] * f
+    thick = lambda v: [v[0], v[1] * f, v[2]]  # noqa: E731
+    return {"block.0.spacing": s, "block.0.max": thick(block["max"]), "box.0.spacing": s,
+            "box.0.max": thick(box["max"]), "domain.max": thick(domain["max"]),
+            "wcsph.particle_mass": 1000.0 * s ** 3,
+            "probe": [{"name": "wall", "at": [block["min"][0], 0.5 * block["max"][1] * f, 0.1 * block["max"][2]]}]}
+
+
+def extent(length, spacing):
+    """A block's extent as the scene makes it: a whole number of spacings (core/scene.cpp)."""
+    return math.floor(length / spacing * (1.0 + 1e-9)) * spacing
 
 
 def leading(p, axis, radius):
@@ -39,14 +47,13 @@ def leading(p, axis, radius):
     return math.nan
 
 
-def extent(length, spacing):
-    """A block's extent as the scene makes it: a whole number of spacings (core/scene.cpp)."""
-    return math.floor(length / spacing * (1.0 + 1e-9)) * spacing
-
-
 def one_run(fl, scene, f, threads, progress):
+    with open(scene, "rb") as fh:
+        text = tomllib.load(fh)
+    block, spacing = text["block"][0], text["block"][0]["spacing"] * f
     # The column's width a and height H0 as its particles fill them, by which the case scales Z and T.
-    a, height0, g = extent(0.05715, SPACING * f), extent(0.1143, SPACING * f), 9.81
+    a = extent(block["max"][0] - block["min"][0], spacing)
+    height0, g = extent(block["max"][2] - block["min"][2], spacing), -text["domain"]["gravity"][2]
     t_of_T, t_of_tau = 1.0 / math.sqrt(2 * g / a), 1.0 / math.sqrt(g / a)
     t_end = T_EARLY * t_of_T
     folder = os.path.dirname(scene)
@@ -55,9 +62,9 @@ def one_run(fl, scene, f, threads, progress):
     heights = [(tau, eta) for tau, eta in
                reference_points(os.path.join(folder, "martin_moyce_1952_column_height.csv"))[1]
                if tau * t_of_tau <= t_end]
-    sim = fl.Simulation(scene, set=dict(overrides(f), **{"simulation.time": t_end}), threads=threads)
+    sim = fl.Simulation(scene, set=dict(overrides(text, f), **{"simulation.time": t_end}), threads=threads)
     fluid = sim.column("kind") == 0
-    radius = 2.0 * SPACING * f
+    radius = 2.0 * spacing
     front, height, bins = [], [], {}
     start = time.perf_counter()
     while sim.run(steps=1):
@@ -79,7 +86,7 @@ def one_run(fl, scene, f, threads, progress):
     scale = 1000.0 * g * height0
     pressure = [float(np.mean(v)) / scale for k, v in sorted(bins.items()) if (k + 1) * BIN <= t_end]
     progress(f"spacing x {f:g}: {len(fluid)} particles, {sim.steps_done} steps, {wall_s:.0f} s")
-    return {"factor": f, "spacing": SPACING * f, "particles": len(fluid), "steps": sim.steps_done,
+    return {"factor": f, "spacing": spacing, "particles": len(fluid), "steps": sim.steps_done,
             "wall_s": wall_s,
             "front_error": float(np.mean([abs(z / r - 1) for z, (_, r) in zip(front, fronts)])),
             "height_error": float(np.mean([abs(h / r - 1) for h, (_, r) in zip(height, heights)])),
