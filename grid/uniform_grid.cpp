@@ -107,6 +107,11 @@ void UniformGrid::build_for<HWY_TARGET>(ParticleSet& p) {
   counts_.resize(std::size_t(threads) * ncell);
   chunk_total_.resize(std::size_t(threads));
   const std::uint32_t* ids = p.id.data();
+  const float* kinds = p.kinds() == ParticleSet::npos ? nullptr : p.column(p.kinds()).data();
+  // The order within a cell: by kind (fluid first), then by id.
+  const auto key = [&](std::uint32_t i) {
+    return (kinds ? std::uint64_t(kinds[i]) << 32 : std::uint64_t(0)) | std::uint64_t(ids[i]);
+  };
   const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
 
 #pragma omp parallel num_threads(threads)
@@ -157,21 +162,22 @@ void UniformGrid::build_for<HWY_TARGET>(ParticleSet& p) {
 #pragma omp barrier
     for (std::size_t i = pb; i < pe; ++i) order_[mine[cells[i]]++] = static_cast<std::uint32_t>(i);
 #pragma omp barrier
-    // Ties by id: the cells hold a handful of particles each, nearly always in id order already, since the
-    // previous build left memory in (cell, id) order. So one pass notes each particle's cell and meets the
-    // first particle out of order in a cell, whose cell it then insertion-sorts whole. This makes the
-    // order, and so every floating-point sum, independent of the order the particles came in.
+    // Ties by kind and id: the cells hold a handful of particles each, nearly always in that order already,
+    // since the previous build left memory in (cell, kind, id) order. So one pass notes each particle's
+    // cell and meets the first particle out of order in a cell, whose cell it then insertion-sorts whole.
+    // This makes the order, and so every floating-point sum, independent of the order the particles came
+    // in.
     const std::uint32_t kb = cell_start_[cb], ke = cell_start_[ce];
 #pragma omp simd
     for (std::uint32_t k = kb; k < ke; ++k) particle_cell_[k] = cells[order_[k]];
     for (std::uint32_t k = kb + 1; k < ke; ++k) {
       const std::uint32_t c = particle_cell_[k];
-      if (c != particle_cell_[k - 1] || ids[order_[k]] > ids[order_[k - 1]]) continue;
+      if (c != particle_cell_[k - 1] || key(order_[k]) > key(order_[k - 1])) continue;
       const std::uint32_t first = cell_start_[c], last = cell_start_[c + 1];
       for (std::uint32_t j = first + 1; j < last; ++j) {
         const std::uint32_t moving = order_[j];
         std::uint32_t m = j;
-        while (m > first && ids[order_[m - 1]] > ids[moving]) {
+        while (m > first && key(order_[m - 1]) > key(moving)) {
           order_[m] = order_[m - 1];
           --m;
         }

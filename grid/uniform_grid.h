@@ -3,11 +3,11 @@
 // Verlet skin (along x, >= 1/split_x of it, searched split_x cells either side), so every neighbour of a
 // particle lies in the block of cells around its own.
 //
-// build() computes each particle's cell, counting-sorts the particles by cell (ties by id, so the order is
-// canonical whatever the input order) and reorders every ParticleSet column by that one permutation. The
-// result is the seed's F and L arrays: cell c holds particles first(c) .. end(c) - 1, contiguous in memory,
-// and since cells are numbered x fastest, the cells of a row along x are one contiguous range too: a
-// neighbour search visits at most 9 ranges, not 27 (or more) cells.
+// build() computes each particle's cell, counting-sorts the particles by cell (ties by kind, fluid first,
+// then by id, so the order is canonical whatever the input order) and reorders every ParticleSet column by
+// that one permutation. The result is the seed's F and L arrays: cell c holds particles first(c) .. end(c) -
+// 1, contiguous in memory, and since cells are numbered x fastest, the cells of a row along x are one
+// contiguous range too: a neighbour search visits at most 9 ranges, not 27 (or more) cells.
 //
 // update() rebuilds only when needed: with a skin s > 0, the cells stay valid until some particle has moved
 // more than s/2 since the last build (two particles then close by less than the radius were less than
@@ -74,7 +74,7 @@ class UniformGrid {
   UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin = 0.0f, int split_x = 1,
               const std::array<bool, 3>& periodic = {});
 
-  // Sorts the particles into cells; afterwards their memory order is (cell, id). Only the state is
+  // Sorts the particles into cells; afterwards their memory order is (cell, kind, id). Only the state is
   // reordered (ParticleSet::reorder_state): the acceleration and derived columns are stale until the next
   // evaluation, which is what every build is for.
   void build(ParticleSet& p);
@@ -152,6 +152,32 @@ class UniformGrid {
     });
   }
 
+  // Calls row(oy, oz, begin, end) for the rows of cells around cell c, offset oy, oz in {-1, 0, 1} along y
+  // and z: the cells [begin, end) of each, split_x either side of c along x (two such ranges where a row
+  // wraps along a periodic x, the part at the far end first). Every neighbour of a particle of c is in them.
+  template <class Row>
+  inline void for_each_row_of_cells(std::uint32_t c, Row&& row) const {
+    const int nx = n_[0], ny = n_[1], nz = n_[2];
+    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
+    const int cz = int(c / std::uint32_t(nx * ny));
+    if (periodic_.any()) {
+      for (int oz = -1; oz <= 1; ++oz)
+        for (int oy = -1; oy <= 1; ++oy) {
+          const int gy = wrapped(cy + oy, 1), gz = wrapped(cz + oz, 2);
+          if (gy >= 0 && gz >= 0)
+            cells_of_row(gy, gz, cx - split_x_, cx + split_x_,
+                         [&](std::uint32_t b, std::uint32_t e) { row(oy, oz, b, e); });
+        }
+      return;
+    }
+    const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
+    for (int gz = cz > 0 ? cz - 1 : 0; gz <= (cz + 1 < nz ? cz + 1 : cz); ++gz)
+      for (int gy = cy > 0 ? cy - 1 : 0; gy <= (cy + 1 < ny ? cy + 1 : cy); ++gy) {
+        const std::uint32_t first_cell = cell_index(0, gy, gz);
+        row(gy - cy, gz - cz, first_cell + std::uint32_t(x0), first_cell + std::uint32_t(x1) + 1);
+      }
+  }
+
   // Half of the ranges around cell c, for a pair loop that applies each pair to both of its particles:
   // first c's own row from index `from` (a particle of c, or c's end) to the row's end, then the (up to) 4
   // rows after it in memory, whole: one cell on along y in c's layer, and the 3 of the next layer along z.
@@ -227,28 +253,12 @@ class UniformGrid {
 
  private:
   // Calls row(oy, oz, begin, end) for the rows of cells around cell c, offset oy, oz in {-1, 0, 1} along y
-  // and z, each row the contiguous index range of the cells split_x either side along x.
+  // and z, each row the contiguous index range of the particles of the cells split_x either side along x.
   template <class Row>
   inline void for_each_row(std::uint32_t c, Row&& row) const {
-    const int nx = n_[0], ny = n_[1], nz = n_[2];
-    const int cx = int(c % std::uint32_t(nx)), cy = int((c / std::uint32_t(nx)) % std::uint32_t(ny));
-    const int cz = int(c / std::uint32_t(nx * ny));
-    if (periodic_.any()) {
-      for (int oz = -1; oz <= 1; ++oz)
-        for (int oy = -1; oy <= 1; ++oy) {
-          const int gy = wrapped(cy + oy, 1), gz = wrapped(cz + oz, 2);
-          if (gy >= 0 && gz >= 0)
-            row_cells(gy, gz, cx - split_x_, cx + split_x_,
-                      [&](std::uint32_t b, std::uint32_t e) { row(oy, oz, b, e); });
-        }
-      return;
-    }
-    const int x0 = cx >= split_x_ ? cx - split_x_ : 0, x1 = cx + split_x_ < nx ? cx + split_x_ : nx - 1;
-    for (int gz = cz > 0 ? cz - 1 : 0; gz <= (cz + 1 < nz ? cz + 1 : cz); ++gz)
-      for (int gy = cy > 0 ? cy - 1 : 0; gy <= (cy + 1 < ny ? cy + 1 : cy); ++gy) {
-        const std::uint32_t first_cell = cell_index(0, gy, gz);
-        row(gy - cy, gz - cz, cell_start_[first_cell + x0], cell_start_[first_cell + x1 + 1]);
-      }
+    for_each_row_of_cells(c, [&](int oy, int oz, std::uint32_t b, std::uint32_t e) {
+      row(oy, oz, cell_start_[b], cell_start_[e]);
+    });
   }
 
   // Cell coordinate g (one cell past the grid at most) along axis a of a grid that wraps: brought round
@@ -258,23 +268,29 @@ class UniformGrid {
     if (!periodic_.axes[a]) return -1;
     return g < 0 ? g + n_[a] : g - n_[a];
   }
-  // range(begin, end) for the particles of cells x0 .. x1 of row (gy, gz): one range, or two where the row
-  // wraps along a periodic x (the part at the far end first); clipped to the grid along another x.
+  // range(begin, end) for the cells x0 .. x1 of row (gy, gz): one range, or two where the row wraps along a
+  // periodic x (the part at the far end first); clipped to the grid along another x.
   template <class Range>
-  inline void row_cells(int gy, int gz, int x0, int x1, Range&& range) const {
+  inline void cells_of_row(int gy, int gz, int x0, int x1, Range&& range) const {
     const int nx = n_[0];
     const std::uint32_t first_cell = cell_index(0, gy, gz);
     if (!periodic_.axes[0]) x0 = std::max(x0, 0), x1 = std::min(x1, nx - 1);
     if (x0 < 0) {
-      range(cell_start_[first_cell + std::uint32_t(nx + x0)], cell_start_[first_cell + std::uint32_t(nx)]);
+      range(first_cell + std::uint32_t(nx + x0), first_cell + std::uint32_t(nx));
       x0 = 0;
     }
     if (x1 >= nx) {
-      range(cell_start_[first_cell + std::uint32_t(x0)], cell_start_[first_cell + std::uint32_t(nx)]);
-      range(cell_start_[first_cell], cell_start_[first_cell + std::uint32_t(x1 - nx + 1)]);
+      range(first_cell + std::uint32_t(x0), first_cell + std::uint32_t(nx));
+      range(first_cell, first_cell + std::uint32_t(x1 - nx + 1));
       return;
     }
-    range(cell_start_[first_cell + std::uint32_t(x0)], cell_start_[first_cell + std::uint32_t(x1 + 1)]);
+    range(first_cell + std::uint32_t(x0), first_cell + std::uint32_t(x1 + 1));
+  }
+  // The same for the particles of those cells.
+  template <class Range>
+  inline void row_cells(int gy, int gz, int x0, int x1, Range&& range) const {
+    cells_of_row(gy, gz, x0, x1,
+                 [&](std::uint32_t b, std::uint32_t e) { range(cell_start_[b], cell_start_[e]); });
   }
   // for_each_forward_range on a grid with a periodic axis: the same rows, brought round where they pass a
   // periodic face. On such a grid every pair of cells within reach is still in the forward ranges of one of

@@ -182,14 +182,15 @@ TEST_CASE("without a skin the grid is kept while no particle leaves its cell, an
 void check_cell_order(const UniformGrid& g, const ParticleSet& p) {
   REQUIRE(g.first(0) == 0);
   REQUIRE(g.end(std::uint32_t(g.cell_count() - 1)) == p.size());
+  const auto key = [&](std::uint32_t k) { return std::pair(p.kind(k), p.id[k]); };
   for (std::uint32_t c = 0; c < g.cell_count(); ++c)
     for (std::uint32_t k = g.first(c); k < g.end(c); ++k) {
       REQUIRE(g.cell_of(p.x[k], p.y[k], p.z[k]) == c);
-      if (k > g.first(c)) REQUIRE(p.id[k - 1] < p.id[k]);
+      if (k > g.first(c)) REQUIRE(key(k - 1) < key(k));
     }
 }
 
-TEST_CASE("a build orders the particles by (cell, id) for any thread count and any order they came in",
+TEST_CASE("a build orders the particles by (cell, kind, id) for any thread count and any order they came in",
           "[grid]") {
   // From a random memory order (every cell out of order), then after kicks that move a few particles to
   // another cell (nearly in order, the common case), then all in one cell (every thread's share of the
@@ -200,6 +201,10 @@ TEST_CASE("a build orders the particles by (cell, id) for any thread count and a
     omp_set_num_threads(threads);
     REQUIRE(team_size() == threads);  // not capped (OMP_THREAD_LIMIT): else nothing is compared
     ParticleSet p = test::random_cloud(4000, 0.0f, 1.0f, 0.0f, 21);
+    // A third of them boundary particles, at random ids.
+    float* kind = p.column(p.add_column(ParticleSet::kKindColumn)).data();
+    for (std::size_t i = 0; i < p.size(); ++i)
+      kind[i] = float(std::uint8_t(i % 3 == 1 ? Kind::kBoundary : Kind::kFluid));
     std::vector<std::uint32_t> order(p.size());
     std::iota(order.begin(), order.end(), 0u);
     std::shuffle(order.begin(), order.end(), std::mt19937(22));
