@@ -2,14 +2,14 @@
 
 namespace forcelab {
 
-void Profile::add(std::string_view phase, double seconds) {
+void Profile::add(std::string_view phase, double seconds, long calls) {
   for (auto& p : phases_)
     if (p.name == phase) {
       p.seconds += seconds;
-      ++p.calls;
+      p.calls += calls;
       return;
     }
-  phases_.push_back({std::string(phase), seconds, 1});
+  phases_.push_back({std::string(phase), seconds, calls});
 }
 
 double Profile::seconds(std::string_view phase) const {

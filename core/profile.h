@@ -16,7 +16,8 @@ class Profile {
     long calls = 0;
   };
 
-  void add(std::string_view phase, double seconds);
+  // Adds the seconds to the phase, and `calls` to its count of calls.
+  void add(std::string_view phase, double seconds, long calls = 1);
   const std::vector<Phase>& phases() const { return phases_; }
   double seconds(std::string_view phase) const;  // 0 for a phase never timed
   long calls(std::string_view phase) const;      // 0 for a phase never timed
@@ -25,13 +26,19 @@ class Profile {
   std::vector<Phase> phases_;  // in first-timed order
 };
 
-// Times a scope and adds it to a profile phase.
+// Times a scope and adds it to a profile phase, as one call of it or (kGoesOn) as more of a call timed
+// already.
 class ScopedTimer {
  public:
-  ScopedTimer(Profile& profile, std::string_view phase)
-      : profile_(profile), phase_(phase), start_(std::chrono::steady_clock::now()) {}
+  static constexpr bool kGoesOn = false;
+  ScopedTimer(Profile& profile, std::string_view phase, bool new_call = true)
+      : profile_(profile),
+        phase_(phase),
+        calls_(new_call ? 1 : 0),
+        start_(std::chrono::steady_clock::now()) {}
   ~ScopedTimer() {
-    profile_.add(phase_, std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count());
+    profile_.add(phase_, std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(),
+                 calls_);
   }
   ScopedTimer(const ScopedTimer&) = delete;
   ScopedTimer& operator=(const ScopedTimer&) = delete;
@@ -39,6 +46,7 @@ class ScopedTimer {
  private:
   Profile& profile_;
   std::string_view phase_;
+  long calls_;
   std::chrono::steady_clock::time_point start_;
 };
 
