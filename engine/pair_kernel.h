@@ -58,12 +58,6 @@ template <class WhenFinal = LayerSchedule::NoRange>
 struct PassPhases {
   WhenFinal when_final = {};           // once a particle's sums are final, from inside the pass
   const Finish* after_pass = nullptr;  // on every particle once the pass is over (ForceModel::compute's)
-  // Optional, for a kernel whose terms matter only across two classes of particle (fluid against boundary):
-  // the count of the first class's particles before each of the n + 1 positions. The pass then skips each
-  // group of homes against each range of candidates that holds no pair across the classes; the sums of
-  // the particles' pairs across the classes stay the same bits as without it (what it skips adds them only
-  // terms of pairs within a class, of which such a kernel's weight makes zeros), the rest are incomplete.
-  const std::uint32_t* across_classes = nullptr;
 };
 
 // One pair as a kernel sees it: the offset x_j - x_i, its square, and the inputs of i and j.

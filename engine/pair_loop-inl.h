@@ -30,6 +30,7 @@
 #include <cmath>
 #include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "core/columns.h"
 #include "core/finish.h"
@@ -352,10 +353,10 @@ HWY_INLINE Ranges forward_ranges(const UniformGrid& grid, std::uint32_t c, std::
 }
 
 // Homes a .. a + K - 1 of one cell against the candidates [begin, end) of one of their ranges, kBlock at
-// a time: the homes' terms summed lane by lane into acc, the candidates' shares added to their columns
-// with a masked store (lanes past the range may be particles another thread writes). In the homes' own row
-// (kOwnRow), which starts at a + 1, home a + k meets only the lanes past itself.
-template <int K, bool kOwnRow, bool kPeriodic, class Kernel, class D, class Acc>
+// a time: the homes' terms summed lane by lane into acc and, with kShares, the candidates' shares added to
+// their columns with a masked store (lanes past the range may be particles another thread writes). In the
+// homes' own row (kOwnRow), which starts at a + 1, home a + k meets only the lanes past itself.
+template <int K, bool kOwnRow, bool kPeriodic, bool kShares, class Kernel, class D, class Acc>
 HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
                             const Periodic& w, std::uint32_t begin, std::uint32_t end, std::uint32_t a,
                             const Lanes<D>* hx, const Lanes<D>* hy, const Lanes<D>* hz,
@@ -376,7 +377,8 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
     // The candidates' sums, each home's share added in turn: so they see the same operations however many
     // homes share the block.
     hn::Vec<D> share[kOut];
-    for (int o = 0; o < kOut; ++o) share[o] = hn::LoadU(d, c.out[std::size_t(o)] + j);
+    if constexpr (kShares)
+      for (int o = 0; o < kOut; ++o) share[o] = hn::LoadU(d, c.out[std::size_t(o)] + j);
     for (int k = 0; k < K; ++k) {
       Pair<Lanes<D>, kIn> p;
       p.dx = jx - hx[k], p.dy = jy - hy[k], p.dz = jz - hz[k];
@@ -410,16 +412,18 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
           u = hn::Mul(v, hin[k][std::size_t(q)].v), v = hn::Mul(v, jin[std::size_t(q)].v);
         auto& sum = acc[k][o][l0 / N];
         sum = hn::Add(sum, v);
-        share[o] = Kernel::kShare[std::size_t(o)] > 0 ? hn::Add(share[o], u) : hn::Sub(share[o], u);
+        if constexpr (kShares)
+          share[o] = Kernel::kShare[std::size_t(o)] > 0 ? hn::Add(share[o], u) : hn::Sub(share[o], u);
       }
     }
-    for (int o = 0; o < kOut; ++o) {
-      float* column = c.out[std::size_t(o)] + j;
-      if constexpr (kFull)
-        hn::StoreU(share[o], d, column);
-      else
-        hn::BlendedStore(share[o], in_range, d, column);
-    }
+    if constexpr (kShares)
+      for (int o = 0; o < kOut; ++o) {
+        float* column = c.out[std::size_t(o)] + j;
+        if constexpr (kFull)
+          hn::StoreU(share[o], d, column);
+        else
+          hn::BlendedStore(share[o], in_range, d, column);
+      }
   };
   for (std::uint32_t j0 = begin; j0 < end; j0 += kBlock) {
     const std::uint32_t lanes = end - j0;
@@ -432,33 +436,53 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
   }
 }
 
+// Homes a .. a + K - 1 of a block: their positions and inputs in every lane, and their sums lane by lane.
+template <int K, class Kernel>
+struct BlockHomes {
+  using D = hn::CappedTag<float, kBlock>;
+  static constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
+  static constexpr std::uint32_t N = std::uint32_t(hn::MaxLanes(D())), kVectors = kBlock / N;
+  Lanes<D> x[K], y[K], z[K];
+  std::array<Lanes<D>, kIn> in[K];
+  hn::Vec<D> acc[K][kOut][kVectors];
+
+  HWY_INLINE BlockHomes(const PassColumns<kIn, kOut>& c, std::uint32_t a) {
+    for (int k = 0; k < K; ++k) {
+      const std::uint32_t i = a + std::uint32_t(k);
+      x[k] = Lanes<D>(c.x[i]), y[k] = Lanes<D>(c.y[i]), z[k] = Lanes<D>(c.z[i]);
+      for (int q = 0; q < kIn; ++q) in[k][std::size_t(q)] = Lanes<D>(c.in[std::size_t(q)][i]);
+      for (int o = 0; o < kOut; ++o)
+        for (std::uint32_t s = 0; s < kVectors; ++s) acc[k][o][s] = hn::Zero(D());
+    }
+  }
+  // The homes against the candidates [begin, end) (block_range).
+  template <bool kOwnRow, bool kPeriodic, bool kShares>
+  HWY_INLINE void meet(const Kernel& kernel, const PassColumns<kIn, kOut>& c, const Periodic& w,
+                       std::uint32_t begin, std::uint32_t end, std::uint32_t a) {
+    block_range<K, kOwnRow, kPeriodic, kShares>(kernel, c, w, begin, end, a, x, y, z, in, acc);
+  }
+  // Each home's sums, its lanes added by the fixed tree, added to its out columns (kAdd) or put there.
+  template <bool kAdd>
+  HWY_INLINE void store(const PassColumns<kIn, kOut>& c, std::uint32_t a) {
+    for (int k = 0; k < K; ++k)
+      for (int o = 0; o < kOut; ++o) {
+        HWY_ALIGN float lanes[kBlock];
+        for (std::uint32_t s = 0; s < kVectors; ++s) hn::Store(acc[k][o][s], D(), lanes + s * N);
+        float& sum = c.out[std::size_t(o)][a + std::uint32_t(k)];
+        sum = kAdd ? sum + tree_sum(lanes) : tree_sum(lanes);
+      }
+  }
+};
+
 // Homes a .. a + K - 1 of cell `cell` against all their forward ranges, then their sums added to them.
 template <int K, bool kPeriodic, class Kernel>
 HWY_NOINLINE void block_homes(const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
                               const Periodic& w, const Ranges& r, std::uint32_t a) {
-  using D = hn::CappedTag<float, kBlock>;
-  const D d;
-  constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
-  constexpr std::uint32_t N = std::uint32_t(hn::MaxLanes(D())), kVectors = kBlock / N;
-  Lanes<D> hx[K], hy[K], hz[K];
-  std::array<Lanes<D>, kIn> hin[K];
-  hn::Vec<D> acc[K][kOut][kVectors];
-  for (int k = 0; k < K; ++k) {
-    const std::uint32_t i = a + std::uint32_t(k);
-    hx[k] = Lanes<D>(c.x[i]), hy[k] = Lanes<D>(c.y[i]), hz[k] = Lanes<D>(c.z[i]);
-    for (int q = 0; q < kIn; ++q) hin[k][std::size_t(q)] = Lanes<D>(c.in[std::size_t(q)][i]);
-    for (int o = 0; o < kOut; ++o)
-      for (std::uint32_t s = 0; s < kVectors; ++s) acc[k][o][s] = hn::Zero(d);
-  }
-  block_range<K, true, kPeriodic>(kernel, c, w, r.begin[0], r.end[0], a, hx, hy, hz, hin, acc);
+  BlockHomes<K, Kernel> homes(c, a);
+  homes.template meet<true, kPeriodic, true>(kernel, c, w, r.begin[0], r.end[0], a);
   for (int q = 1; q < r.count; ++q)
-    block_range<K, false, kPeriodic>(kernel, c, w, r.begin[q], r.end[q], a, hx, hy, hz, hin, acc);
-  for (int k = 0; k < K; ++k)
-    for (int o = 0; o < kOut; ++o) {
-      HWY_ALIGN float lanes[kBlock];
-      for (std::uint32_t s = 0; s < kVectors; ++s) hn::Store(acc[k][o][s], d, lanes + s * N);
-      c.out[std::size_t(o)][a + std::uint32_t(k)] += tree_sum(lanes);
-    }
+    homes.template meet<false, kPeriodic, true>(kernel, c, w, r.begin[q], r.end[q], a);
+  homes.template store<true>(c, a);
 }
 
 // Calls block_homes<K> for the runtime K in [1, kHomes].
@@ -469,23 +493,6 @@ HWY_INLINE void block_group(std::uint32_t count, const Kernel& kernel,
   if constexpr (K > 1)
     if (count < std::uint32_t(K)) return block_group<K - 1, kPeriodic>(count, kernel, c, w, r, a);
   block_homes<K, kPeriodic>(kernel, c, w, r, a);
-}
-
-// With PassPhases::across_classes (first[i]: the first class's particles before i): empties each range of
-// r that holds no particle of the class other than one of the homes a .. a + k - 1 has, leaving each in its
-// place (the first is the homes' own row); false if none is left.
-HWY_INLINE bool across_classes(const std::uint32_t* first, std::uint32_t a, std::uint32_t k, Ranges& r) {
-  const std::uint32_t homes_first = first[a + k] - first[a], homes_second = k - homes_first;
-  bool any = false;
-  for (int q = 0; q < r.count; ++q) {
-    const std::uint32_t in_first = first[r.end[q]] - first[r.begin[q]],
-                        in_second = r.end[q] - r.begin[q] - in_first;
-    if ((homes_first > 0 && in_second > 0) || (homes_second > 0 && in_first > 0))
-      any = true;
-    else
-      r.end[q] = r.begin[q];
-  }
-  return any;
 }
 
 // Every pair of particles closer than the kernel's cutoff, once: the out columns are cleared and receive
@@ -514,7 +521,6 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
               for (std::uint32_t a = begin; a < end; a += kHomes) {
                 const std::uint32_t k = std::min<std::uint32_t>(end - a, kHomes);
                 Ranges r = forward_ranges(grid, cell, a + 1);
-                if (phases.across_classes && !across_classes(phases.across_classes, a, k, r)) continue;
                 block_group<kHomes, kPeriodic>(k, kernel, c, w, r, a);
               }
             },
@@ -522,6 +528,73 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
       },
       w.any());
   if (phases.after_pass) finish_in_chunks(n, *phases.after_pass);
+}
+
+// Calls f.template operator()<K>() for the runtime count in [1, kMost].
+template <int kMost, class F>
+HWY_INLINE void with_homes(std::uint32_t count, F&& f) {
+  if constexpr (kMost > 1)
+    if (count < std::uint32_t(kMost)) return with_homes<kMost - 1>(count, f);
+  f.template operator()<kMost>();
+}
+
+// Homes a .. a + K - 1 against the candidates of the runs [begin[r], end[r]), their sums put in their out
+// columns (gather_pass).
+template <int K, bool kPeriodic, class Kernel>
+HWY_NOINLINE void gather_homes(const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
+                               const Periodic& w, const std::vector<std::uint32_t>& begin,
+                               const std::vector<std::uint32_t>& end, std::uint32_t a) {
+  BlockHomes<K, Kernel> homes(c, a);
+  for (std::size_t r = 0; r < begin.size(); ++r)
+    homes.template meet<false, kPeriodic, false>(kernel, c, w, begin[r], end[r], a);
+  homes.template store<false>(c, a);
+}
+
+// A one-sided pass, for a kernel whose terms matter on one class of particle and come from the other
+// alone (a wall's sums over its fluid neighbours), where the grid keeps each cell's particles in two runs
+// by class (by kind: UniformGrid::build). In each cell c of `cells`, the homes [split[c], end(c)) take the
+// terms of the candidates [first(c'), split[c']) of every cell c' in reach, and their sums are put in the
+// out columns (no other particle's are written); then when_final(split[c], end(c)). The candidates'
+// shares are not computed, so each pair costs one evaluation on one side. Each home's sums come from its
+// own candidates in one order, the same for any thread count, and in the logical blocks of block_pass, the
+// same on every target. No home may be a candidate.
+template <class Kernel>
+void gather_pass(const UniformGrid& grid, const Kernel& kernel,
+                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
+                 const std::vector<std::uint32_t>& cells, const std::uint32_t* split,
+                 const Finish& when_final) {
+  const Periodic& w = grid.periodic();
+  const auto count = std::int64_t(cells.size());
+  with_flags(
+      [&]<bool kPeriodic>() {
+#pragma omp parallel
+        {
+          std::vector<std::uint32_t> begin, end;  // the candidates' runs, contiguous ones joined
+#pragma omp for schedule(dynamic, 16)
+          for (std::int64_t q = 0; q < count; ++q) {
+            const std::uint32_t cell = cells[std::size_t(q)], homes = split[cell], stop = grid.end(cell);
+            begin.clear(), end.clear();
+            grid.for_each_row_of_cells(cell, [&](int, int, std::uint32_t cb, std::uint32_t ce) {
+              for (std::uint32_t cc = cb; cc < ce; ++cc) {
+                const std::uint32_t b = grid.first(cc), e = split[cc];
+                if (b == e) continue;
+                if (!end.empty() && end.back() == b)
+                  end.back() = e;
+                else
+                  begin.push_back(b), end.push_back(e);
+              }
+            });
+            if (begin.empty())  // no candidate: the homes' sums are 0
+              for (float* column : c.out) std::fill(column + homes, column + stop, 0.0f);
+            else
+              for (std::uint32_t a = homes; a < stop; a += kHomes)
+                with_homes<kHomes>(stop - a,
+                                   [&]<int K>() { gather_homes<K, kPeriodic>(kernel, c, w, begin, end, a); });
+            if (homes < stop) when_final(homes, stop);
+          }
+        }
+      },
+      w.any());
 }
 
 // One home particle i of a listed pass: its position and inputs, its sums, and each pair it meets, whose

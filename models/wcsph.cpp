@@ -197,52 +197,47 @@ class Wcsph final : public ForceModel {
     }
     float *fluid_pressure = wall_input_.data(),
           *fluid = fluid_pressure + (walls ? n + ParticleSet::kSlack : 0);
-    // One timer for the state's pressures and the walls' pass where there is one, and one for the pair
-    // pass (with the state's pressures where there is none): the profile's entries of a model are its
-    // passes, each timed once a call (the bench's pairs per second per pass).
+    // The state's pressures count in the pair pass's time (they are its inputs), the walls' pass alone in
+    // its own: the profile's entries of a model are its passes, each called once an evaluation (the
+    // bench's pairs per second per pass).
     std::optional<ScopedTimer> timer;
-    timer.emplace(profile, walls ? "wcsph.walls" : "wcsph.pair");
-    {
-      for_each_chunk(n, [&](std::size_t b, std::size_t m) {
-        for (std::size_t i = b; i < b + m; ++i) {
-          float r = state[i];
-          const bool is_fluid = !kind || kind[i] == float(std::uint8_t(Kind::kFluid));
-          if (!is_fluid) r = std::max(r, float(rho0_));
-          if (kind) wall_density_[i] = r;
-          pressure[i] = pressure_of(r);
-          inv[i] = 1.0f / r;
-          if (walls) fluid_pressure[i] = is_fluid ? pressure[i] : 0.0f, fluid[i] = is_fluid ? 1.0f : 0.0f;
-        }
-      });
-      if (walls) {
-        // The pass meets only the groups of pairs with fluid against boundary (the fluid's count before each
-        // particle), the only ones whose terms the boundary's sums take.
-        fluid_before_.resize(n + 1);
-        fluid_before_[0] = 0;
-        for (std::size_t i = 0; i < n; ++i) fluid_before_[i + 1] = fluid_before_[i] + (fluid[i] != 0.0f);
-        // Each boundary particle's pressure and density as soon as its sums are final (the pass reads
-        // fluid_pressure, not these). Its integrated density goes on by the continuity equation, read by
-        // nothing but the probes' weights V_j = M / rho_j.
-        const auto wall_done = [&](std::uint32_t b, std::uint32_t e) {
-          for (std::uint32_t i = b; i < e; ++i)
-            if (fluid[i] == 0.0f) {
-              const float pw = wall_pressure(wall_sums_[0][i], wall_sums_[1][i], wall_sums_[2][i]);
-              pressure[i] = pw;
-              wall_density_[i] = density_of(pw);
-              inv[i] = 1.0f / wall_density_[i];
-            }
-        };
-        engine::block_pass(grid, walls_schedule_, wall_kernel(),
-                           PassColumns<WallKernel::kInputs, 3>{
-                               p.x.data(),
-                               p.y.data(),
-                               p.z.data(),
-                               {fluid_pressure, fluid},
-                               {wall_sums_[0].data(), wall_sums_[1].data(), wall_sums_[2].data()}},
-                           n, PassPhases{.when_final = wall_done, .across_classes = fluid_before_.data()});
+    timer.emplace(profile, "wcsph.pair");
+    for_each_chunk(n, [&](std::size_t b, std::size_t m) {
+      for (std::size_t i = b; i < b + m; ++i) {
+        float r = state[i];
+        const bool is_fluid = !kind || kind[i] == float(std::uint8_t(Kind::kFluid));
+        if (!is_fluid) r = std::max(r, float(rho0_));
+        if (kind) wall_density_[i] = r;
+        pressure[i] = pressure_of(r);
+        inv[i] = 1.0f / r;
+        if (walls) fluid_pressure[i] = is_fluid ? pressure[i] : 0.0f, fluid[i] = is_fluid ? 1.0f : 0.0f;
       }
+    });
+    if (walls) {
+      timer.reset();
+      ScopedTimer walls_timer(profile, "wcsph.walls");
+      // Each boundary particle's pressure and density as soon as its sums are final (the pass reads
+      // fluid_pressure, not these). Its integrated density goes on by the continuity equation, read by
+      // nothing but the probes' weights V_j = M / rho_j.
+      const Finish wall_done = [&](std::uint32_t b, std::uint32_t e) {
+        for (std::uint32_t i = b; i < e; ++i) {
+          const float pw = wall_pressure(wall_sums_[0][i], wall_sums_[1][i], wall_sums_[2][i]);
+          pressure[i] = pw;
+          wall_density_[i] = density_of(pw);
+          inv[i] = 1.0f / wall_density_[i];
+        }
+      };
+      find_boundary(grid, kind);
+      engine::gather_pass(grid, wall_kernel(),
+                          PassColumns<WallKernel::kInputs, 3>{
+                              p.x.data(),
+                              p.y.data(),
+                              p.z.data(),
+                              {fluid_pressure, fluid},
+                              {wall_sums_[0].data(), wall_sums_[1].data(), wall_sums_[2].data()}},
+                          boundary_cells_, boundary_begin_.data(), wall_done);
+      timer.emplace(profile, "wcsph.pair", ScopedTimer::kGoesOn);
     }
-    if (walls) timer.emplace(profile, "wcsph.pair");
     float *rate = p.column(density_.rate).data(), *diffusion = diffusion_.data();
     const Finish done = [&](std::uint32_t b, std::uint32_t e) {
       for (std::uint32_t i = b; i < e; ++i) {
@@ -425,8 +420,8 @@ class Wcsph final : public ForceModel {
   }
   // Tait's density for pressure p.
   template <class T>
-  T density_of(T pressure) const {
-    return T(rho0_) * T(std::pow(1.0 + double(pressure) / b_, 1.0 / 7.0));
+  T density_of(T pressure) const {  // rho0 itself at 0 (a wall with no fluid near), without the power
+    return pressure == T(0) ? T(rho0_) : T(rho0_) * T(std::pow(1.0 + double(pressure) / b_, 1.0 / 7.0));
   }
   WallKernel wall_kernel() const {
     return {
@@ -436,6 +431,24 @@ class Wcsph final : public ForceModel {
   T pressure_of(T rho) const {
     const T r = rho / T(rho0_), r2 = r * r, r4 = r2 * r2;
     return std::max(T(floor_), T(b_) * (r4 * r2 * r - T(1)));
+  }
+  // boundary_begin_ and boundary_cells_ for the grid's cells, once per build of them.
+  void find_boundary(const UniformGrid& grid, const float* kind) {
+    if (boundary_generation_ == grid.generation()) return;
+    boundary_generation_ = grid.generation();
+    const std::size_t cells = grid.cell_count();
+    boundary_begin_.resize(cells);
+    for_each_chunk(cells, [&](std::size_t b, std::size_t m) {
+      for (std::size_t c = b; c < b + m; ++c) {
+        std::uint32_t i = grid.first(std::uint32_t(c));
+        const std::uint32_t e = grid.end(std::uint32_t(c));
+        while (i < e && kind[i] == float(std::uint8_t(Kind::kFluid))) ++i;
+        boundary_begin_[c] = i;
+      }
+    });
+    boundary_cells_.clear();
+    for (std::uint32_t c = 0; c < cells; ++c)
+      if (boundary_begin_[c] < grid.end(c)) boundary_cells_.push_back(c);
   }
   template <bool kKinds, bool kLaminar, bool kShifting = false>
   PairKernel<kKinds, kLaminar, kShifting> kernel() const {
@@ -460,10 +473,13 @@ class Wcsph final : public ForceModel {
   std::vector<float> inv_density_, diffusion_;  // scratch: 1 / rho, and the diffusion's sums
   std::vector<float> wall_density_;             // scratch: the densities the pass reads, walls' at >= rho0
   std::vector<float> wall_input_;               // scratch: the fluid's pressure (0 on walls), then 1 on fluid
-  std::array<std::vector<float>, 3> wall_sums_;   // scratch: WallKernel's sums
-  std::vector<std::uint32_t> fluid_before_;       // scratch: the fluid particles before each
+  std::array<std::vector<float>, 3> wall_sums_;  // scratch: WallKernel's sums
+  // Per build of the grid: where each cell's boundary particles begin (the grid keeps its fluid first),
+  // and the cells that hold some.
+  std::vector<std::uint32_t> boundary_begin_, boundary_cells_;
+  std::uint64_t boundary_generation_ = 0;
   std::array<std::vector<float>, 4> shift_sums_;  // the last evaluation's rho0 grad C and rho0 div r
-  LayerSchedule schedule_, walls_schedule_;
+  LayerSchedule schedule_;
 };
 
 FORCELAB_MODEL_END(wcsph, Wcsph)

@@ -86,12 +86,12 @@ TEST_CASE("wcsph: a wall's pressure extrapolated from the fluid is the hydrostat
     if (p.kind(i) == Kind::kBoundary && p.z[i] < -2.0 * dp) CHECK(pressure[i] == 0.0f);
 }
 
-TEST_CASE("wcsph: with extrapolated walls the passes equal the double reference, the same bits everywhere",
-          "[wcsph]") {
-  const Registry reg = builtin_registry();
-  const std::vector<std::string> overrides = {"wcsph.wall_extrapolation=1", "block.0.jitter=0.2",
-                                              "simulation.time=0.002"};
-  const Scene scene = load_scene(test::source_path("scenes/validation/layer.wcsph.toml"), overrides, reg);
+namespace {
+
+// After a few steps, the fluid's accelerations against the model's double reference (which sums the
+// walls' terms over every pair, where the model gathers them cell by cell), and the same bits on every
+// thread count and SIMD target.
+void check_against_reference(const Scene& scene, const Registry& reg) {
   Simulation sim = make_simulation(scene, reg, make_particles(scene));
   run_to_end(scene, sim, [](double) { return true; });
   sim.evaluate();
@@ -107,13 +107,65 @@ TEST_CASE("wcsph: with extrapolated walls the passes equal the double reference,
       scale = std::max(scale, std::abs(a[i][k])), diff = std::max(diff, std::abs(got[k] - a[i][k]));
   }
   // Float against double over the same terms. Under gravity each particle's pressure terms, a few tens of
-  // Pa each, cancel to about g: measured 1.6e-4 of the largest acceleration here (1.5e-4 with the dynamic
-  // boundary condition's walls), above the conformance check's 1e-4 for a free block; 5e-4 bounds it,
-  // where a term lost or doubled at the walls moves a fluid particle's acceleration by order 1 of it.
+  // Pa each, cancel to about g: measured 1.6e-4 of the largest acceleration on the layer (1.5e-4 with the
+  // dynamic boundary condition's walls) and 2.5e-4 in the tank, above the conformance check's 1e-4 for a
+  // free block; 5e-4 bounds it, where a term lost or doubled at the walls moves a fluid particle's
+  // acceleration by order 1 of it (measured: the tank's cells not kept fluid first, 1.06).
   INFO("scale " << scale << ", largest difference " << diff);
   REQUIRE(scale > 0.0);
   CHECK(diff <= 5e-4 * scale);
   test::require_same_bits_everywhere(scene, reg);
+}
+
+}  // namespace
+
+TEST_CASE("wcsph: with extrapolated walls the passes equal the double reference, the same bits everywhere",
+          "[wcsph]") {
+  const Registry reg = builtin_registry();
+  SECTION("a layer on a floor, periodic across") {
+    const std::vector<std::string> overrides = {"wcsph.wall_extrapolation=1", "block.0.jitter=0.2",
+                                                "simulation.time=0.002"};
+    check_against_reference(
+        load_scene(test::source_path("scenes/validation/layer.wcsph.toml"), overrides, reg), reg);
+  }
+  SECTION("a block in a tank, its floor numbered first") {
+    // The floor's ids before the fluid's, the sides' after: the grid still keeps each cell's fluid first.
+    // The floor is 2 layers thick, so that its cells hold the fluid's lowest layer too.
+    const std::string text = R"(
+[simulation]
+model = "wcsph"
+integrator = "leapfrog"
+dt = "auto"
+time = 0.002
+[domain]
+min = [-0.012, -0.012, -0.012]
+max = [0.042, 0.042, 0.06]
+gravity = [0.0, 0.0, -9.81]
+[walls]
+enabled = false
+[[block]]
+min = [-0.0109605, -0.0109605, -0.007307]
+count = [14, 14, 2]
+spacing = 0.0036535
+kind = "boundary"
+[[block]]
+min = [0.0, 0.0, 0.0]
+count = [8, 8, 10]
+spacing = 0.0036535
+jitter = 0.2
+[[box]]
+min = [0.0, 0.0, 0.0]
+max = [0.029228, 0.029228, 0.043842]
+spacing = 0.0036535
+hollow = true
+open = ["z-", "z+"]
+)";
+    const Scene scene = parse_scene(text, "tank", {}, reg);
+    const ParticleSet made = make_particles(scene);
+    REQUIRE(made.id[0] == 0);
+    REQUIRE(made.kind(0) == Kind::kBoundary);
+    check_against_reference(scene, reg);
+  }
 }
 
 namespace {
