@@ -530,6 +530,26 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
   if (phases.after_pass) finish_in_chunks(n, *phases.after_pass);
 }
 
+// f(in, out) on each particle of [begin, end), a vector of N at a time: a per-particle kernel, written once
+// for any V as a pair kernel is (std::array<V, kIn> in, std::array<V, kOut>& out), with the same bits on
+// every target, since each lane is computed on its own. The lanes past end are loaded (the columns' slack)
+// and computed but not stored.
+template <int kIn, int kOut, class F>
+HWY_INLINE void map_particles(std::uint32_t begin, std::uint32_t end, const std::array<const float*, kIn>& in,
+                              const std::array<float*, kOut>& out, const F& f) {
+  using D = hn::CappedTag<float, kBlock>;
+  const D d;
+  constexpr std::uint32_t N = std::uint32_t(hn::MaxLanes(D()));
+  for (std::uint32_t j = begin; j < end; j += N) {
+    std::array<Lanes<D>, kIn> x;
+    for (int q = 0; q < kIn; ++q) x[std::size_t(q)] = hn::LoadU(d, in[std::size_t(q)] + j);
+    std::array<Lanes<D>, kOut> y;
+    f(x, y);
+    const auto mask = hn::FirstN(d, end - j);
+    for (int o = 0; o < kOut; ++o) hn::BlendedStore(y[std::size_t(o)].v, mask, d, out[std::size_t(o)] + j);
+  }
+}
+
 // Calls f.template operator()<K>() for the runtime count in [1, kMost].
 template <int kMost, class F>
 HWY_INLINE void with_homes(std::uint32_t count, F&& f) {

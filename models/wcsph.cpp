@@ -1,9 +1,11 @@
 // wcsph (models/wcsph.h): its pair pass as a kernel of the engine, and the model.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <optional>
+#include <type_traits>
 #include <utility>
 
 #include "engine/model.h"  // compiles this file once per SIMD target
@@ -11,6 +13,10 @@
 #include "models/wcsph.h"
 
 FORCELAB_MODEL_BEGIN(wcsph)
+
+// The scalar of a value in the model's formulas: double in the reference, float in the passes' vectors.
+template <class T>
+using Real = std::conditional_t<std::is_same_v<T, double>, double, float>;
 
 // One pair's terms (wcsph.h): i's acceleration, its density rate by the continuity equation, and the
 // density diffusion. Inputs: p, 1/rho, rho, the velocity, and with boundary particles the kind. Per pair:
@@ -220,12 +226,12 @@ class Wcsph final : public ForceModel {
       // fluid_pressure, not these). Its integrated density goes on by the continuity equation, read by
       // nothing but the probes' weights V_j = M / rho_j.
       const Finish wall_done = [&](std::uint32_t b, std::uint32_t e) {
-        for (std::uint32_t i = b; i < e; ++i) {
-          const float pw = wall_pressure(wall_sums_[0][i], wall_sums_[1][i], wall_sums_[2][i]);
-          pressure[i] = pw;
-          wall_density_[i] = density_of(pw);
-          inv[i] = 1.0f / wall_density_[i];
-        }
+        engine::map_particles<3, 3>(b, e, {wall_sums_[0].data(), wall_sums_[1].data(), wall_sums_[2].data()},
+                                    {pressure, wall_density_.data(), inv}, [&](const auto& sum, auto& out) {
+                                      out[0] = wall_pressure(sum[0], sum[1], sum[2]);
+                                      out[1] = density_of(out[0]);
+                                      out[2] = 1.0f / out[1];
+                                    });
       };
       find_boundary(grid, kind);
       engine::gather_pass(grid, wall_kernel(),
@@ -412,16 +418,18 @@ class Wcsph final : public ForceModel {
   }
 
   // Adami et al.'s wall pressure from WallKernel's sums, at least 0 (a wall pushes, never pulls), and 0
-  // with no fluid in reach.
+  // with no fluid in reach (every sum 0). T: float, double or a vector of floats.
   template <class T>
   T wall_pressure(T pressure_sum, T hydrostatic_sum, T weight_sum) const {
-    return weight_sum > T(0) ? std::max(T(0), (pressure_sum + T(rho0_) * hydrostatic_sum) / weight_sum)
-                             : T(0);
+    using S = Real<T>;
+    return Max((pressure_sum + S(rho0_) * hydrostatic_sum) / Max(weight_sum, std::numeric_limits<S>::min()),
+               S(0));
   }
-  // Tait's density for pressure p.
+  // Tait's density for pressure p: rho0 itself at 0.
   template <class T>
-  T density_of(T pressure) const {  // rho0 itself at 0 (a wall with no fluid near), without the power
-    return pressure == T(0) ? T(rho0_) : T(rho0_) * T(std::pow(1.0 + double(pressure) / b_, 1.0 / 7.0));
+  T density_of(T pressure) const {
+    using S = Real<T>;
+    return S(rho0_) * Pow(S(1) + pressure * S(1.0 / b_), S(1.0 / 7.0));
   }
   WallKernel wall_kernel() const {
     return {
