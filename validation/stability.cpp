@@ -106,7 +106,7 @@ Energies run_energies(const StabilityScene& s, double dt, double stop_above, con
   Simulation sim = make_simulation(s.scene, registry, make_particles(s.scene));
   sim.set_guard_factor(std::numeric_limits<double>::infinity());
   sim.set_energy_limit(std::numeric_limits<double>::infinity());
-  const long steps = std::max(4L, std::lround(s.duration / dt));
+  const long steps = std::max(kLeastSteps, std::lround(s.duration / dt));
   const double mass = sim.model().particle_mass();
   Energies e;
   for (long k = 0; k < steps; ++k) {

@@ -11,7 +11,11 @@
 //           (so that a scene whose energy rises as it should, settling or falling, is not taken for
 //           growth: the reference rises alike);
 //   stable  neither.
-// A run stops as soon as its energy has passed the escape bound: the outcome is then decided.
+// A run stops as soon as its energy has passed the escape bound: the outcome is then decided. It takes at
+// least kLeastSteps steps, as many as a default run at the prediction, so that above the prediction it
+// still runs long enough for a slow instability to grow (wcsph on the seed scene had passed as stable at
+// 30 times its estimate in the 13 steps of its 400 estimated ones; with 100 at least, at 5 times; with
+// 400, at 1.3 times).
 //
 // The critical dt is the smallest dt at which runs turn unstable, found in two phases from the model's own
 // estimate (ForceModel::stable_dt of the scene's first state): the bracket doubles dt from the estimate
@@ -38,6 +42,8 @@ namespace forcelab {
 // The bisection stops when the bracket is narrower than a factor of 1 + this: the measured critical dt (the
 // bracket's geometric mean) is then within 1% of the limit.
 constexpr double kCriticalTolerance = 0.02;
+// The fewest steps of a stability run.
+constexpr long kLeastSteps = 400;
 
 enum class Outcome { stable, growth, blowup };
 const char* outcome_name(Outcome o);
