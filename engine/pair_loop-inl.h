@@ -485,14 +485,12 @@ HWY_NOINLINE void block_homes(const Kernel& kernel, const PassColumns<Kernel::kI
   homes.template store<true>(c, a);
 }
 
-// Calls block_homes<K> for the runtime K in [1, kHomes].
-template <int K, bool kPeriodic, class Kernel>
-HWY_INLINE void block_group(std::uint32_t count, const Kernel& kernel,
-                            const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, const Periodic& w,
-                            const Ranges& r, std::uint32_t a) {
-  if constexpr (K > 1)
-    if (count < std::uint32_t(K)) return block_group<K - 1, kPeriodic>(count, kernel, c, w, r, a);
-  block_homes<K, kPeriodic>(kernel, c, w, r, a);
+// Calls f.template operator()<K>() for the runtime count in [1, kMost].
+template <int kMost, class F>
+HWY_INLINE void with_homes(std::uint32_t count, F&& f) {
+  if constexpr (kMost > 1)
+    if (count < std::uint32_t(kMost)) return with_homes<kMost - 1>(count, f);
+  f.template operator()<kMost>();
 }
 
 // Every pair of particles closer than the kernel's cutoff, once: the out columns are cleared and receive
@@ -521,7 +519,7 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
               for (std::uint32_t a = begin; a < end; a += kHomes) {
                 const std::uint32_t k = std::min<std::uint32_t>(end - a, kHomes);
                 Ranges r = forward_ranges(grid, cell, a + 1);
-                block_group<kHomes, kPeriodic>(k, kernel, c, w, r, a);
+                with_homes<kHomes>(k, [&]<int K>() { block_homes<K, kPeriodic>(kernel, c, w, r, a); });
               }
             },
             clear, phases.when_final);
@@ -548,14 +546,6 @@ HWY_INLINE void map_particles(std::uint32_t begin, std::uint32_t end, const std:
     const auto mask = hn::FirstN(d, end - j);
     for (int o = 0; o < kOut; ++o) hn::BlendedStore(y[std::size_t(o)].v, mask, d, out[std::size_t(o)] + j);
   }
-}
-
-// Calls f.template operator()<K>() for the runtime count in [1, kMost].
-template <int kMost, class F>
-HWY_INLINE void with_homes(std::uint32_t count, F&& f) {
-  if constexpr (kMost > 1)
-    if (count < std::uint32_t(kMost)) return with_homes<kMost - 1>(count, f);
-  f.template operator()<kMost>();
 }
 
 // Homes a .. a + K - 1 against the candidates of the runs [begin[r], end[r]), their sums put in their out
