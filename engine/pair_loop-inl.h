@@ -6,8 +6,11 @@
 //   listed_pass:  the same pairs one at a time, from the grid's ranges or a Verlet list (PairList); for a
 //                 kernel that few candidates meet (a contact law), where blocks would compute mostly
 //                 masked lanes.
+//   gather_pass:  one-sided, in the blocks of block_pass: each particle of one kind takes the terms of its
+//                 neighbours of the other alone (a wall's sums over the fluid), no shares, no schedule.
+//   map_particles: a per-particle kernel over a range, a vector at a time.
 //
-// Both add each pair's terms to both particles, in a layer schedule (LayerSchedule) that lets no two
+// The first two add each pair's terms to both particles, in a layer schedule (LayerSchedule) that lets no two
 // threads write one particle at once and adds every particle's terms in one order for any thread count.
 // The same kernel runs on every target with the same operations in the same order, so every target gives
 // the same bits: a logical block of engine::kBlock lanes whatever the vector width, sums in those lanes
