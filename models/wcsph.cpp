@@ -118,8 +118,9 @@ class Wcsph final : public ForceModel {
         {"delta", 0.1, "1", 0.0, kInf, false,
          "density diffusion (Molteni & Colagrossi 2009; Fourtakas et al. 2019's hydrostatic correction)"},
         {"pressure_floor", 0.0, "Pa", -kInf, kInf, false,
-         "least pressure: 0 holds no tension (SPHERIC Test 2 blew up at its impact with Tait's tension, as "
-         "DualSPHysics and PySPH keep it; -inf keeps it: docs/validation.md)"},
+         "least pressure, and no density falls below Tait's for it: 0 holds no tension (SPHERIC Test 2 blew "
+         "up at its impact with Tait's tension, as DualSPHysics and PySPH keep it; -inf keeps it: "
+         "docs/validation.md)"},
         {"wall_extrapolation", 1.0, "1", 0.0, 1.0, false,
          "1: a boundary particle's pressure extrapolated from its fluid neighbours' (Adami et al. 2012), "
          "p_w = sum_f (p_f + rho0 g . (x_w - x_f)) W / sum_f W, at least 0, and its density Tait's for it; "
@@ -160,7 +161,8 @@ class Wcsph final : public ForceModel {
         extrapolate_(param(v, "wall_extrapolation") >= 0.5),
         floor_(param(v, "pressure_floor")),
         shift_(param(v, "shifting")),
-        shift_surface_(param(v, "shifting_surface")) {}
+        shift_surface_(param(v, "shifting_surface")),
+        least_density_(floor_ > -b_ ? float(density_of(floor_)) : 0.0f) {}
 
   std::string_view name() const override { return kName; }
   double particle_mass() const override { return mass_; }
@@ -248,9 +250,13 @@ class Wcsph final : public ForceModel {
     const Finish done = [&](std::uint32_t b, std::uint32_t e) {
       for (std::uint32_t i = b; i < e; ++i) {
         rate[i] += diffusion[i];
-        // A wall's density does not fall below rho0: fluid leaving it does not pull it down.
-        if (kind && kind[i] != float(std::uint8_t(Kind::kFluid)) && state[i] <= float(rho0_))
-          rate[i] = std::max(rate[i], 0.0f);
+        // No density falls below the pressure floor's (a wall's below rho0): under it the pressure is the
+        // floor's whatever the density, so a density further down would be a memory of expansion that the
+        // particle has to be compressed out of before it pushes back. At a floor of 0, fluid spread thin
+        // in a splash (SPHERIC Test 2's at 0.5-1 s: 3,082 of its particles under 900 kg/m^3 at 1 s, some
+        // below 0) met a wall with no pressure and went through it.
+        const bool is_fluid = !kind || kind[i] == float(std::uint8_t(Kind::kFluid));
+        if (state[i] <= (is_fluid ? least_density_ : float(rho0_))) rate[i] = std::max(rate[i], 0.0f);
       }
       finish(b, e);
     };
@@ -475,6 +481,7 @@ class Wcsph final : public ForceModel {
   double mass_, rho0_, c0_, b_, h_, alpha_, delta_, nu_;  // b_: Tait's B = c0^2 rho0 / 7
   bool extrapolate_;
   double floor_, shift_, shift_surface_;
+  float least_density_;  // the fluid's: Tait's at the pressure floor (0 below -B)
   std::array<double, 3> gravity_{};
   ParticleSet::Integrated density_{};
   std::size_t pressure_ = ParticleSet::npos;

@@ -261,3 +261,45 @@ TEST_CASE("wcsph: shifting leaves a free surface where it is", "[wcsph]") {
   CHECK(std::abs(with - without) < 0.1 * 0.0036535);
   CHECK(blind - without > 0.1 * 0.0036535);
 }
+
+TEST_CASE("wcsph: no density falls below the pressure floor's", "[wcsph]") {
+  const Registry reg = builtin_registry();
+  // A free block in zero gravity whose particles move out from its centre at 10 m/s per m: its densities
+  // fall by the continuity equation wherever nothing holds them.
+  auto least_density = [&](const std::string& floor) {
+    const Scene scene = parse_scene(R"(
+[simulation]
+model = "wcsph"
+integrator = "leapfrog"
+dt = 1.0e-5
+steps = 300
+[domain]
+min = [-0.02, -0.02, -0.02]
+max = [0.05, 0.05, 0.05]
+gravity = [0.0, 0.0, 0.0]
+[walls]
+enabled = false
+[[block]]
+min = [0.0, 0.0, 0.0]
+count = [8, 8, 8]
+spacing = 0.0036535
+)",
+                                    "expanding block", {"wcsph.pressure_floor=" + floor}, reg);
+    ParticleSet p = make_particles(scene);
+    const float centre = 3.5f * 0.0036535f;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      p.vx[i] = 10.0f * (p.x[i] - centre), p.vy[i] = 10.0f * (p.y[i] - centre),
+      p.vz[i] = 10.0f * (p.z[i] - centre);
+    Simulation sim = make_simulation(scene, reg, std::move(p));
+    for (long s = 0; s < scene.steps; ++s) sim.step(scene.dt);
+    const auto rho = sim.particles().column(sim.particles().find_column("density"));
+    return double(*std::min_element(rho.begin(), rho.begin() + std::ptrdiff_t(sim.particles().size())));
+  };
+  const double held = least_density("0"), tension = least_density("-1e9");
+  INFO("least density: " << held << " at a floor of 0, " << tension << " with Tait's tension");
+  // At a floor of 0 a particle may go below rho0 by one step's fall at most, rho0 div v dt = 0.3 kg/m^3
+  // (measured 1000 exactly; 921 when the continuity equation runs on unchecked). Tait's tension stops the
+  // expansion after a fall of 1.7 kg/m^3 (measured 998.3), so the two tell the floor apart.
+  CHECK(held > 999.7);
+  CHECK(tension < 999.7);
+}
