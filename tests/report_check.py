@@ -216,6 +216,20 @@ def check_numbers(out, md, models):
         if r and row[2] not in wanted:
             fail(f"seed cost table: {first} (b) at {n} particles {row[2]}, from the raw data {sorted(wanted)}")
         checked += 1
+    # The committed rows of the cases the report did not run (reports/long_runs.csv), in its per-case table
+    # with their own numbers and a line naming where they come from.
+    import pipeline.accuracy as accuracy
+    long = accuracy.long_runs({r["case"] for r in csv.DictReader(open(accuracy.LONG_RUNS))} - {r["case"] for r in sweep}
+                              if os.path.exists(accuracy.LONG_RUNS) else set())
+    if long and "| case | model | metric | recommended setting |" in md:
+        shown = {(c, m, k): v for c, m, k, v, *_ in table(md, ["case", "model", "metric", "recommended setting"])}
+        for r in long:
+            for key, v in shown.items():
+                if key[:2] == (r["case"], r["model"]) and v != accuracy.value(r, key[2]):
+                    fail(f"per-case table: {key} {v}, reports/long_runs.csv {r.get(key[2])}")
+                checked += key[:2] == (r["case"], r["model"])
+        if "the committed ones of `reports/long_runs.csv`" not in md:
+            fail("report.md does not say where its rows of reports/long_runs.csv come from")
     with open(os.path.join(out, "stability_critical.csv"), newline="") as f:
         critical = list(csv.DictReader(f))
     rows = table(md, ["model", "integrator", "stiffness", "measured critical dt (ms)"])

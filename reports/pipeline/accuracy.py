@@ -2,6 +2,7 @@
 reaching each target error, the recommended setting (chosen on the case the registry marks, run on every
 case) and the effect of each scene option the sweep toggles. Cases, metrics and targets come from the
 registry's validation cases (forcelab.validation_cases()); a setting is a sweep row's setting column."""
+import csv
 import math
 import os
 import sys
@@ -10,6 +11,10 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import work_precision  # noqa: E402
 
 TARGETS = [0.02, 0.05, 0.10]  # the headline errors whose cheapest run the report states
+# Rows of the cases too long for the default report (forcelab sweep --own --full), each with the version that
+# ran it and the machine (its threads) it ran on: the per-case table takes them for the cases a report does
+# not run.
+LONG_RUNS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "long_runs.csv")
 
 
 def value(r, metric):
@@ -89,6 +94,15 @@ def per_case(rows, cases, recs):
                 table.append([name, rec["model"], metric, value(at, metric) if at else "not run",
                               value(seed, metric) if seed else "not run", f"<= {goal:g}" if goal else "–", met])
     return (["case", "model", "metric", "recommended setting", "seed setting", "target", "met"], table)
+
+
+def long_runs(unrun, path=LONG_RUNS):
+    """The committed rows (LONG_RUNS) of the cases in `unrun`, as sweep rows with their 'version' and
+    'machine'."""
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as f:
+        return [r for r in csv.DictReader(f) if r["case"] in unrun]
 
 
 def option_effects(rows, cases):
