@@ -228,10 +228,11 @@ std::vector<SweepRun> select_sweep(const Registry& registry, const SweepSelectio
                      [&](const SweepRun& q) { return q.case_name == r.case_name && q.model == r.model; })) {
       Overrides sets(o.sets);
       sets.set("simulation.model", r.model);
+      const Scene scene = load_scene(scene_path(o.scenes, r.case_name, r.model), sets.lines(), registry);
       SweepRun q;
-      q.case_name = r.case_name, q.model = r.model;
-      q.integrator =
-          load_scene(scene_path(o.scenes, r.case_name, r.model), sets.lines(), registry).integrator;
+      q.case_name = r.case_name, q.model = r.model, q.integrator = scene.integrator;
+      // A scene at dt = "auto" runs as the sweep's run at its dt_safety, and is labelled as that run is.
+      if (scene.auto_dt) q.auto_dt = true, q.dt_factor = 2.0 * scene.dt_safety;
       own.push_back(std::move(q));
     }
   return own;
