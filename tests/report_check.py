@@ -219,12 +219,8 @@ def check_numbers(out, md, models):
     # The committed rows of the cases the report did not run (reports/long_runs.csv), in its per-case table
     # with their own numbers and a line naming where they come from.
     import pipeline.accuracy as accuracy
-    long = []
-    if os.path.exists(accuracy.LONG_RUNS) and "| case | model | metric | recommended setting |" in md:
-        with open(accuracy.LONG_RUNS, newline="") as f:
-            listed = {r["case"] for r in csv.DictReader(f)}
-        long = accuracy.long_runs(listed - {r["case"] for r in sweep})
-    if long:
+    long = accuracy.long_runs({r["case"] for r in sweep})
+    if long and "| case | model | metric | recommended setting |" in md:
         shown = {(c, m, k): v for c, m, k, v, *_ in table(md, ["case", "model", "metric", "recommended setting"])}
         for r in long:
             for key, v in shown.items():

@@ -96,13 +96,13 @@ def per_case(rows, cases, recs):
     return (["case", "model", "metric", "recommended setting", "seed setting", "target", "met"], table)
 
 
-def long_runs(unrun, path=LONG_RUNS):
-    """The committed rows (LONG_RUNS) of the cases in `unrun`, as sweep rows with their 'version' and
-    'machine'."""
+def long_runs(ran, path=LONG_RUNS):
+    """The committed rows (LONG_RUNS) of the cases not in `ran` (those a report ran), as sweep rows with
+    their 'version' and 'machine'."""
     if not os.path.exists(path):
         return []
     with open(path, newline="") as f:
-        return [r for r in csv.DictReader(f) if r["case"] in unrun]
+        return [r for r in csv.DictReader(f) if r["case"] not in ran]
 
 
 def option_effects(rows, cases):

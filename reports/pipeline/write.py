@@ -97,7 +97,7 @@ def accuracy_section(doc, groups, rows, cases, wp_figs, curve_fig):
                  + ". Every case at it and at its scene's own setting, without retuning; targets from the "
                  "validation cases:")
         unrun = [name for name, c in cases.items() if c["targets"] and not any(r["case"] == name for r in rows)]
-        long = accuracy.long_runs(unrun)
+        long = accuracy.long_runs({r["case"] for r in rows})
         doc.table(*accuracy.per_case(rows + long, cases, recs))
         for case in dict.fromkeys(r["case"] for r in long):
             ran = [r for r in long if r["case"] == case]
