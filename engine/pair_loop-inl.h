@@ -37,6 +37,7 @@
 
 #include "core/columns.h"
 #include "core/finish.h"
+#include "engine/gather_plan.h"
 #include "engine/layer_schedule.h"
 #include "engine/pair_kernel.h"
 #include "engine/pair_list.h"
@@ -551,60 +552,43 @@ HWY_INLINE void map_particles(std::uint32_t begin, std::uint32_t end, const std:
   }
 }
 
-// Homes a .. a + K - 1 against the candidates of the runs [begin[r], end[r]), their sums put in their out
-// columns (gather_pass).
+// Homes a .. a + K - 1 against the candidates of the runs [begin[r], end[r]) for r in [r0, r1), their sums
+// put in their out columns (gather_pass).
 template <int K, bool kPeriodic, class Kernel>
 HWY_NOINLINE void gather_homes(const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
-                               const Periodic& w, const std::vector<std::uint32_t>& begin,
-                               const std::vector<std::uint32_t>& end, std::uint32_t a) {
+                               const Periodic& w, const GatherPlan& plan, std::uint32_t r0, std::uint32_t r1,
+                               std::uint32_t a) {
   BlockHomes<K, Kernel> homes(c, a);
-  for (std::size_t r = 0; r < begin.size(); ++r)
-    homes.template meet<false, kPeriodic, false>(kernel, c, w, begin[r], end[r], a);
+  for (std::uint32_t r = r0; r < r1; ++r)
+    homes.template meet<false, kPeriodic, false>(kernel, c, w, plan.begin()[r], plan.end()[r], a);
   homes.template store<false>(c, a);
 }
 
 // A one-sided pass, for a kernel whose terms matter on one class of particle and come from the other
-// alone (a wall's sums over its fluid neighbours), where the grid keeps each cell's particles in two runs
-// by class (by kind: UniformGrid::build). In each cell c of `cells`, the homes [split[c], end(c)) take the
-// terms of the candidates [first(c'), split[c']) of every cell c' in reach, and their sums are put in the
-// out columns (no other particle's are written); then when_final(split[c], end(c)). The candidates'
-// shares are not computed, so each pair costs one evaluation on one side. Each home's sums come from its
-// own candidates in one order, the same for any thread count, and in the logical blocks of block_pass, the
-// same on every target. No home may be a candidate.
+// alone (a wall's sums over its fluid neighbours), on the plan of the grid's cells (GatherPlan, made for
+// this build of the grid): in each of the plan's cells, the homes take the terms of the candidates of its
+// runs, and their sums are put in the out columns (no other particle's are written); then
+// when_final(homes, stop). The plan's alone homes are not visited. The candidates' shares are not
+// computed, so each pair costs one evaluation on one side. Each home's sums come from its own candidates in
+// one order, the same for any thread count, and in the logical blocks of block_pass, the same on every
+// target. No home may be a candidate.
 template <class Kernel>
 void gather_pass(const UniformGrid& grid, const Kernel& kernel,
-                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
-                 const std::vector<std::uint32_t>& cells, const std::uint32_t* split,
+                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, const GatherPlan& plan,
                  const Finish& when_final) {
   const Periodic& w = grid.periodic();
-  const auto count = std::int64_t(cells.size());
+  const auto count = std::int64_t(plan.cells().size());
   with_flags(
       [&]<bool kPeriodic>() {
-#pragma omp parallel
-        {
-          std::vector<std::uint32_t> begin, end;  // the candidates' runs, contiguous ones joined
-#pragma omp for schedule(dynamic, 16)
-          for (std::int64_t q = 0; q < count; ++q) {
-            const std::uint32_t cell = cells[std::size_t(q)], homes = split[cell], stop = grid.end(cell);
-            begin.clear(), end.clear();
-            grid.for_each_row_of_cells(cell, [&](int, int, std::uint32_t cb, std::uint32_t ce) {
-              for (std::uint32_t cc = cb; cc < ce; ++cc) {
-                const std::uint32_t b = grid.first(cc), e = split[cc];
-                if (b == e) continue;
-                if (!end.empty() && end.back() == b)
-                  end.back() = e;
-                else
-                  begin.push_back(b), end.push_back(e);
-              }
+#pragma omp parallel for schedule(dynamic, 16)
+        for (std::int64_t q = 0; q < count; ++q) {
+          const GatherPlan::Cell& cell = plan.cells()[std::size_t(q)];
+          const std::uint32_t r1 = plan.runs_end(std::size_t(q));
+          for (std::uint32_t a = cell.homes; a < cell.stop; a += kHomes)
+            with_homes<kHomes>(cell.stop - a, [&]<int K>() {
+              gather_homes<K, kPeriodic>(kernel, c, w, plan, cell.runs, r1, a);
             });
-            if (begin.empty())  // no candidate: the homes' sums are 0
-              for (float* column : c.out) std::fill(column + homes, column + stop, 0.0f);
-            else
-              for (std::uint32_t a = homes; a < stop; a += kHomes)
-                with_homes<kHomes>(stop - a,
-                                   [&]<int K>() { gather_homes<K, kPeriodic>(kernel, c, w, begin, end, a); });
-            if (homes < stop) when_final(homes, stop);
-          }
+          when_final(cell.homes, cell.stop);
         }
       },
       w.any());

@@ -235,7 +235,7 @@ class Wcsph final : public ForceModel {
                                       out[2] = 1.0f / out[1];
                                     });
       };
-      find_boundary(grid, kind);
+      plan_.plan(grid, kind);
       engine::gather_pass(grid, wall_kernel(),
                           PassColumns<WallKernel::kInputs, 3>{
                               p.x.data(),
@@ -243,7 +243,19 @@ class Wcsph final : public ForceModel {
                               p.z.data(),
                               {fluid_pressure, fluid},
                               {wall_sums_[0].data(), wall_sums_[1].data(), wall_sums_[2].data()}},
-                          boundary_cells_, boundary_begin_.data(), wall_done);
+                          plan_, wall_done);
+      // The boundary particles no fluid reaches: every sum 0.
+      const float alone_pressure = wall_pressure(0.0f, 0.0f, 0.0f),
+                  alone_density = density_of(alone_pressure);
+      const auto& alone = plan_.alone();
+      for_each_chunk(alone.size(), [&](std::size_t b, std::size_t m) {
+        for (std::size_t r = b; r < b + m; ++r) {
+          const auto [first, stop] = alone[r];
+          std::fill(pressure + first, pressure + stop, alone_pressure);
+          std::fill(wall_density_.data() + first, wall_density_.data() + stop, alone_density);
+          std::fill(inv + first, inv + stop, 1.0f / alone_density);
+        }
+      });
       timer.emplace(profile, "wcsph.pair", ScopedTimer::kGoesOn);
     }
     float *rate = p.column(density_.rate).data(), *diffusion = diffusion_.data();
@@ -446,24 +458,6 @@ class Wcsph final : public ForceModel {
     const T r = rho / T(rho0_), r2 = r * r, r4 = r2 * r2;
     return std::max(T(floor_), T(b_) * (r4 * r2 * r - T(1)));
   }
-  // boundary_begin_ and boundary_cells_ for the grid's cells, once per build of them.
-  void find_boundary(const UniformGrid& grid, const float* kind) {
-    if (boundary_generation_ == grid.generation()) return;
-    boundary_generation_ = grid.generation();
-    const std::size_t cells = grid.cell_count();
-    boundary_begin_.resize(cells);
-    for_each_chunk(cells, [&](std::size_t b, std::size_t m) {
-      for (std::size_t c = b; c < b + m; ++c) {
-        std::uint32_t i = grid.first(std::uint32_t(c));
-        const std::uint32_t e = grid.end(std::uint32_t(c));
-        while (i < e && kind[i] == float(std::uint8_t(Kind::kFluid))) ++i;
-        boundary_begin_[c] = i;
-      }
-    });
-    boundary_cells_.clear();
-    for (std::uint32_t c = 0; c < cells; ++c)
-      if (boundary_begin_[c] < grid.end(c)) boundary_cells_.push_back(c);
-  }
   template <bool kKinds, bool kLaminar, bool kShifting = false>
   PairKernel<kKinds, kLaminar, kShifting> kernel() const {
     const double c2 = c0_ * c0_;
@@ -488,11 +482,8 @@ class Wcsph final : public ForceModel {
   std::vector<float> inv_density_, diffusion_;  // scratch: 1 / rho, and the diffusion's sums
   std::vector<float> wall_density_;             // scratch: the densities the pass reads, walls' at >= rho0
   std::vector<float> wall_input_;               // scratch: the fluid's pressure (0 on walls), then 1 on fluid
-  std::array<std::vector<float>, 3> wall_sums_;  // scratch: WallKernel's sums
-  // Per build of the grid: where each cell's boundary particles begin (the grid keeps its fluid first),
-  // and the cells that hold some.
-  std::vector<std::uint32_t> boundary_begin_, boundary_cells_;
-  std::uint64_t boundary_generation_ = 0;
+  std::array<std::vector<float>, 3> wall_sums_;   // scratch: WallKernel's sums
+  GatherPlan plan_;                               // the walls' pass, per build of the grid
   std::array<std::vector<float>, 4> shift_sums_;  // the last evaluation's rho0 grad C and rho0 div r
   LayerSchedule schedule_;
 };
