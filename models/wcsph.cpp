@@ -74,10 +74,13 @@ struct PairKernel {
 // 1 for fluid, 0 for boundary): sum_f W p_f, sum_f W g . (x_i - x_f) and sum_f W, with W the Wendland C2
 // kernel less its constant (Shepard's normalisation divides it out). Inputs: the fluid's pressure (0 on the
 // boundary, so that i's sum has p_f alone: i takes W (p_i + p_f) w_f) and the weight. Meaningful on the
-// boundary particles only. Per pair: one square root, ~15 flops.
+// boundary particles only. kOneSided, for the gather pass (a boundary home's sums over fluid candidates
+// alone): the fluid's pressure the one input, i's sum W p_f, the same bits with two loads, an addition and
+// three multiplications less a pair. Per pair: one square root, ~15 flops.
+template <bool kOneSided = false>
 struct WallKernel {
   enum Input : int { kFluidPressure, kFluid };
-  static constexpr int kInputs = 2, kOutputs = 3, kWeight = kFluid;
+  static constexpr int kInputs = kOneSided ? 1 : 2, kOutputs = 3, kWeight = kOneSided ? -1 : kFluid;
   static constexpr std::array<int, kOutputs> kShare = {Share::kSymmetric, Share::kOpposite,
                                                        Share::kSymmetric};
   static constexpr bool kZeroBeyondCutoff = true;
@@ -88,7 +91,10 @@ struct WallKernel {
   void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
     const V t = Max(1.0f - half_inv_h * Sqrt(p.r2), 0.0f);  // 1 - q/2, so 2q + 1 = 5 - 4t
     const V t2 = t * t, w = t2 * t2 * (5.0f - 4.0f * t);
-    out[0] = w * (p.i[kFluidPressure] + p.j[kFluidPressure]);
+    if constexpr (kOneSided)
+      out[0] = w * p.j[kFluidPressure];
+    else
+      out[0] = w * (p.i[kFluidPressure] + p.j[kFluidPressure]);
     out[1] = -w * MulAdd(gravity[2], p.dz, MulAdd(gravity[1], p.dy, gravity[0] * p.dx));  // g . (x_i - x_j)
     out[2] = w;
   }
@@ -200,11 +206,10 @@ class Wcsph final : public ForceModel {
     float *pressure = p.column(pressure_).data(), *inv = inv_density_.data();
     const bool walls = kind && extrapolate_;
     if (walls) {
-      wall_input_.resize(2 * (n + ParticleSet::kSlack));
+      fluid_pressure_.resize(n + ParticleSet::kSlack);
       for (auto& v : wall_sums_) v.resize(n + ParticleSet::kSlack);
     }
-    float *fluid_pressure = wall_input_.data(),
-          *fluid = fluid_pressure + (walls ? n + ParticleSet::kSlack : 0);
+    float* fluid_pressure = fluid_pressure_.data();
     // The state's pressures count in the pair pass's time (they are its inputs), the walls' pass alone in
     // its own: the profile's entries of a model are its passes, each called once an evaluation (the
     // bench's pairs per second per pass).
@@ -218,7 +223,7 @@ class Wcsph final : public ForceModel {
         if (kind) wall_density_[i] = r;
         pressure[i] = pressure_of(r);
         inv[i] = 1.0f / r;
-        if (walls) fluid_pressure[i] = is_fluid ? pressure[i] : 0.0f, fluid[i] = is_fluid ? 1.0f : 0.0f;
+        if (walls) fluid_pressure[i] = is_fluid ? pressure[i] : 0.0f;
       }
     });
     if (walls) {
@@ -236,12 +241,12 @@ class Wcsph final : public ForceModel {
                                     });
       };
       plan_.plan(grid, kind);
-      engine::gather_pass(grid, wall_kernel(),
-                          PassColumns<WallKernel::kInputs, 3>{
+      engine::gather_pass(grid, wall_kernel<true>(),
+                          PassColumns<WallKernel<true>::kInputs, 3>{
                               p.x.data(),
                               p.y.data(),
                               p.z.data(),
-                              {fluid_pressure, fluid},
+                              {fluid_pressure},
                               {wall_sums_[0].data(), wall_sums_[1].data(), wall_sums_[2].data()}},
                           plan_, wall_done);
       // The boundary particles no fluid reaches: every sum 0.
@@ -346,11 +351,11 @@ class Wcsph final : public ForceModel {
       for (auto& v : sums) v.assign(n, 0.0);
       engine::reference_pass(
           wall_kernel(),
-          ReferenceColumns<WallKernel::kInputs, 3>{s.x.data(),
-                                                   s.y.data(),
-                                                   s.z.data(),
-                                                   {fluid_pressure.data(), fluid.data()},
-                                                   {sums[0].data(), sums[1].data(), sums[2].data()}},
+          ReferenceColumns<WallKernel<>::kInputs, 3>{s.x.data(),
+                                                     s.y.data(),
+                                                     s.z.data(),
+                                                     {fluid_pressure.data(), fluid.data()},
+                                                     {sums[0].data(), sums[1].data(), sums[2].data()}},
           n, grid.periodic());
       for (std::size_t i = 0; i < n; ++i)
         if (fluid[i] == 0.0) {
@@ -449,7 +454,8 @@ class Wcsph final : public ForceModel {
     using S = Real<T>;
     return S(rho0_) * Pow(S(1) + pressure * S(1.0 / b_), S(1.0 / 7.0));
   }
-  WallKernel wall_kernel() const {
+  template <bool kOneSided = false>
+  WallKernel<kOneSided> wall_kernel() const {
     return {
         float(4.0 * h_ * h_), float(0.5 / h_), {float(gravity_[0]), float(gravity_[1]), float(gravity_[2])}};
   }
@@ -479,9 +485,9 @@ class Wcsph final : public ForceModel {
   std::array<double, 3> gravity_{};
   ParticleSet::Integrated density_{};
   std::size_t pressure_ = ParticleSet::npos;
-  std::vector<float> inv_density_, diffusion_;  // scratch: 1 / rho, and the diffusion's sums
-  std::vector<float> wall_density_;             // scratch: the densities the pass reads, walls' at >= rho0
-  std::vector<float> wall_input_;               // scratch: the fluid's pressure (0 on walls), then 1 on fluid
+  std::vector<float> inv_density_, diffusion_;    // scratch: 1 / rho, and the diffusion's sums
+  std::vector<float> wall_density_;               // scratch: the densities the pass reads, walls' at >= rho0
+  std::vector<float> fluid_pressure_;             // scratch: the fluid's pressure (0 on walls)
   std::array<std::vector<float>, 3> wall_sums_;   // scratch: WallKernel's sums
   GatherPlan plan_;                               // the walls' pass, per build of the grid
   std::array<std::vector<float>, 4> shift_sums_;  // the last evaluation's rho0 grad C and rho0 div r
