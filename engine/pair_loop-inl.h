@@ -320,6 +320,21 @@ HWY_INLINE float tree_sum(float* v) {
     for (std::uint32_t l = 0; l < w; ++l) v[l] += v[l + w];
   return v[0];
 }
+// tree_sum on the lanes in registers, kBlock in kVectors vectors: the vectors' halves first (lane l + lane
+// l + w for w = kBlock / 2 down to the vector's N lanes), then within the vector by swapping its halves,
+// its 128-bit blocks' halves and their pairs, so lane 0 takes the same additions of the same operands
+// (each exact in either order).
+template <std::uint32_t kVectors, class D>
+HWY_INLINE float vector_tree_sum(D d, hn::Vec<D>* v) {
+  constexpr std::size_t N = hn::MaxLanes(D());
+  for (std::uint32_t w = kVectors / 2; w > 0; w /= 2)
+    for (std::uint32_t s = 0; s < w; ++s) v[s] = hn::Add(v[s], v[s + w]);
+  auto x = v[0];
+  if constexpr (N == 16) x = hn::Add(x, ConcatUpperUpper(d, x, x));  // found by ADL: not on every target
+  if constexpr (N >= 8) x = hn::Add(x, SwapAdjacentBlocks(x));
+  if constexpr (N >= 4) x = hn::Add(x, Shuffle1032(x)), x = hn::Add(x, Shuffle2301(x));
+  return hn::GetLane(x);
+}
 
 // The forward ranges of one home cell from a particle on (UniformGrid::for_each_forward_range).
 struct Ranges {
@@ -470,10 +485,9 @@ struct BlockHomes {
   HWY_INLINE void store(const PassColumns<kIn, kOut>& c, std::uint32_t a) {
     for (int k = 0; k < K; ++k)
       for (int o = 0; o < kOut; ++o) {
-        HWY_ALIGN float lanes[kBlock];
-        for (std::uint32_t s = 0; s < kVectors; ++s) hn::Store(acc[k][o][s], D(), lanes + s * N);
         float& sum = c.out[std::size_t(o)][a + std::uint32_t(k)];
-        sum = kAdd ? sum + tree_sum(lanes) : tree_sum(lanes);
+        const float total = vector_tree_sum<kVectors>(D(), acc[k][o]);
+        sum = kAdd ? sum + total : total;
       }
   }
 };
