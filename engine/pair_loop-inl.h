@@ -314,18 +314,12 @@ HWY_INLINE bool interacts(const Kernel& kernel, float r2) {
     return r2 < kernel.cutoff2;
 }
 
-// The sum of kBlock lanes by the fixed tree of halves (lane l + lane l + w, w = 8, 4, 2, 1), on every target.
-HWY_INLINE float tree_sum(float* v) {
-  for (std::uint32_t w = kBlock / 2; w > 0; w /= 2)
-    for (std::uint32_t l = 0; l < w; ++l) v[l] += v[l + w];
-  return v[0];
-}
-// tree_sum on the lanes in registers, kBlock in kVectors vectors: the vectors' halves first (lane l + lane
-// l + w for w = kBlock / 2 down to the vector's N lanes), then within the vector by swapping its halves,
-// its 128-bit blocks' halves and their pairs, so lane 0 takes the same additions of the same operands
-// (each exact in either order).
+// The sum of kBlock lanes, in kVectors vectors of N, by the fixed tree of halves (lane l + lane l + w, w =
+// 8, 4, 2, 1), on every target: the vectors' halves while w >= N, then within the vector by swapping its
+// halves, its 128-bit blocks' halves and their pairs, so that lane 0 takes the same additions of the same
+// operands on every target (each exact in either order).
 template <std::uint32_t kVectors, class D>
-HWY_INLINE float vector_tree_sum(D d, hn::Vec<D>* v) {
+HWY_INLINE float tree_sum(D d, hn::Vec<D>* v) {
   constexpr std::size_t N = hn::MaxLanes(D());
   for (std::uint32_t w = kVectors / 2; w > 0; w /= 2)
     for (std::uint32_t s = 0; s < w; ++s) v[s] = hn::Add(v[s], v[s + w]);
@@ -486,7 +480,7 @@ struct BlockHomes {
     for (int k = 0; k < K; ++k)
       for (int o = 0; o < kOut; ++o) {
         float& sum = c.out[std::size_t(o)][a + std::uint32_t(k)];
-        const float total = vector_tree_sum<kVectors>(D(), acc[k][o]);
+        const float total = tree_sum<kVectors>(D(), acc[k][o]);
         sum = kAdd ? sum + total : total;
       }
   }
