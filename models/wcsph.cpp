@@ -86,16 +86,16 @@ struct WallKernel {
   static constexpr bool kZeroBeyondCutoff = true;
   float cutoff2;     // (2h)^2
   float half_inv_h;  // 1 / (2h)
-  float gravity[3];  // m/s^2
+  float up[3];       // -g, m/s^2
   template <class V>
   void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
-    const V t = Max(1.0f - half_inv_h * Sqrt(p.r2), 0.0f);  // 1 - q/2, so 2q + 1 = 5 - 4t
-    const V t2 = t * t, w = t2 * t2 * (5.0f - 4.0f * t);
+    const V t = Max(1.0f - half_inv_h * Sqrt(p.r2), 0.0f);  // 1 - q/2, so 2q + 1 = 5 - 4t (4t exact)
+    const V t2 = t * t, w = t2 * t2 * MulAdd(-4.0f, t, 5.0f);
     if constexpr (kOneSided)
       out[0] = w * p.j[kFluidPressure];
     else
       out[0] = w * (p.i[kFluidPressure] + p.j[kFluidPressure]);
-    out[1] = -w * MulAdd(gravity[2], p.dz, MulAdd(gravity[1], p.dy, gravity[0] * p.dx));  // g . (x_i - x_j)
+    out[1] = w * MulAdd(up[2], p.dz, MulAdd(up[1], p.dy, up[0] * p.dx));  // g . (x_i - x_j)
     out[2] = w;
   }
 };
@@ -456,8 +456,9 @@ class Wcsph final : public ForceModel {
   }
   template <bool kOneSided = false>
   WallKernel<kOneSided> wall_kernel() const {
-    return {
-        float(4.0 * h_ * h_), float(0.5 / h_), {float(gravity_[0]), float(gravity_[1]), float(gravity_[2])}};
+    return {float(4.0 * h_ * h_),
+            float(0.5 / h_),
+            {-float(gravity_[0]), -float(gravity_[1]), -float(gravity_[2])}};
   }
   template <class T>
   T pressure_of(T rho) const {
