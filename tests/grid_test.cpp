@@ -14,6 +14,7 @@
 
 #include "core/columns.h"
 #include "core/thread_count.h"
+#include "engine/gather_plan.h"
 #include "engine/layer_schedule.h"
 #include "grid/uniform_grid.h"
 #include "helpers.h"
@@ -228,6 +229,63 @@ TEST_CASE("a build orders the particles by (cell, kind, id) for any thread count
     g.build(few);
     check_cell_order(g, few);
   }
+}
+
+TEST_CASE("a gather plan gives each boundary particle its fluid in reach, or none where it has none",
+          "[grid]") {
+  // Boundary in a slab 0.3 < x < 0.7, whose middle meets no fluid, and every tenth particle elsewhere, so
+  // that cells mix the kinds and fluid lies on every side: each boundary particle is a home of one planned
+  // cell, whose runs hold every fluid particle within the radius of it (the oracle), or alone with none
+  // there; no fluid particle is a home.
+  const float radius = 0.1f;
+  ParticleSet p = test::random_cloud(3000, 0.0f, 1.0f, 0.0f, 31);
+  float* kind = p.column(p.add_column(ParticleSet::kKindColumn)).data();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    kind[i] =
+        float(std::uint8_t((p.x[i] > 0.3f && p.x[i] < 0.7f) || i % 10 == 0 ? Kind::kBoundary : Kind::kFluid));
+  UniformGrid g({0, 0, 0}, {1, 1, 1}, radius);
+  g.build(p);
+  kind = p.column(p.kinds()).data();
+  GatherPlan plan;
+  plan.plan(g, kind);
+  auto fluid = [&](std::uint32_t i) { return kind[i] == float(std::uint8_t(Kind::kFluid)); };
+  auto in_reach = [&](std::uint32_t i, std::uint32_t j) {
+    const float dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], dz = p.z[j] - p.z[i];
+    return dx * dx + dy * dy + dz * dz < radius * radius;
+  };
+  std::vector<int> seen(p.size(), 0);
+  std::size_t reached = 0, alone = 0;
+  for (std::size_t q = 0; q < plan.cells().size(); ++q) {
+    const GatherPlan::Cell& cell = plan.cells()[q];
+    std::vector<char> candidate(p.size(), 0);
+    for (std::uint32_t r = cell.runs; r < plan.runs_end(q); ++r)
+      for (std::uint32_t j = plan.begin()[r]; j < plan.end()[r]; ++j) {
+        REQUIRE(fluid(j));
+        candidate[j] = 1;
+      }
+    for (std::uint32_t i = cell.homes; i < cell.stop; ++i) {
+      REQUIRE_FALSE(fluid(i));
+      ++seen[i], ++reached;
+      for (std::uint32_t j = 0; j < p.size(); ++j)
+        if (fluid(j) && in_reach(i, j)) REQUIRE(candidate[j]);
+    }
+  }
+  for (const auto& [first, stop] : plan.alone())
+    for (std::uint32_t i = first; i < stop; ++i) {
+      REQUIRE_FALSE(fluid(i));
+      ++seen[i], ++alone;
+      for (std::uint32_t j = 0; j < p.size(); ++j) REQUIRE_FALSE((fluid(j) && in_reach(i, j)));
+    }
+  for (std::uint32_t i = 0; i < p.size(); ++i) REQUIRE(seen[i] == (fluid(i) ? 0 : 1));
+  CHECK(reached > 0);
+  CHECK(alone > 0);
+  // A plan is made once per build: the next build's plan follows the particles to their new order.
+  for (std::size_t i = 0; i < p.size(); ++i) p.x[i] = 1.0f - p.x[i], p.y[i] = 1.0f - p.y[i];
+  g.build(p);
+  kind = p.column(p.kinds()).data();
+  plan.plan(g, kind);
+  for (const GatherPlan::Cell& cell : plan.cells())
+    for (std::uint32_t i = cell.homes; i < cell.stop; ++i) REQUIRE_FALSE(fluid(i));
 }
 
 TEST_CASE("a reorder moves every column it carries, within runs of successive indices and outside them",
