@@ -251,14 +251,14 @@ class Wcsph final : public ForceModel {
                           plan_, wall_done);
       // The boundary particles no fluid reaches: every sum 0.
       const float alone_pressure = wall_pressure(0.0f, 0.0f, 0.0f),
-                  alone_density = density_of(alone_pressure);
+                  alone_density = density_of(alone_pressure), alone_inv = 1.0f / alone_density;
       const auto& alone = plan_.alone();
       for_each_chunk(alone.size(), [&](std::size_t b, std::size_t m) {
         for (std::size_t r = b; r < b + m; ++r) {
           const auto [first, stop] = alone[r];
           std::fill(pressure + first, pressure + stop, alone_pressure);
           std::fill(wall_density_.data() + first, wall_density_.data() + stop, alone_density);
-          std::fill(inv + first, inv + stop, 1.0f / alone_density);
+          std::fill(inv + first, inv + stop, alone_inv);
         }
       });
       timer.emplace(profile, "wcsph.pair", ScopedTimer::kGoesOn);

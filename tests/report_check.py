@@ -15,6 +15,7 @@ from html.parser import HTMLParser
 
 SECTIONS = ["machine", "seed", "accuracy", "stability", "pictures", "conclusions"]
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "reports"))
+import pipeline.accuracy as accuracy  # noqa: E402
 from pipeline.main import TINY_CASES as CASES  # noqa: E402  the cases the tiny report runs
 DATA = ["bench.json", "threads.json", "sweep.csv", "sweep_curves.csv", "stability_map.csv",
         "stability_critical.csv", "seed_critical.csv", "work_precision.md", "report.md"]
@@ -218,7 +219,6 @@ def check_numbers(out, md, models):
         checked += 1
     # The committed rows of the cases the report did not run (reports/long_runs.csv), in its per-case table
     # with their own numbers and a line naming where they come from.
-    import pipeline.accuracy as accuracy
     long = accuracy.long_runs({r["case"] for r in sweep})
     if long and "| case | model | metric | recommended setting |" in md:
         shown = {(c, m, k): v for c, m, k, v, *_ in table(md, ["case", "model", "metric", "recommended setting"])}

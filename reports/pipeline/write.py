@@ -96,8 +96,8 @@ def accuracy_section(doc, groups, rows, cases, wp_figs, curve_fig):
                  + "; ".join(f"{r['model']}, {r['setting']}" for r in recs)
                  + ". Every case at it and at its scene's own setting, without retuning; targets from the "
                  "validation cases:")
-        unrun = [name for name, c in cases.items() if c["targets"] and not any(r["case"] == name for r in rows)]
         long = accuracy.long_runs({r["case"] for r in rows})
+        unrun = [name for name, c in cases.items() if c["targets"] and not any(r["case"] == name for r in rows + long)]
         doc.table(*accuracy.per_case(rows + long, cases, recs))
         for case in dict.fromkeys(r["case"] for r in long):
             ran = [r for r in long if r["case"] == case]
@@ -105,7 +105,6 @@ def accuracy_section(doc, groups, rows, cases, wp_figs, curve_fig):
                      "the committed ones of `reports/long_runs.csv`, `forcelab sweep --case " + case + " --own "
                      "--full` by " + ", ".join(f"{r['model']} at forcelab {r['version']} ({float(r['wall_s']):.0f} "
                                                f"s on {r['machine']})" for r in ran) + ".")
-        unrun = [name for name in unrun if not any(r["case"] == name for r in long)]
         if unrun:
             doc.para(f"Not run in this report (the full one's, `make compare FULL=1`): {', '.join(unrun)}.")
     for item, (header, table) in accuracy.option_effects(rows, cases).items():
