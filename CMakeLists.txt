@@ -9,6 +9,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(FORCELAB_NATIVE "Tune for the build machine's CPU (-march=native; the pair loops then compile for its
        best SIMD target only)" OFF)
 option(FORCELAB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(FORCELAB_MPI "Build with MPI where it is found (Open MPI: mpirun -np K forcelab ...)" ON)
 option(FORCELAB_FUZZ "Build the libFuzzer targets (fuzz/; clang, with FORCELAB_SANITIZE) and nothing else" OFF)
 
 include(GNUInstallDirs)
@@ -26,6 +27,12 @@ find_package(Catch2 2 REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(hwy 1.0 REQUIRED)
 find_package(ZLIB REQUIRED)
+# MPI is optional: without it (or with FORCELAB_MPI off) forcelab is one process and its MPI tests are
+# skipped, saying why.
+if(FORCELAB_MPI AND NOT FORCELAB_FUZZ)
+  find_package(MPI COMPONENTS CXX)
+endif()
+set(FORCELAB_HAVE_MPI ${MPI_CXX_FOUND})
 
 # Flags for every forcelab target: warnings, and -fno-math-errno so that std::sqrt compiles to one
 # instruction (nothing here reads errno after a math function).
