@@ -40,6 +40,7 @@
 #include "core/overrides.h"
 #include "core/plugin.h"
 #include "core/progress.h"
+#include "core/ranks.h"
 #include "core/registry.h"
 #include "core/scene.h"
 #include "core/vtk_io.h"
@@ -271,20 +272,25 @@ int sweep(const SweepOptions& o, const Registry& registry) {
   const SweepSelection selection{o.cases, o.models, o.sets, o.scenes, o.full, o.own};
   const std::vector<SweepRun> runs = select_sweep(registry, selection);
   for (const auto& name : models_without_cases(registry))
-    if (o.models.empty() || std::find(o.models.begin(), o.models.end(), name) != o.models.end())
+    if (rank() == 0 &&
+        (o.models.empty() || std::find(o.models.begin(), o.models.end(), name) != o.models.end()))
       fmt::print(
           "model {}: no validation case (its speed: forcelab_bench; its stability: forcelab stability)\n",
           name);
-  SweepWriter writer(o.out, o.curves);
-  const auto start = std::chrono::steady_clock::now();
-  run_sweep(runs, selection, registry, [&](std::size_t k, const SweepScene& s, const CaseResult& r) {
-    writer.write(s, runs[k].case_name, r);
-    fmt::print(stderr, "[{}/{}] {} {} {} dt {:.3g} s, {} particles: {:.2f} s{}\n", k + 1, runs.size(),
-               runs[k].case_name, s.scene.model, s.scene.integrator, s.scene.dt, r.particles, r.wall_seconds,
-               r.failure.empty() ? "" : " (stopped: " + r.failure + ")");
+  // Rank 0 writes; each run goes to whichever rank is free (farm_sweep).
+  std::optional<SweepWriter> writer;
+  collectively([&] {
+    if (rank() == 0) writer.emplace(o.out, o.curves);
   });
-  fmt::print("{} runs in {:.1f} s: {}\n", runs.size(),
-             std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), o.out);
+  const auto start = std::chrono::steady_clock::now();
+  farm_sweep(runs, selection, registry, [&](std::size_t k, const SweepRows& rows) {
+    writer->append(rows);
+    fmt::print(stderr, "[{}/{}] {}\n", k + 1, runs.size(), rows.summary);
+  });
+  if (rank() == 0)
+    fmt::print("{} runs in {:.1f} s{}: {}\n", runs.size(),
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
+               rank_count() > 1 ? fmt::format(" on {} ranks", rank_count()) : "", o.out);
   return 0;
 }
 
@@ -305,53 +311,75 @@ int stability(const StabilityOptions& o, const Registry& registry) {
     return filter.empty() || std::find(filter.begin(), filter.end(), value) != filter.end();
   };
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  create_output_folder(o.out);
-  auto map_file = open_output(o.out + "/stability_map.csv");
-  auto critical_file = open_output(o.out + "/stability_critical.csv");
-  fmt::print(map_file.get(), "model,integrator,stiffness,dt,outcome,energy_ratio,late_growth\n");
-  fmt::print(critical_file.get(),
-             "model,integrator,stiffness,measured_dt,predicted_dt,measured_over_predicted,"
-             "lowest_dt_tried,theory,estimate_dt,measured_over_estimate,duration\n");
-  fmt::print("{:<12} {:<17} {:>9} {:>12} {:>12} {:>9} {:>12} {:>9}  theory\n", "model", "integrator",
-             "stiffness", "measured s", "predicted s", "ratio", "estimate s", "ratio");
   for (const auto& name : o.models)
     if (!registry.find_model(name)) throw InputError(fmt::format("--model {}: no such model", name));
   std::vector<std::string> integrators;
   for (const auto& integrator : registry.integrators())
     if (wanted(o.integrators, integrator.name)) integrators.push_back(integrator.name);
+  // The studies, one per model and stiffness, each on whichever rank is free (farm_tasks); rank 0 writes.
+  std::vector<std::pair<std::string, double>> studies;
   for (const auto& entry : registry.models()) {
-    const std::string& model = entry.name;
-    if (!wanted(o.models, model)) continue;
+    if (!wanted(o.models, entry.name)) continue;
     // --own: the model's stiffness at its default only.
-    std::vector<double> stiffnesses = stability_stiffnesses(model, registry);
+    std::vector<double> stiffnesses = stability_stiffnesses(entry.name, registry);
     if (o.own) {
       const auto defaults = defaults_of(entry.parameters);
       stiffnesses = {entry.testing.stiffness.empty() ? 0.0 : param(defaults, entry.testing.stiffness)};
     }
-    for (double k : stiffnesses) {
-      if (!wanted(o.stiffnesses, k)) continue;
-      const StabilityStudy study = stability_study(model, k, integrators, o.setup, registry);
-      for (const auto& p : study.map)
-        fmt::print(map_file.get(), "{},{},{:g},{:.6g},{},{:.6g},{:.6g}\n", p.model, p.integrator, p.stiffness,
-                   p.dt, outcome_name(p.outcome), p.energy_ratio, p.late_growth);
-      for (const auto& c : study.critical) {
-        const double ratio = c.measured / c.predicted;
-        fmt::print(critical_file.get(), "{},{},{:g},{:.6g},{:.6g},{:.4g},{:.6g},{},{:.6g},{:.4g},{:.6g}\n",
-                   c.model, c.integrator, c.stiffness, c.measured, c.predicted, ratio, c.lowest, c.theory,
-                   c.estimate, c.measured / c.estimate, c.duration);
-        fmt::print("{:<12} {:<17} {:>9g} {:>12.4g} {:>12.4g} {:>9.3f} {:>12.4g} {:>9.3f}  {}\n", c.model,
-                   c.integrator, c.stiffness, c.measured, c.predicted, ratio, c.estimate,
-                   c.measured / c.estimate, c.theory);
-      }
-      std::fflush(stdout);
-    }
+    for (double k : stiffnesses)
+      if (wanted(o.stiffnesses, k)) studies.emplace_back(entry.name, k);
   }
+  OutputFile map_file(nullptr, &std::fclose), critical_file(nullptr, &std::fclose);
+  collectively([&] {
+    if (rank() != 0) return;
+    create_output_folder(o.out);
+    map_file = open_output(o.out + "/stability_map.csv");
+    critical_file = open_output(o.out + "/stability_critical.csv");
+  });
+  if (rank() == 0) {
+    fmt::print(map_file.get(), "model,integrator,stiffness,dt,outcome,energy_ratio,late_growth\n");
+    fmt::print(critical_file.get(),
+               "model,integrator,stiffness,measured_dt,predicted_dt,measured_over_predicted,"
+               "lowest_dt_tried,theory,estimate_dt,measured_over_estimate,duration\n");
+    fmt::print("{:<12} {:<17} {:>9} {:>12} {:>12} {:>9} {:>12} {:>9}  theory\n", "model", "integrator",
+               "stiffness", "measured s", "predicted s", "ratio", "estimate s", "ratio");
+  }
+  // A study's lines: the map's rows, the critical rows, the table's rows.
+  auto lines = [&](std::size_t s) {
+    const StabilityStudy study =
+        stability_study(studies[s].first, studies[s].second, integrators, o.setup, registry);
+    std::string map, critical, table;
+    for (const auto& p : study.map)
+      map += fmt::format("{},{},{:g},{:.6g},{},{:.6g},{:.6g}\n", p.model, p.integrator, p.stiffness, p.dt,
+                         outcome_name(p.outcome), p.energy_ratio, p.late_growth);
+    for (const auto& c : study.critical) {
+      const double ratio = c.measured / c.predicted;
+      critical += fmt::format("{},{},{:g},{:.6g},{:.6g},{:.4g},{:.6g},{},{:.6g},{:.4g},{:.6g}\n", c.model,
+                              c.integrator, c.stiffness, c.measured, c.predicted, ratio, c.lowest, c.theory,
+                              c.estimate, c.measured / c.estimate, c.duration);
+      table += fmt::format("{:<12} {:<17} {:>9g} {:>12.4g} {:>12.4g} {:>9.3f} {:>12.4g} {:>9.3f}  {}\n",
+                           c.model, c.integrator, c.stiffness, c.measured, c.predicted, ratio, c.estimate,
+                           c.measured / c.estimate, c.theory);
+    }
+    return pack_strings({map, critical, table});
+  };
+  farm_tasks(studies.size(), lines, [&](std::size_t, const std::string& result) {
+    const auto parts = unpack_strings(result);
+    fmt::print(map_file.get(), "{}", parts.at(0));
+    fmt::print(critical_file.get(), "{}", parts.at(1));
+    fmt::print("{}", parts.at(2));
+    std::fflush(map_file.get()), std::fflush(critical_file.get()), std::fflush(stdout);
+  });
   return 0;
 }
 
 }  // namespace
 
 int cli_main(int argc, char** argv, Registry registry) {
+  // Under mpirun, MPI for the command's length; every rank parses the same arguments and reads the same
+  // files, so each meets the same bad input: rank 0 alone says so.
+  const RankSession ranks(argc, argv);
+  const bool speaks = rank() == 0;
   CLI::App app{"forcelab: compare particle force models on one particle system, grid and integrator set"};
   app.require_subcommand(0, 1);
   std::string simd;
@@ -453,8 +481,9 @@ int cli_main(int argc, char** argv, Registry registry) {
   const std::vector<std::string> commands = {"list", "check", "run", "resume", "sweep", "stability"};
   if (!first.empty() && first[0] != '-' &&
       std::find(commands.begin(), commands.end(), first) == commands.end()) {
-    fmt::print(stderr, "forcelab: unknown command '{}' (did you mean '{}'?)\n", one_line(first),
-               nearest_name(first, commands));
+    if (speaks)
+      fmt::print(stderr, "forcelab: unknown command '{}' (did you mean '{}'?)\n", one_line(first),
+                 nearest_name(first, commands));
     return 2;
   }
   try {
@@ -464,7 +493,7 @@ int cli_main(int argc, char** argv, Registry registry) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    fmt::print(stderr, "forcelab: {}\n", one_line(e.what()));
+    if (speaks) fmt::print(stderr, "forcelab: {}\n", one_line(e.what()));
     return 2;
   }
   try {
@@ -481,6 +510,12 @@ int cli_main(int argc, char** argv, Registry registry) {
       fmt::print(stderr, "{}", app.help());
       return 2;
     }
+    // sweep and stability spread their runs over the ranks; the rest would repeat the same work on each.
+    if (rank_count() > 1 && !*sweep_cmd && !*stability_cmd)
+      throw InputError(
+          fmt::format("{} on {} ranks: only sweep and stability run under mpirun; run it as one "
+                      "process",
+                      app.get_subcommands()[0]->get_name(), rank_count()));
     if (*list_cmd) list(registry);
     if (*check_cmd) return check_model_conforms(check_model, registry) ? 0 : 1;
     if (*run_cmd) return run(o, registry);
@@ -489,13 +524,15 @@ int cli_main(int argc, char** argv, Registry registry) {
     if (*stability_cmd) return stability(sto, registry);
     return 0;
   } catch (const InputError& e) {
-    fmt::print(stderr, "forcelab: {}\n", e.what());
+    if (speaks) fmt::print(stderr, "forcelab: {}\n", e.what());
     return 2;
   } catch (const NumericalError& e) {
-    fmt::print(stderr, "forcelab: {}\n", e.what());
+    if (speaks) fmt::print(stderr, "forcelab: {}\n", e.what());
     return 3;
+  } catch (const RanksStopped&) {
+    return 2;  // the rank that failed has said why
   } catch (const std::bad_alloc&) {
-    fmt::print(stderr, "forcelab: out of memory\n");
+    fmt::print(stderr, "forcelab: rank {}: out of memory\n", rank());
     return 2;
   }
 }

@@ -10,6 +10,7 @@
 #include "core/csv_io.h"
 #include "core/error.h"
 #include "core/overrides.h"
+#include "core/ranks.h"
 
 namespace forcelab {
 
@@ -95,18 +96,29 @@ namespace {
 constexpr std::size_t kFixedColumns = 17;  // sweep_row's columns before the metrics
 }  // namespace
 
+namespace {
+// The metric columns: the union of every case's metric names, in the cases' order.
+const std::vector<std::string>& metric_columns() {
+  static const std::vector<std::string> metrics = [] {
+    std::vector<std::string> m;
+    for (const auto& c : validation_cases())
+      for (const auto& name : c.metrics)
+        if (std::find(m.begin(), m.end(), name) == m.end()) m.push_back(name);
+    return m;
+  }();
+  return metrics;
+}
+}  // namespace
+
 SweepWriter::SweepWriter(const std::string& path, const std::string& curves_path)
     : path_(path),
       file_(open_output(path)),
       curves_(curves_path.empty() ? OutputFile(nullptr, &std::fclose) : open_output(curves_path)) {
   if (curves_) fmt::print(curves_.get(), "run,case,model,x,y\n");
-  for (const auto& c : validation_cases())
-    for (const auto& m : c.metrics)
-      if (std::find(metrics_.begin(), metrics_.end(), m) == metrics_.end()) metrics_.push_back(m);
   fmt::print(file_.get(),
              "case,model,integrator,dt,steps,spacing,stiffness,viscosity,damping,particles,wall_s,"
              "status,seed,dt_auto,boundary,pressure_floor,setting");
-  for (const auto& m : metrics_) fmt::print(file_.get(), ",{}", m);
+  for (const auto& m : metric_columns()) fmt::print(file_.get(), ",{}", m);
   fmt::print(file_.get(), "\n");
 }
 
@@ -170,24 +182,37 @@ std::string csv_field(const std::string& value) {
 }
 }  // namespace
 
-void SweepWriter::write(const SweepScene& run, const std::string& case_name, const CaseResult& result) {
-  const auto row = sweep_row(run, case_name, result);
-  std::string line;
+SweepRows sweep_rows(const SweepScene& run, const std::string& case_name, const CaseResult& result,
+                     long row) {
+  const auto cells = sweep_row(run, case_name, result);
+  SweepRows rows;
   for (std::size_t k = 0; k < kFixedColumns; ++k) {
-    if (k) line += ',';
-    line += csv_field(row[k].second);
+    if (k) rows.line += ',';
+    rows.line += csv_field(cells[k].second);
   }
-  for (const auto& m : metrics_) {
+  for (const auto& m : metric_columns()) {
     const auto at =
-        std::find_if(row.begin() + kFixedColumns, row.end(), [&](const auto& c) { return c.first == m; });
-    line += "," + (at == row.end() ? std::string() : at->second);
+        std::find_if(cells.begin() + kFixedColumns, cells.end(), [&](const auto& c) { return c.first == m; });
+    rows.line += "," + (at == cells.end() ? std::string() : at->second);
   }
-  fmt::print(file_.get(), "{}\n", line);
+  for (const auto& [x, y] : result.curve)
+    rows.curves += fmt::format("{},{},{},{:.6g},{:.6g}\n", row, case_name, run.scene.model, x, y);
+  rows.summary = fmt::format("{} {} {} dt {:.3g} s, {} particles: {:.2f} s{}", case_name, run.scene.model,
+                             run.scene.integrator, run.scene.dt, result.particles, result.wall_seconds,
+                             result.failure.empty() ? "" : " (stopped: " + result.failure + ")");
+  return rows;
+}
+
+void SweepWriter::write(const SweepScene& run, const std::string& case_name, const CaseResult& result) {
+  append(sweep_rows(run, case_name, result, rows_ + 1));
+}
+
+void SweepWriter::append(const SweepRows& rows) {
+  fmt::print(file_.get(), "{}\n", rows.line);
   std::fflush(file_.get());
   ++rows_;
   if (curves_) {
-    for (const auto& [x, y] : result.curve)
-      fmt::print(curves_.get(), "{},{},{},{:.6g},{:.6g}\n", rows_, case_name, run.scene.model, x, y);
+    fmt::print(curves_.get(), "{}", rows.curves);
     std::fflush(curves_.get());
   }
 }
@@ -198,6 +223,22 @@ void run_sweep(const std::vector<SweepRun>& runs, const SweepSelection& s, const
     const SweepScene scene = sweep_scene(runs[k], s.scenes, registry, s.sets);
     done(k, scene, find_case(runs[k].case_name)->run(scene.scene, registry));
   }
+}
+
+void farm_sweep(const std::vector<SweepRun>& runs, const SweepSelection& s, const Registry& registry,
+                const std::function<void(std::size_t k, const SweepRows&)>& done) {
+  farm_tasks(
+      runs.size(),
+      [&](std::size_t k) {
+        const SweepScene scene = sweep_scene(runs[k], s.scenes, registry, s.sets);
+        const SweepRows rows = sweep_rows(
+            scene, runs[k].case_name, find_case(runs[k].case_name)->run(scene.scene, registry), long(k) + 1);
+        return pack_strings({rows.line, rows.curves, rows.summary});
+      },
+      [&](std::size_t k, const std::string& result) {
+        const auto parts = unpack_strings(result);
+        done(k, SweepRows{parts.at(0), parts.at(1), parts.at(2)});
+      });
 }
 
 std::vector<SweepRun> select_sweep(const Registry& registry, const SweepSelection& o) {

@@ -65,6 +65,20 @@ SweepScene sweep_scene(const SweepRun& run, const std::string& scenes_dir, const
 void run_sweep(const std::vector<SweepRun>& runs, const SweepSelection& s, const Registry& registry,
                const std::function<void(std::size_t k, const SweepScene&, const CaseResult&)>& done);
 
+// A run's lines: its row of the main CSV (no newline), its curve's rows (each ending in a newline), and a
+// one-line summary for a progress line: case, model, integrator, dt, particles and wall time.
+struct SweepRows {
+  std::string line, curves, summary;
+};
+// The lines SweepWriter writes for a run, `row` its row in the main CSV (1 for the first after the header).
+SweepRows sweep_rows(const SweepScene& run, const std::string& case_name, const CaseResult& result, long row);
+
+// run_sweep spread over the ranks of an mpirun (core/ranks.h: farm_tasks), each run on whichever rank is
+// free; on rank 0, done(k, rows) for every run in the runs' order, as soon as it and all before it are in.
+// On one rank, run_sweep's loop. The rows are those of run_sweep on one process but for wall_s.
+void farm_sweep(const std::vector<SweepRun>& runs, const SweepSelection& s, const Registry& registry,
+                const std::function<void(std::size_t k, const SweepRows&)>& done);
+
 // One run's row: the columns SweepWriter writes, in its order, with the case's own metrics only (empty
 // where a metric could not be measured).
 std::vector<std::pair<std::string, std::string>> sweep_row(const SweepScene& run,
@@ -86,11 +100,11 @@ class SweepWriter {
  public:
   explicit SweepWriter(const std::string& path, const std::string& curves_path = "");
   void write(const SweepScene& run, const std::string& case_name, const CaseResult& result);
+  void append(const SweepRows& rows);  // a run's lines (sweep_rows), as write does
 
  private:
   std::string path_;
   OutputFile file_, curves_;
-  std::vector<std::string> metrics_;
   long rows_ = 0;
 };
 
