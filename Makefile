@@ -24,12 +24,14 @@ PYTHON ?= $(shell for p in /usr/bin/python3 python3; do $$p -c 'import matplotli
 
 # The comparison report, reports/latest/index.html (FULL=1: 1,048,576 particles, the larger sweep, the maps'
 # grid and wcsph's resolution study, reports/resolution.py, too; SIMD=NAME: every run on that SIMD target, as
-# forcelab --simd NAME; PLUGINS=a.so:b.so: those model plug-ins too, each as report.py --plugin). Each
+# forcelab --simd NAME; PLUGINS=a.so:b.so: those model plug-ins too, each as report.py --plugin; MPI=K: the
+# sweep's and the stability maps' jobs over K ranks of an mpirun, with the same results). Each
 # stage's result is cached in $(BUILD)/report-cache, keyed by the build, the stage's inputs and these
 # options; FRESH=1 runs every stage again.
 compare: build
 	@$(PYTHON) reports/report.py --build $(BUILD) --out reports/latest --size $(if $(FULL),full,default) \
-		$(if $(SIMD),--simd $(SIMD)) $(if $(FRESH),--fresh) $(foreach p,$(subst :, ,$(PLUGINS)),--plugin $(p))
+		$(if $(SIMD),--simd $(SIMD)) $(if $(FRESH),--fresh) \
+		$(if $(MPI),--ranks $(MPI)) $(foreach p,$(subst :, ,$(PLUGINS)),--plugin $(p))
 
 # The scene parser's fuzzer (fuzz/scene_fuzzer.cpp) for FUZZ_SECONDS: seeds from fuzz/corpus, new inputs kept
 # in build/fuzz/corpus, findings written to build/fuzz/findings/.

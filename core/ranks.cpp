@@ -118,7 +118,8 @@ void farm_root(std::size_t count, const std::function<std::string(std::size_t)>&
       int bytes = 0;
       MPI_Get_count(&status, MPI_BYTE, &bytes);
       std::string buffer(std::size_t(bytes), '\0');
-      MPI_Recv(buffer.data(), bytes, MPI_BYTE, status.MPI_SOURCE, kTagResult, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+      MPI_Recv(buffer.data(), bytes, MPI_BYTE, status.MPI_SOURCE, kTagResult, MPI_COMM_WORLD,
+               MPI_STATUS_IGNORE);
       std::int64_t k;
       std::memcpy(&k, buffer.data(), sizeof k);
       if (k >= 0) ready.emplace(std::size_t(k), buffer.substr(sizeof k));

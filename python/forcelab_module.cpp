@@ -15,6 +15,7 @@
 
 #include <array>
 #include <chrono>
+#include <memory>
 #include <optional>
 #include <string>
 #include <variant>
@@ -29,6 +30,7 @@
 #include "core/overrides.h"
 #include "core/plugin.h"
 #include "core/progress.h"
+#include "core/ranks.h"
 #include "core/registry.h"
 #include "core/scene.h"
 #include "core/thread_count.h"
@@ -288,6 +290,53 @@ PYBIND11_MODULE(forcelab, m) {
     }
   });
   m.attr("__version__") = version();
+
+  // The ranks of an mpirun (core/ranks.h), for a script that mpirun starts on every rank.
+  static std::unique_ptr<RankSession> ranks;
+  m.def(
+      "start_ranks",
+      [] {
+        if (!ranks) {
+          int argc = 0;
+          char** argv = nullptr;
+          ranks = std::make_unique<RankSession>(argc, argv);
+        }
+        return py::make_tuple(rank(), rank_count());
+      },
+      "MPI for this process if mpirun started it (else one rank): (this rank, the ranks' count); OpenMP's "
+      "threads then default to the node's cores over its ranks");
+  m.def(
+      "stop_ranks", [] { ranks.reset(); }, "MPI finalised, once every rank calls it");
+  m.def(
+      "farm",
+      [](std::size_t count, const py::function& work,
+         const std::optional<py::function>& delivered) -> py::object {
+        std::vector<std::string> results;
+        {
+          py::gil_scoped_release release;
+          farm_tasks(
+              count,
+              [&](std::size_t k) {
+                py::gil_scoped_acquire gil;
+                return std::string(py::bytes(work(k)));
+              },
+              [&](std::size_t k, const std::string& r) {
+                results.push_back(r);
+                if (delivered) {
+                  py::gil_scoped_acquire gil;
+                  (*delivered)(k);
+                }
+              });
+        }
+        if (rank() != 0) return py::none();
+        py::list out;
+        for (const auto& r : results) out.append(py::bytes(r));
+        return out;
+      },
+      py::arg("count"), py::arg("work"), py::arg("delivered") = py::none(),
+      "work(k) (bytes) for k in 0 .. count - 1, each on whichever rank is free (rank 0 too), as forcelab "
+      "sweep spreads its runs; on rank 0 the results in the order of k (delivered(k) as each comes in), "
+      "elsewhere None");
 
   py::class_<PySimulation>(m, "Simulation")
       .def(

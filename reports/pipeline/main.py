@@ -41,6 +41,8 @@ def arguments():
     ap.add_argument("--simd", default="", help="SIMD target of every run (forcelab --simd; default: the best)")
     ap.add_argument("--plugin", action="append", default=[], metavar="PATH",
                     help="a model plug-in (shared library) for every run, added to FORCELAB_PLUGINS (repeatable)")
+    ap.add_argument("--ranks", type=int, default=0,
+                    help="run the sweep's and the stability maps' jobs over this many ranks of an mpirun (MPI)")
     ap.add_argument("--fresh", action="store_true", help="run every stage, ignoring the cache")
     ap.add_argument("--cache", default="", help="folder of the stages' cached results (default: BUILD/report-cache)")
     return ap.parse_args()
@@ -115,12 +117,12 @@ def main():
                        f"threads, {size['repetitions']} repetition(s)", names,
                        lambda p: bench.run(args.build, args.simd, names, size))
     rows = stages.run("sweep", "work-precision sweep, one run per core", file_digest(scenes),
-                      lambda p: sweep.run(fl, python_dir, args.simd, scenes, size["sweep"], p))
+                      lambda p: sweep.run(fl, python_dir, args.simd, scenes, size["sweep"], p, args.ranks))
     stab = stages.run("stability", "critical dt per model, integrator and stiffness, and on the seed scene",
                       [file_digest(scenes, seed_path), stability.SEED_BLOCK],
                       lambda p: stability.run(models, [i["name"] for i in fl.integrators()], seed_path,
                                               seed["simulation"].get("integrator", "leapfrog"), python_dir,
-                                              args.simd, scenes, size["stability"], p))
+                                              args.simd, scenes, size["stability"], p, args.ranks))
     shots = stages.run("pictures", "dam break and seed scene, every model, four frames each",
                        file_digest(scenes, seed_path), lambda p: pictures.run(fl, root, size, names, p))
     study = (stages.run("resolution", "wcsph's dam break at its spacing x 1, 1/2, 1/4", file_digest(scenes),

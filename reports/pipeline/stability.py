@@ -13,7 +13,7 @@ from .figures import save
 SEED_BLOCK = [16, 8, 16]  # particles (x, y, z) of the seed block its critical dt is measured on: 2,048
 
 
-def run(models, integrators, seed_scene, seed_integrator, python_dir, simd, scenes, options, progress):
+def run(models, integrators, seed_scene, seed_integrator, python_dir, simd, scenes, options, progress, ranks=0):
     """{"map": [...], "critical": [...], "seed": [...]}: the classified runs and the critical dt rows (dicts,
     as forcelab.stability gives them)."""
     jobs, costs, kinds = [], [], []
@@ -31,7 +31,7 @@ def run(models, integrators, seed_scene, seed_integrator, python_dir, simd, scen
             costs.append(0.5)
             kinds.append("seed")
     out = {"map": [], "critical": [], "seed": []}
-    for kind, result in zip(kinds, pool.run_jobs(jobs, costs, python_dir, simd, progress, "studies")):
+    for kind, result in zip(kinds, pool.run_jobs(jobs, costs, python_dir, simd, progress, "studies", ranks)):
         out[kind] += result["critical"]
         if kind == "critical":
             out["map"] += result["map"]

@@ -10,12 +10,12 @@ from . import pool
 from .figures import save
 
 
-def run(fl, python_dir, simd, scenes, options, progress):
+def run(fl, python_dir, simd, scenes, options, progress, ranks=0):
     """Every run's row (a dict of the CSV's columns, strings, and 'curve'), in the sweep's order."""
     plan = fl.sweep_plan(scenes=scenes, **options)
     jobs = [("sweep", dict(scenes=scenes, index=[k], **options)) for k in range(len(plan))]
     costs = [p["particles"] * p["steps"] for p in plan]
-    return [rows[0] for rows in pool.run_jobs(jobs, costs, python_dir, simd, progress, "runs")]
+    return [rows[0] for rows in pool.run_jobs(jobs, costs, python_dir, simd, progress, "runs", ranks)]
 
 
 def write(rows, metrics, out):
