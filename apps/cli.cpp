@@ -130,11 +130,13 @@ void list(const Registry& registry) {
 
 // steps: those this process ran (a resumed run's, after its checkpoint).
 void summarise(const Simulation& sim, long steps, double seconds, const std::string& timing_path) {
+  if (rank() != 0) return;  // a distributed run's: rank 0's phases
   const double per = steps > 0 ? 1e3 / double(steps) : 0.0;
   fmt::print(
-      "{} steps of {} particles, model {}, integrator {}, {} threads, simd {}: {:.3f} ms/step ({:.3f} s)\n",
-      steps, sim.particles().size(), sim.model().name(), sim.integrator().name(), omp_get_max_threads(),
-      chosen_simd_target(), seconds * per, seconds);
+      "{} steps of {} particles, model {}, integrator {}, {} threads{}, simd {}: {:.3f} ms/step ({:.3f} s)\n",
+      steps, sim.particle_count(), sim.model().name(), sim.integrator().name(), omp_get_max_threads(),
+      sim.distributed() ? fmt::format(" x {} ranks", rank_count()) : "", chosen_simd_target(), seconds * per,
+      seconds);
   if (sim.model().interaction_radius() > 0.0f)
     fmt::print("  grid rebuilds: {} (skin {:g} of the interaction radius)\n", sim.grid().builds(),
                sim.grid().skin() / sim.model().interaction_radius());
@@ -143,7 +145,7 @@ void summarise(const Simulation& sim, long steps, double seconds, const std::str
   getrusage(RUSAGE_SELF, &usage);
   const double peak = double(usage.ru_maxrss) * 1024.0;
   fmt::print("  peak memory {:.1f} MiB ({:.0f} bytes per particle)\n", peak / (1024.0 * 1024.0),
-             peak / double(std::max<std::size_t>(1, sim.particles().size())));
+             peak / double(std::max<std::size_t>(1, sim.particle_count())));
   double phased = 0.0;
   for (const auto& ph : sim.profile().phases()) {
     fmt::print("  {:<22} {:9.3f} ms/step  {:5.1f}%\n", ph.name, ph.seconds * per,
@@ -155,7 +157,7 @@ void summarise(const Simulation& sim, long steps, double seconds, const std::str
     fmt::print(f.get(), "model,integrator,particles,steps,phase,seconds,ms_per_step\n");
     auto row = [&](const std::string& phase, double s) {
       fmt::print(f.get(), "{},{},{},{},{},{:.9g},{:.9g}\n", sim.model().name(), sim.integrator().name(),
-                 sim.particles().size(), steps, phase, s, s * per);
+                 sim.particle_count(), steps, phase, s, s * per);
     };
     for (const auto& ph : sim.profile().phases()) row(ph.name, ph.seconds);
     row("other", seconds - phased);
@@ -174,10 +176,26 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
+  // A distributed run's files are rank 0's, written from every rank's particles gathered there, as one
+  // process holds them, so they are the same bytes.
+  const bool root = rank() == 0;
+  auto measured = [&] {
+    const std::optional<ParticleSet> all = sim.gathered();
+    return all ? measure(*all, sim.model().particle_mass()) : Diagnostics{};
+  };
+  if (sim.distributed() && (!o.vtk.empty() || !o.probes.empty() || !o.checkpoint.empty()))
+    throw InputError(fmt::format("{} on {} ranks: not yet (run it as one process)",
+                                 !o.vtk.empty()      ? "--vtk"
+                                 : !o.probes.empty() ? "--probes"
+                                                     : "--checkpoint",
+                                 rank_count()));
   std::optional<DiagnosticsWriter> diagnostics;
   std::optional<VtkWriter> vtk;
-  if (!o.vtk.empty()) vtk.emplace(o.vtk);
-  if (!o.diagnostics.empty()) diagnostics.emplace(o.diagnostics);
+  collectively([&] {
+    if (root && !o.vtk.empty()) vtk.emplace(o.vtk);
+    if (root && !o.diagnostics.empty()) diagnostics.emplace(o.diagnostics);
+  });
+  const bool diagnosing = !o.diagnostics.empty();
   std::optional<ProbeWriter> probes;
   if (!o.probes.empty()) {
     if (scene.probes.empty()) throw InputError(fmt::format("--probes: {} has no [[probe]]", scene.source));
@@ -185,8 +203,11 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
     probes.emplace(o.probes, scene.probes);
   }
   if (fresh) {
-    if (diagnostics || vtk) sim.evaluate();  // densities for step 0; the first step reuses this evaluation
-    if (diagnostics) diagnostics->write(0, 0.0, 0.0, measure(sim.particles(), sim.model().particle_mass()));
+    if (diagnosing || vtk) sim.evaluate();  // densities for step 0; the first step reuses this evaluation
+    if (diagnosing) {
+      const Diagnostics d = measured();
+      if (diagnostics) diagnostics->write(0, 0.0, 0.0, d);
+    }
     if (vtk) vtk->write(sim.particles(), 0.0);
     if (probes) probes->write(0, 0.0, measure_probes(sim, scene.probes));
   }
@@ -197,18 +218,22 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
     if (!stop_signal)
       run_to_end(scene, sim, [&](double dt) {
         const long s = sim.steps_done();
-        if (diagnostics)
-          diagnostics->write(s, sim.time(), dt, measure(sim.particles(), sim.model().particle_mass()));
+        if (diagnosing) {
+          const Diagnostics d = measured();
+          if (diagnostics) diagnostics->write(s, sim.time(), dt, d);
+        }
         if (vtk && s % o.every == 0) vtk->write(sim.particles(), sim.time());
         if (probes && s % o.probe_every == 0) probes->write(s, sim.time(), measure_probes(sim, scene.probes));
         if (!o.checkpoint.empty() && o.checkpoint_every > 0 && s % o.checkpoint_every == 0)
           write_checkpoint(o.checkpoint, scene, sim), saved = s;
         progress.update(s, elapsed());
-        return !stop_signal;  // SIGINT or SIGTERM: stop after this whole step
+        // SIGINT or SIGTERM: stop after this whole step (every rank, where one got it)
+        return !(sim.distributed() ? any_rank(stop_signal != 0) : stop_signal != 0);
       });
   } catch (const NumericalError&) {
     // The failed state is never written: --dump gets the last good one, as it was before the step.
-    if (!o.dump.empty() && sim.last_good()) write_state_csv(o.dump, *sim.last_good());
+    if (!o.dump.empty() && sim.last_good())
+      if (const std::optional<ParticleSet> all = sim.gathered_last_good()) write_state_csv(o.dump, *all);
     throw;
   }
   // The checkpoint before the dump's evaluation, which the run it continues would not have made.
@@ -216,7 +241,7 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
   summarise(sim, sim.steps_done() - first, elapsed(), o.timing);
   if (!o.dump.empty()) {
     sim.evaluate();  // a, density and pressure at the final state
-    write_state_csv(o.dump, sim.particles());
+    if (const std::optional<ParticleSet> all = sim.gathered()) write_state_csv(o.dump, *all);
   }
   if (const int signal = stop_signal) {
     fmt::print(stderr, "forcelab: stopped by {} after step {} (t = {:.9g} s){}\n",
@@ -240,6 +265,7 @@ int run(const RunOptions& o, const Registry& registry) {
   ParticleSet particles = o.init.empty() ? make_particles(scene) : read_particles_csv(o.init);
   if (o.threads > 0) omp_set_num_threads(o.threads);
   Simulation sim = make_simulation(scene, registry, std::move(particles));
+  sim.distribute();  // under mpirun with several ranks
   return advance(scene, sim, o, true);
 }
 
@@ -510,11 +536,12 @@ int cli_main(int argc, char** argv, Registry registry) {
       fmt::print(stderr, "{}", app.help());
       return 2;
     }
-    // sweep and stability spread their runs over the ranks; the rest would repeat the same work on each.
-    if (rank_count() > 1 && !*sweep_cmd && !*stability_cmd)
+    // run splits its particles over the ranks, sweep and stability their runs; the rest would repeat the
+    // same work on each.
+    if (rank_count() > 1 && !*run_cmd && !*sweep_cmd && !*stability_cmd)
       throw InputError(
-          fmt::format("{} on {} ranks: only sweep and stability run under mpirun; run it as one "
-                      "process",
+          fmt::format("{} on {} ranks: only run, sweep and stability run under mpirun; run it "
+                      "as one process",
                       app.get_subcommands()[0]->get_name(), rank_count()));
     if (*list_cmd) list(registry);
     if (*check_cmd) return check_model_conforms(check_model, registry) ? 0 : 1;

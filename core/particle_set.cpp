@@ -7,6 +7,7 @@
 
 #include "core/particle_set.h"
 
+#include <bit>
 #include <numeric>
 
 #include <omp.h>
@@ -164,6 +165,55 @@ void ParticleSet::permute(std::span<const std::uint32_t> order, bool derived_too
   }
   for (auto* c : columns) c->swap(scratch_);
   id.swap(scratch_id_);
+}
+
+std::vector<std::vector<float>*> ParticleSet::packed_columns(bool derived_too) {
+  std::vector<std::vector<float>*> columns = {&x, &y, &z, &vx, &vy, &vz};
+  for (auto& c : extra_)
+    if (!c.derived) columns.push_back(&c.data);
+  if (derived_too) {
+    columns.insert(columns.end(), {&ax, &ay, &az});
+    for (auto& c : extra_)
+      if (c.derived) columns.push_back(&c.data);
+  }
+  return columns;
+}
+
+std::size_t ParticleSet::row_width(bool derived_too) const {
+  return 1 + const_cast<ParticleSet*>(this)->packed_columns(derived_too).size();
+}
+
+void ParticleSet::pack_rows(std::span<const std::uint32_t> rows, bool derived_too,
+                            std::vector<float>& out) const {
+  const auto columns = const_cast<ParticleSet*>(this)->packed_columns(derived_too);
+  const std::size_t at = out.size(), width = 1 + columns.size();
+  out.resize(at + rows.size() * width);
+  float* o = out.data() + at;
+  for (const std::uint32_t r : rows) {
+    *o++ = std::bit_cast<float>(id[r]);
+    for (const auto* c : columns) *o++ = (*c)[r];
+  }
+}
+
+void ParticleSet::keep_rows(std::span<const std::uint32_t> keep, std::span<const float> packed,
+                            bool derived_too) {
+  const auto columns = packed_columns(derived_too);
+  const std::size_t width = 1 + columns.size(), added = packed.size() / width, n = keep.size() + added;
+  std::vector<std::vector<float>*> all = {&x, &y, &z, &vx, &vy, &vz, &ax, &ay, &az};
+  for (auto& c : extra_) all.push_back(&c.data);
+  for (auto* c : all) {
+    std::vector<float> kept(n + kSlack, 0.0f);
+    for (std::size_t k = 0; k < keep.size(); ++k) kept[k] = (*c)[keep[k]];
+    c->swap(kept);
+  }
+  std::vector<std::uint32_t> ids(n);
+  for (std::size_t k = 0; k < keep.size(); ++k) ids[k] = id[keep[k]];
+  const float* in = packed.data();
+  for (std::size_t k = keep.size(); k < n; ++k) {
+    ids[k] = std::bit_cast<std::uint32_t>(*in++);
+    for (auto* c : columns) (*c)[k] = *in++;
+  }
+  id.swap(ids);
 }
 
 std::vector<std::uint32_t> ParticleSet::index_by_id() const {

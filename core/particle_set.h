@@ -91,6 +91,15 @@ class ParticleSet {
     return h == npos ? Kind::kFluid : Kind(std::uint8_t(column(h)[i]));
   }
 
+  // Rows between the ranks of an mpirun (engine/decomposition.h). pack_rows appends to `out` the values of
+  // each listed row, a row after another: its id's bits, then its state (what reorder_state carries), then
+  // with derived_too the acceleration and the derived extras, in the columns' order. keep_rows makes the set
+  // its listed rows, in that order, followed by the packed ones (rows of a set with the same columns,
+  // packed alike; with derived_too false, their derived values 0).
+  std::size_t row_width(bool derived_too) const;
+  void pack_rows(std::span<const std::uint32_t> rows, bool derived_too, std::vector<float>& out) const;
+  void keep_rows(std::span<const std::uint32_t> keep, std::span<const float> packed, bool derived_too);
+
   // Index of every particle by id (inverse of the id column).
   std::vector<std::uint32_t> index_by_id() const;
 
@@ -106,6 +115,8 @@ class ParticleSet {
     bool derived;
   };
   void permute(std::span<const std::uint32_t> order, bool derived_too);
+  // The float columns in pack_rows's order: the state's, then (derived_too) the derived ones.
+  std::vector<std::vector<float>*> packed_columns(bool derived_too);
   std::vector<Column> extra_;
   std::vector<Integrated> integrated_;
   std::vector<float> scratch_;

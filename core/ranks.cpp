@@ -229,6 +229,114 @@ void farm_tasks(std::size_t count, const std::function<std::string(std::size_t)>
   for (std::size_t k = 0; k < count; ++k) deliver(k, work(k));
 }
 
+bool any_rank(bool value) {
+#ifdef FORCELAB_HAVE_MPI
+  if (g_count > 1) {
+    int mine = value ? 1 : 0, any = 0;
+    MPI_Allreduce(&mine, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    return any != 0;
+  }
+#endif
+  return value;
+}
+
+void min_over_ranks(std::span<double> values) {
+#ifdef FORCELAB_HAVE_MPI
+  if (g_count > 1)
+    MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+#else
+  (void)values;
+#endif
+}
+
+void max_over_ranks(std::span<double> values) {
+#ifdef FORCELAB_HAVE_MPI
+  if (g_count > 1)
+    MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+#else
+  (void)values;
+#endif
+}
+
+void sum_over_ranks(std::span<std::int64_t> values) {
+#ifdef FORCELAB_HAVE_MPI
+  if (g_count > 1)
+    MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
+#else
+  (void)values;
+#endif
+}
+
+void shift_bytes(int to, std::span<const std::byte> send, int from, std::span<std::byte> receive) {
+#ifdef FORCELAB_HAVE_MPI
+  if (g_count > 1) {
+    MPI_Sendrecv(send.data(), int(send.size()), MPI_BYTE, to < 0 ? MPI_PROC_NULL : to, 3, receive.data(),
+                 int(receive.size()), MPI_BYTE, from < 0 ? MPI_PROC_NULL : from, 3, MPI_COMM_WORLD,
+                 MPI_STATUS_IGNORE);
+    return;
+  }
+#endif
+  (void)to, (void)send, (void)from, (void)receive;
+}
+
+std::vector<std::string> all_to_all(const std::vector<std::string>& to) {
+#ifdef FORCELAB_HAVE_MPI
+  if (g_count > 1) {
+    const std::size_t k = std::size_t(g_count);
+    std::vector<int> send_counts(k), receive_counts(k), send_at(k), receive_at(k);
+    std::string sent;
+    for (std::size_t r = 0; r < k; ++r)
+      send_at[r] = int(sent.size()), send_counts[r] = int(to[r].size()), sent += to[r];
+    MPI_Alltoall(send_counts.data(), 1, MPI_INT, receive_counts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+    int total = 0;
+    for (std::size_t r = 0; r < k; ++r) receive_at[r] = total, total += receive_counts[r];
+    std::string received(std::size_t(total), '\0');
+    MPI_Alltoallv(sent.data(), send_counts.data(), send_at.data(), MPI_BYTE, received.data(),
+                  receive_counts.data(), receive_at.data(), MPI_BYTE, MPI_COMM_WORLD);
+    std::vector<std::string> from(k);
+    for (std::size_t r = 0; r < k; ++r)
+      from[r] = received.substr(std::size_t(receive_at[r]), std::size_t(receive_counts[r]));
+    return from;
+  }
+#endif
+  return to;
+}
+
+std::vector<std::string> gather_to_root(const std::string& bytes) {
+#ifdef FORCELAB_HAVE_MPI
+  if (g_count > 1) {
+    const std::size_t k = std::size_t(g_count);
+    int size = int(bytes.size());
+    std::vector<int> sizes(k), at(k);
+    MPI_Gather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+    int total = 0;
+    for (std::size_t r = 0; r < k; ++r) at[r] = total, total += sizes[r];
+    std::string all(g_rank == 0 ? std::size_t(total) : 0, '\0');
+    MPI_Gatherv(bytes.data(), size, MPI_BYTE, all.data(), sizes.data(), at.data(), MPI_BYTE, 0,
+                MPI_COMM_WORLD);
+    std::vector<std::string> parts;
+    if (g_rank == 0)
+      for (std::size_t r = 0; r < k; ++r)
+        parts.push_back(all.substr(std::size_t(at[r]), std::size_t(sizes[r])));
+    return parts;
+  }
+#endif
+  return {bytes};
+}
+
+void broadcast_from_root(std::string& bytes) {
+#ifdef FORCELAB_HAVE_MPI
+  if (g_count > 1) {
+    std::uint64_t size = bytes.size();
+    MPI_Bcast(&size, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+    bytes.resize(size);
+    MPI_Bcast(bytes.data(), int(size), MPI_BYTE, 0, MPI_COMM_WORLD);
+  }
+#else
+  (void)bytes;
+#endif
+}
+
 std::string pack_strings(const std::vector<std::string>& parts) {
   std::string packed;
   for (const auto& s : parts) {

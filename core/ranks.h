@@ -3,7 +3,9 @@
 // mpirun, or in a build without MPI (FORCELAB_HAVE_MPI unset), there is one rank and nothing here calls
 // MPI: forcelab runs exactly as a single process.
 #include <cstddef>
+#include <cstdint>
 #include <functional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -49,6 +51,21 @@ void collectively(const std::function<void()>& f);
 // several, the rank says what on stderr and MPI_Abort stops every rank.
 void farm_tasks(std::size_t count, const std::function<std::string(std::size_t)>& work,
                 const std::function<void(std::size_t, const std::string&)>& deliver);
+
+// Collectives over every rank (each calls them alike); on one rank, the value itself.
+bool any_rank(bool value);
+void min_over_ranks(std::span<double> values);  // each element's least over the ranks (exact)
+void max_over_ranks(std::span<double> values);
+void sum_over_ranks(std::span<std::int64_t> values);
+// Sends `send` to rank `to` while receiving `receive` from rank `from` (MPI_Sendrecv); -1 for no rank on
+// either side. The receiver must know how many bytes come.
+void shift_bytes(int to, std::span<const std::byte> send, int from, std::span<std::byte> receive);
+// to[r] to rank r, for every r; returns what each rank sent this one, by rank.
+std::vector<std::string> all_to_all(const std::vector<std::string>& to);
+// On rank 0, every rank's bytes in rank order (its own first); elsewhere empty.
+std::vector<std::string> gather_to_root(const std::string& bytes);
+// Rank 0's bytes on every rank.
+void broadcast_from_root(std::string& bytes);
 
 // Several strings as one result of farm_tasks, and back.
 std::string pack_strings(const std::vector<std::string>& parts);

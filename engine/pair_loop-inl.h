@@ -365,6 +365,20 @@ HWY_INLINE Ranges forward_ranges(const UniformGrid& grid, std::uint32_t c, std::
   return r;
 }
 
+// On a rank's grid (a run over the ranks of an mpirun), the ghosts' positions and inputs brought up to date
+// from their owners before a pass reads them (grid/halo.h), so that no model needs a line for it. The
+// columns are the caller's; the pass only reads them, the refresh writes only the ghosts' entries.
+template <int kIn, int kOut>
+void refresh_ghosts(const UniformGrid& grid, const PassColumns<kIn, kOut>& c) {
+  const Halo* halo = grid.halo();
+  if (!halo) return;
+  std::array<float*, 3 + kIn> columns;
+  columns[0] = const_cast<float*>(c.x), columns[1] = const_cast<float*>(c.y),
+  columns[2] = const_cast<float*>(c.z);
+  for (int q = 0; q < kIn; ++q) columns[std::size_t(3 + q)] = const_cast<float*>(c.in[std::size_t(q)]);
+  halo->refresh(columns);
+}
+
 // Homes a .. a + K - 1 of one cell against the candidates [begin, end) of one of their ranges, kBlock at
 // a time: the homes' terms summed lane by lane into acc and, with kShares, the candidates' shares added to
 // their columns with a masked store (lanes past the range may be particles another thread writes). In the
@@ -519,6 +533,7 @@ template <class Kernel, class WhenFinal = LayerSchedule::NoRange>
 void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& kernel,
                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n,
                 const PassPhases<WhenFinal>& phases = {}) {
+  refresh_ghosts(grid, c);
   auto clear = [&](std::uint32_t begin, std::uint32_t end) {
     for (float* column : c.out) zero_range(begin, end, column);
   };
@@ -584,6 +599,7 @@ template <class Kernel>
 void gather_pass(const UniformGrid& grid, const Kernel& kernel,
                  const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, const GatherPlan& plan,
                  const Finish& when_final) {
+  refresh_ghosts(grid, c);
   const Periodic& w = grid.periodic();
   const auto count = std::int64_t(plan.cells().size());
   with_flags(
@@ -659,6 +675,7 @@ void listed_pass(const UniformGrid& grid, PairList& list, const Kernel& kernel,
                  const Finish& when_final) {
   constexpr int kOut = Kernel::kOutputs;
   constexpr bool kListing = kFrom == PairList::Source::kRangesListed;
+  refresh_ghosts(grid, c);
   const float listed2 = list.reach() * list.reach();
   list.below.resize(std::size_t(kOut));
   std::array<float*, kOut> below;

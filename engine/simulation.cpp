@@ -1,10 +1,13 @@
 #include "engine/simulation.h"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <string>
 
 #include <fmt/core.h>
 #include <omp.h>
@@ -12,6 +15,7 @@
 #include "core/columns.h"
 #include "core/diagnostics.h"
 #include "core/error.h"
+#include "core/ranks.h"
 
 namespace forcelab {
 
@@ -49,6 +53,50 @@ Simulation::Simulation(ParticleSet particles, std::unique_ptr<ForceModel> model,
   model_->attach_walls(external_);  // first: a model may set its new columns from the scene's gravity
   model_->attach(particles_);
   integrator_->attach(particles_);
+  particle_count_ = particles_.size();
+}
+
+void Simulation::distribute() {
+  if (rank_count() < 2 || ranks_) return;
+  if (!(model_->interaction_radius() > 0.0f))
+    throw InputError(
+        fmt::format("model {} on {} ranks: a model without an interaction radius runs as one process",
+                    model_->name(), rank_count()));
+  if (external_.periodic[2])
+    throw InputError(fmt::format(
+        "domain.periodic along z on {} ranks: the ranks' slabs do not yet wrap along z", rank_count()));
+  if (steps_ > 0 || grid_.builds() > 0)
+    throw InputError(
+        "distribute: only a simulation that has not evaluated yet (a resumed run is one process)");
+  ranks_ = std::make_unique<Decomposition>();
+}
+
+std::pair<std::uint32_t, std::uint32_t> Simulation::own() const {
+  if (ranks_) return {ranks_->own_begin(), ranks_->own_end()};
+  return {0, std::uint32_t(particles_.size())};
+}
+
+std::optional<ParticleSet> Simulation::gathered() const {
+  if (!ranks_) return particles_;
+  return Decomposition::gather(particles_, ranks_->own_begin(), ranks_->own_end());
+}
+
+std::optional<ParticleSet> Simulation::gathered_last_good() const {
+  if (!last_good_) return std::nullopt;
+  if (!ranks_) return last_good_;
+  return Decomposition::gather(*last_good_, last_good_own_.first, last_good_own_.second);
+}
+
+ScanPart Simulation::own_scan(const ParticleSet& p) const {
+  const auto [begin, end] = own();
+  ScanPart whole;
+  const bool acceleration = model_->stable_dt_needs_acceleration();
+  std::vector<ScanPart> parts(static_cast<std::size_t>(omp_get_max_threads()));
+  for_each_chunk(end - begin, [&](std::size_t b, std::size_t m) {
+    parts[std::size_t(omp_get_thread_num())].add(scan_part(p, acceleration, begin + b, begin + b + m));
+  });
+  for (const auto& part : parts) whole.add(part);
+  return whole;
 }
 
 void Simulation::evaluate_into(ParticleSet& p, const Finish& before, const Finish& then, bool scan) {
@@ -59,12 +107,30 @@ void Simulation::evaluate_into(ParticleSet& p, const Finish& before, const Finis
   if (before)
     for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
       before(std::uint32_t(b), std::uint32_t(b + m));
-      if (gridded && grid_.moved_too_far(p, b, b + m)) moved.store(true, std::memory_order_relaxed);
+      if (gridded && !ranks_ && grid_.moved_too_far(p, b, b + m))
+        moved.store(true, std::memory_order_relaxed);
     });
-  if (gridded) {
+  if (gridded && ranks_) {
+    // Every rank builds where one process would: where one of its own particles has moved too far (the
+    // ghosts' positions are their owners' and are checked there).
+    ScopedTimer t(profile_, "grid");
+    const auto [begin, end] = own();
+    std::atomic<bool> own_moved{grid_.builds() == 0};
+    for_each_chunk(end - begin, [&](std::size_t b, std::size_t m) {
+      if (grid_.moved_too_far(p, begin + b, begin + b + m)) own_moved.store(true, std::memory_order_relaxed);
+    });
+    if (any_rank(own_moved.load())) {
+      ranks_->redistribute(p, grid_);
+      grid_.build(p);
+      ranks_->index(grid_);
+    } else {
+      grid_.update(p, false);
+    }
+  } else if (gridded) {
     ScopedTimer t(profile_, "grid");
     before ? grid_.update(p, moved.load()) : grid_.update(p);
   }
+  const auto [own_begin, own_end] = own();
   const bool external = external_.active(), acceleration = model_->stable_dt_needs_acceleration();
   const std::size_t kinds = p.kinds();
   if (scan) scan_parts_.assign(std::size_t(omp_get_max_threads()), {});
@@ -72,7 +138,9 @@ void Simulation::evaluate_into(ParticleSet& p, const Finish& before, const Finis
     if (external) add_external(p, external_, begin, end);
     if (kinds != ParticleSet::npos) hold_boundary(p, kinds, begin, end);
     if (then) then(begin, end);
-    if (scan) scan_parts_[std::size_t(omp_get_thread_num())].part.add(scan_part(p, acceleration, begin, end));
+    if (scan && std::max(begin, own_begin) < std::min(end, own_end))  // the own particles alone
+      scan_parts_[std::size_t(omp_get_thread_num())].part.add(
+          scan_part(p, acceleration, std::max(begin, own_begin), std::min(end, own_end)));
   });
 }
 
@@ -121,7 +189,14 @@ void Simulation::prepare() {
   if (!acceleration_current_) evaluate();
   // Before the first step the guard has not scanned yet: its report of the last good state needs this one.
   if (steps_ == 0) {
-    last_bounds_ = scan_state(particles_, model_->stable_dt_needs_acceleration()).bounds;
+    if (ranks_) {
+      ScanPart part = own_scan(particles_);
+      std::array<double, 2> extremes = {part.v2, part.a2};
+      max_over_ranks(extremes);
+      last_bounds_ = {std::sqrt(extremes[0]), std::sqrt(extremes[1])};
+    } else {
+      last_bounds_ = scan_state(particles_, model_->stable_dt_needs_acceleration()).bounds;
+    }
     if (energy_limit_ < std::numeric_limits<double>::infinity() && !initial_energy_)
       initial_energy_ = energy();
   }
@@ -129,6 +204,28 @@ void Simulation::prepare() {
 
 std::optional<Simulation::Energy> Simulation::energy() {
   if (!acceleration_current_) evaluate();
+  if (ranks_) {
+    // Rank 0's sums over every particle, with cells of its own over them (the same cells as the ranks'
+    // where the grid was just built; else laid afresh, so the sums may differ in their last bits from
+    // one process's), said to every rank.
+    std::optional<ParticleSet> all = gathered();
+    std::array<double, 4> e = {0.0, 0.0, 0.0, 0.0};  // has a potential, kinetic, model, external
+    if (all) {
+      UniformGrid grid = grid_;
+      grid.set_halo(nullptr), grid.set_cover(std::nullopt);
+      grid.build(*all);
+      if (const std::optional<double> model = model_->potential_energy(*all, grid)) {
+        const double mass = model_->particle_mass();
+        e = {1.0, measure(*all, mass).kinetic_energy, *model,
+             external_potential_energy(*all, external_, mass)};
+      }
+    }
+    std::string bytes(reinterpret_cast<const char*>(e.data()), sizeof e);
+    broadcast_from_root(bytes);
+    std::memcpy(e.data(), bytes.data(), sizeof e);
+    if (e[0] == 0.0) return std::nullopt;
+    return Energy{e[1], e[2], e[3]};
+  }
   const std::optional<double> model = model_->potential_energy(particles_, grid_);
   if (!model) return std::nullopt;
   const double mass = model_->particle_mass();
@@ -137,6 +234,9 @@ std::optional<Simulation::Energy> Simulation::energy() {
 }
 
 std::optional<FieldSample> Simulation::sample(const Vec3f& x) {
+  if (ranks_)
+    throw InputError(
+        fmt::format("probes on {} ranks: not yet (run the probes as one process)", rank_count()));
   if (!acceleration_current_) evaluate();
   return model_->sample(particles_, grid_, x);
 }
@@ -148,7 +248,7 @@ double Simulation::stable_dt() {
 
 void Simulation::step(double dt) {
   prepare();
-  if (last_good_) *last_good_ = particles_;
+  if (last_good_) *last_good_ = particles_, last_good_own_ = own();
   // The integrator's own time is its total less the evaluations it called, which time themselves.
   auto evaluated = [this] {
     double s = 0.0;
@@ -173,25 +273,55 @@ void Simulation::step(double dt) {
   acceleration_current_ = integrator_->ends_with_current_acceleration();
   time_ += dt;
   ++steps_;
-  if (scan) {
-    ScanPart whole;
+  ScanPart whole;
+  if (scan)
     for (const auto& slot : scan_parts_) whole.add(slot.part);
-    guard(dt, scan_result(particles_, whole));
-  } else {
-    guard(dt, scan_state(particles_, model_->stable_dt_needs_acceleration()));
-  }
+  if (ranks_)
+    guard_ranks(dt, scan ? whole : own_scan(particles_));
+  else
+    guard(dt, scan ? scan_result(particles_, whole)
+                   : scan_state(particles_, model_->stable_dt_needs_acceleration()));
 }
 
 void Simulation::guard(double dt, const StateScan& s) {
-  const ParticleSet& p = particles_;
+  if (std::optional<NumericalError> failure = guard_failure(particles_, dt, s)) throw *failure;
+  last_bounds_ = s.bounds;
+  if (initial_energy_ && steps_ % kEnergyEvery == 0) guard_energy(dt);
+}
+
+void Simulation::guard_ranks(double dt, ScanPart own) {
+  std::array<double, 3> worst = {own.v2, own.a2, own.bad};
+  max_over_ranks(worst);
+  const StateBounds bounds{std::sqrt(worst[0]), std::sqrt(worst[1])};
+  if (worst[2] > 0.0 || dt > guard_factor_ * model_->stable_dt(bounds)) {
+    // As one process would say it, from every particle: rank 0's message on every rank.
+    std::string message;
+    long particle = -1;
+    if (const std::optional<ParticleSet> all = gathered()) {
+      ScanPart parts = own;
+      parts.v2 = float(worst[0]), parts.a2 = float(worst[1]), parts.bad = float(worst[2]);
+      if (const auto failure = guard_failure(*all, dt, scan_result(*all, parts)))
+        message = failure->what(), particle = failure->particle;
+    }
+    message += fmt::format("\n{}", particle);
+    broadcast_from_root(message);
+    const std::size_t cut = message.rfind('\n');
+    if (cut > 0) throw NumericalError(message.substr(0, cut), steps_, std::stol(message.substr(cut + 1)));
+  }
+  last_bounds_ = bounds;
+  if (initial_energy_ && steps_ % kEnergyEvery == 0) guard_energy(dt);
+}
+
+std::optional<NumericalError> Simulation::guard_failure(const ParticleSet& p, double dt,
+                                                        const StateScan& s) const {
   if (s.first_bad != StateScan::npos) {
     const std::size_t i = s.first_bad;
     const bool position = !std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]);
-    throw NumericalError(fmt::format("step {}, t = {:.6g} s: particle {} has a non-finite {} (dt = {:g} s; "
-                                     "the model's stable step at the state before was {:.3g} s)",
-                                     steps_, time_, p.id[i], position ? "position" : "velocity", dt,
-                                     model_->stable_dt(last_bounds_)),
-                         steps_, long(p.id[i]));
+    return NumericalError(fmt::format("step {}, t = {:.6g} s: particle {} has a non-finite {} (dt = {:g} s; "
+                                      "the model's stable step at the state before was {:.3g} s)",
+                                      steps_, time_, p.id[i], position ? "position" : "velocity", dt,
+                                      model_->stable_dt(last_bounds_)),
+                          steps_, long(p.id[i]));
   }
   const double stable = model_->stable_dt(s.bounds);
   if (dt > guard_factor_ * stable) {
@@ -200,7 +330,7 @@ void Simulation::guard(double dt, const StateScan& s) {
     if (model_->stable_dt_needs_acceleration())
       extremes += fmt::format(", |a| max {:.3g} m/s^2 at particle {}", s.bounds.max_acceleration,
                               p.id[most_accelerated(p)]);
-    throw NumericalError(
+    return NumericalError(
         fmt::format("step {}, t = {:.6g} s: dt = {:g} s is more than {:g} times the model's stable step "
                     "{:.3g} s at this state ({})",
                     steps_, time_, dt, guard_factor_, stable, extremes),
@@ -209,8 +339,7 @@ void Simulation::guard(double dt, const StateScan& s) {
                       ? most_accelerated(p)
                       : fastest(p)]));
   }
-  last_bounds_ = s.bounds;
-  if (initial_energy_ && steps_ % kEnergyEvery == 0) guard_energy(dt);
+  return std::nullopt;
 }
 
 // Evaluates now where the next step would have (an integrator that does not end with the acceleration at

@@ -21,8 +21,10 @@
 // outside the evaluations it calls).
 #include <memory>
 #include <optional>
+#include <utility>
 #include <vector>
 
+#include "core/error.h"
 #include "core/external.h"
 #include "core/force_model.h"
 #include "core/integrator.h"
@@ -31,6 +33,7 @@
 #include "core/registry.h"
 #include "core/scene.h"
 #include "core/state_scan.h"
+#include "engine/decomposition.h"
 #include "grid/uniform_grid.h"
 
 namespace forcelab {
@@ -70,6 +73,18 @@ class Simulation {
   // whose stable step does not read it).
   const StateBounds& last_bounds() const { return last_bounds_; }
   const ParticleSet* last_good() const { return last_good_ ? &*last_good_ : nullptr; }
+  // The same as one process holds it (gathered(), of the last good state).
+  std::optional<ParticleSet> gathered_last_good() const;
+  // Under mpirun with several ranks: splits the run over them (engine/decomposition.h), with the same bits
+  // as one process; before the first step. Every rank made the same simulation from the same scene. Throws
+  // InputError for what it cannot split: a model without an interaction radius, a periodic z.
+  void distribute();
+  bool distributed() const { return ranks_ != nullptr; }
+  // Every particle, as one process holds it (in its memory order, every column): on rank 0 of a
+  // distributed run, the ranks' own particles gathered (every rank calls it; elsewhere nullopt); else a copy.
+  std::optional<ParticleSet> gathered() const;
+  // The particles in the run: every rank's (a distributed run's particles() are this rank's and its ghosts).
+  std::size_t particle_count() const { return particle_count_; }
   // Fills the acceleration (and model columns such as density) at the current state.
   void evaluate();
   // Kinetic energy, the model's potential energy and that of the external accelerations [J], at the
@@ -105,17 +120,28 @@ class Simulation {
   void evaluate_into(ParticleSet& p, const Finish& before, const Finish& then, bool scan);
   // s: the scan of the new state.
   void guard(double dt, const StateScan& s);
+  // The run guard's failure at dt for the scan s of p, if any (guard throws it).
+  std::optional<NumericalError> guard_failure(const ParticleSet& p, double dt, const StateScan& s) const;
+  // A distributed run's guard: the own particles' scan over every rank; a failure said as one process would
+  // (from the gathered state) on every rank.
+  void guard_ranks(double dt, ScanPart own);
+  // The own particles of a distributed run: [begin, end) of particles_ (all of them otherwise).
+  std::pair<std::uint32_t, std::uint32_t> own() const;
+  ScanPart own_scan(const ParticleSet& p) const;
   void guard_energy(double dt);
   // Evaluates if the acceleration is stale, and before the first step finds the state's bounds.
   void prepare();
 
   ParticleSet particles_;
+  std::size_t particle_count_ = 0;
   std::unique_ptr<ForceModel> model_;
   std::unique_ptr<Integrator> integrator_;
   External external_;
   UniformGrid grid_;  // unused (empty) for a model with no interaction radius
   Profile profile_;
+  std::unique_ptr<Decomposition> ranks_;  // a distributed run's
   std::optional<ParticleSet> last_good_;
+  std::pair<std::uint32_t, std::uint32_t> last_good_own_;
   StateBounds last_bounds_;      // of the state before the step
   struct alignas(64) ScanSlot {  // a thread's part of the guard's scan, a cache line of its own
     ScanPart part;

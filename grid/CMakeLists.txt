@@ -1,1 +1,1 @@
-target_sources(forcelab_grid PRIVATE uniform_grid.cpp)
+target_sources(forcelab_grid PRIVATE halo.cpp uniform_grid.cpp)

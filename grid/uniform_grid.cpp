@@ -78,8 +78,10 @@ void UniformGrid::build_for<HWY_TARGET>(ParticleSet& p) {
   }
   // Cover only the particles' bounding box (within the domain): cells where no particle is cost memory and
   // time in every pass over the cells. Min and max are exact, so the fit is the same for any thread count.
-  Vec3f lo = box_max_, hi = box_min_;
-  {
+  if (cover_) {
+    fit_cover();
+  } else {
+    Vec3f lo = box_max_, hi = box_min_;
     const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
     const auto n = static_cast<std::int64_t>(p.size());
     float lx = lo[0], ly = lo[1], lz = lo[2], hx = hi[0], hy = hi[1], hz = hi[2];
@@ -89,15 +91,8 @@ void UniformGrid::build_for<HWY_TARGET>(ParticleSet& p) {
       lx = x[i] < lx ? x[i] : lx, ly = y[i] < ly ? y[i] : ly, lz = z[i] < lz ? z[i] : lz;
       hx = x[i] > hx ? x[i] : hx, hy = y[i] > hy ? y[i] : hy, hz = z[i] > hz ? z[i] : hz;
     }
-    lo = {lx, ly, lz}, hi = {hx, hy, hz};
+    fit_box({lx, ly, lz}, {hx, hy, hz});
   }
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = std::max(lo[a], box_min_[a]);
-    hi[a] = std::min(hi[a], box_max_[a]);
-    if (!(hi[a] >= lo[a])) lo[a] = box_min_[a], hi[a] = box_max_[a];  // no particle inside on this axis
-    if (periodic_.axes[a]) lo[a] = box_min_[a], hi[a] = box_max_[a];  // the cells wrap round the domain
-  }
-  fit(lo, hi);
 
   const std::size_t n = p.size(), ncell = cell_count();
   const int threads = omp_get_max_threads();
@@ -238,6 +233,20 @@ float Periodic::wrap(float x, int a) const {
     if (w < lo) w += l;
   }
   return w < lo ? lo : w >= hi ? lo : w;  // a value rounded onto a face goes in at the lower one
+}
+
+void UniformGrid::fit_box(Vec3f lo, Vec3f hi) {
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::max(lo[a], box_min_[a]);
+    hi[a] = std::min(hi[a], box_max_[a]);
+    if (!(hi[a] >= lo[a])) lo[a] = box_min_[a], hi[a] = box_max_[a];  // no particle inside on this axis
+    if (periodic_.axes[a]) lo[a] = box_min_[a], hi[a] = box_max_[a];  // the cells wrap round the domain
+  }
+  fit(lo, hi);
+}
+
+void UniformGrid::fit_cover() {
+  if (cover_) fit_box(cover_->first, cover_->second);
 }
 
 UniformGrid::UniformGrid(const Vec3f& box_min, const Vec3f& box_max, float radius, float skin, int split_x,

@@ -32,10 +32,13 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
+#include <utility>
 #include <vector>
 
 #include "core/particle_set.h"
 #include "core/state_io.h"
+#include "grid/halo.h"
 
 namespace forcelab {
 
@@ -95,6 +98,16 @@ class UniformGrid {
   void build_for(ParticleSet& p);
   template <std::int64_t kTarget>
   bool moved_too_far_for(const ParticleSet& p, std::size_t begin, std::size_t end) const;
+  // The box the builds cover instead of their particles' bounding box (clipped to the domain as that is):
+  // on a rank of an mpirun, every rank's particles' box, so that the ranks' cells are the one process's;
+  // nullopt (the default): the particles' own.
+  void set_cover(const std::optional<std::pair<Vec3f, Vec3f>>& cover) { cover_ = cover; }
+  // Lays the cells over the cover as the next build will, for a caller that needs their layers first (the
+  // cells' particle ranges are invalid until that build).
+  void fit_cover();
+  // The ghost layers of a rank's grid (grid/halo.h), or null; every pair pass refreshes through it.
+  void set_halo(const Halo* halo) { halo_ = halo; }
+  const Halo* halo() const { return halo_; }
   long builds() const { return builds_; }
   // Different for every build of every grid (0 before the first): what a model that keeps something of
   // the cells between evaluations compares to know they are the same cells, holding the same particles.
@@ -313,6 +326,8 @@ class UniformGrid {
 
   // Lays the cells over [lo, hi] (a part of the domain), cells no smaller than cell_size_.
   void fit(const Vec3f& lo, const Vec3f& hi);
+  // fit over a bounding box, clipped to the domain (the whole domain along a periodic axis).
+  void fit_box(Vec3f lo, Vec3f hi);
   void next_generation();
 
   Vec3f box_min_, box_max_;  // the domain
@@ -327,6 +342,8 @@ class UniformGrid {
   long builds_ = 0;
   std::uint64_t generation_ = 0;
   bool just_built_ = false;
+  std::optional<std::pair<Vec3f, Vec3f>> cover_;
+  const Halo* halo_ = nullptr;
   std::vector<std::uint32_t> cell_start_;     // cell_count() + 1 offsets; the seed's F, with L = next F - 1
   std::vector<std::uint32_t> particle_cell_;  // cell of each particle, in memory order, at the last build
   std::vector<float> built_x_, built_y_, built_z_;  // positions at the last build (only with a skin)

@@ -1,0 +1,139 @@
+#include "engine/decomposition.h"
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+#include <string>
+
+#include <fmt/core.h>
+
+#include "core/error.h"
+#include "core/ranks.h"
+
+namespace forcelab {
+
+namespace {
+// The slabs: K runs of whole layers, each at least one layer, each holding about 1/K of the particles
+// (rank r's first layer the first whose layers below hold r/K of them).
+std::vector<int> cut(const std::vector<std::int64_t>& per_layer, int ranks) {
+  const int nz = int(per_layer.size());
+  std::int64_t total = 0;
+  for (auto c : per_layer) total += c;
+  std::vector<int> bounds(std::size_t(ranks) + 1, nz);
+  bounds[0] = 0;
+  std::int64_t below = 0;
+  int z = 0;
+  for (int r = 1; r < ranks; ++r) {
+    const std::int64_t target = total * r / ranks;
+    while (z < nz && below + per_layer[std::size_t(z)] <= target) below += per_layer[std::size_t(z++)];
+    // at least one layer each, and one left for every rank above
+    const int lowest = bounds[std::size_t(r) - 1] + 1, highest = nz - (ranks - r);
+    bounds[std::size_t(r)] = std::clamp(z, lowest, highest);
+  }
+  return bounds;
+}
+}  // namespace
+
+void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
+  const int ranks = rank_count(), me = rank();
+  if (whole_) own_begin_ = 0, own_end_ = std::uint32_t(p.size());
+  // The cover: every rank's own particles' bounding box (min and max are exact in any order), written as
+  // the grid's own so that NaN changes nothing.
+  std::array<double, 3> lo, hi;
+  {
+    const Vec3f far_lo = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
+                          std::numeric_limits<float>::max()};
+    float l[3] = {far_lo[0], far_lo[1], far_lo[2]}, h[3] = {-far_lo[0], -far_lo[1], -far_lo[2]};
+    const float* x[3] = {p.x.data(), p.y.data(), p.z.data()};
+    for (std::uint32_t i = own_begin_; i < own_end_; ++i)
+      for (int a = 0; a < 3; ++a) l[a] = x[a][i] < l[a] ? x[a][i] : l[a], h[a] = x[a][i] > h[a] ? x[a][i] : h[a];
+    for (int a = 0; a < 3; ++a) lo[std::size_t(a)] = l[a], hi[std::size_t(a)] = h[a];
+  }
+  min_over_ranks(lo), max_over_ranks(hi);
+  grid.set_cover(std::pair{Vec3f{float(lo[0]), float(lo[1]), float(lo[2])},
+                           Vec3f{float(hi[0]), float(hi[1]), float(hi[2])}});
+  grid.fit_cover();
+  const int nz = grid.dims()[2];
+  if (nz < ranks)
+    throw InputError(fmt::format("{} ranks: the grid has only {} layers of cells along z, one at least per rank",
+                                 ranks, nz));
+  std::vector<int> layer(own_end_ - own_begin_);
+  std::vector<std::int64_t> per_layer(std::size_t(nz), 0);
+  for (std::uint32_t i = own_begin_; i < own_end_; ++i) {
+    const int z = grid.coord(p.z[i], 2);
+    layer[i - own_begin_] = z;
+    ++per_layer[std::size_t(z)];
+  }
+  if (!whole_) sum_over_ranks(per_layer);
+  bounds_ = cut(per_layer, ranks);
+  auto owner = [&](int z) {
+    return int(std::upper_bound(bounds_.begin(), bounds_.end(), z) - bounds_.begin()) - 1;
+  };
+  // Each particle to its owner, and to the neighbour whose ghost layer holds it; this rank's own share kept.
+  std::vector<std::uint32_t> keep;
+  std::vector<std::vector<std::uint32_t>> rows(static_cast<std::size_t>(ranks));
+  for (std::uint32_t i = own_begin_; i < own_end_; ++i) {
+    const int z = layer[i - own_begin_], r = owner(z);
+    const bool to_below = r > 0 && z == bounds_[std::size_t(r)],
+               to_above = r + 1 < ranks && z + 1 == bounds_[std::size_t(r) + 1];
+    for (const int to : {r, to_below ? r - 1 : -1, to_above ? r + 1 : -1}) {
+      if (to < 0) continue;
+      if (to == me)
+        keep.push_back(i);
+      else if (!whole_)
+        rows[std::size_t(to)].push_back(i);
+    }
+  }
+  std::vector<float> received;
+  if (!whole_) {
+    std::vector<std::string> to(static_cast<std::size_t>(ranks));
+    std::vector<float> packed;
+    for (int r = 0; r < ranks; ++r) {
+      packed.clear();
+      p.pack_rows(rows[std::size_t(r)], false, packed);
+      to[std::size_t(r)].assign(reinterpret_cast<const char*>(packed.data()), packed.size() * sizeof(float));
+      migrated_ += rows[std::size_t(r)].size();
+    }
+    for (const std::string& from : all_to_all(to)) {
+      const std::size_t at = received.size();
+      received.resize(at + from.size() / sizeof(float));
+      std::memcpy(received.data() + at, from.data(), from.size());
+    }
+  }
+  p.keep_rows(keep, received, false);
+  whole_ = false;
+}
+
+void Decomposition::index(UniformGrid& grid) {
+  const int ranks = rank_count(), me = rank();
+  const int first = bounds_[std::size_t(me)], end = bounds_[std::size_t(me) + 1];
+  own_begin_ = grid.layer_begin(first), own_end_ = grid.layer_begin(end);
+  halo_.below = me > 0 ? Halo::Side{me - 1, grid.layer_begin(first), grid.layer_begin(first + 1),
+                                    grid.layer_begin(first - 1), grid.layer_begin(first)}
+                       : Halo::Side{};
+  halo_.above = me + 1 < ranks ? Halo::Side{me + 1, grid.layer_begin(end - 1), grid.layer_begin(end),
+                                            grid.layer_begin(end), grid.layer_begin(end + 1)}
+                               : Halo::Side{};
+  grid.set_halo(&halo_);
+}
+
+std::optional<ParticleSet> Decomposition::gather(const ParticleSet& p, std::uint32_t begin, std::uint32_t end) {
+  std::vector<std::uint32_t> own(end - begin);
+  for (std::uint32_t i = begin; i < end; ++i) own[i - begin] = i;
+  std::vector<float> packed;
+  p.pack_rows(own, true, packed);
+  const std::vector<std::string> parts =
+      gather_to_root(std::string(reinterpret_cast<const char*>(packed.data()), packed.size() * sizeof(float)));
+  if (rank() != 0) return std::nullopt;
+  std::vector<float> all;
+  for (const std::string& part : parts) {
+    const std::size_t at = all.size();
+    all.resize(at + part.size() / sizeof(float));
+    std::memcpy(all.data() + at, part.data(), part.size());
+  }
+  ParticleSet whole = p;
+  whole.keep_rows({}, all, true);
+  return whole;
+}
+
+}  // namespace forcelab

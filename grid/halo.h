@@ -1,0 +1,27 @@
+#pragma once
+// Halo: a rank's ghost layers, for a grid split over the ranks of an mpirun in slabs of whole layers of
+// cells along z (engine/decomposition.h). The particles of a rank's lowest and highest layers are copied to
+// the ranks below and above, which hold them, in the same order, as their ghost layers; refresh() brings
+// those copies' values of some columns up to date. Every pair pass of the engine refreshes the columns it
+// reads before it visits the cells, so a model needs no line of its own for it.
+#include <cstdint>
+#include <span>
+
+namespace forcelab {
+
+struct Halo {
+  // One neighbour: its rank (-1: none), this rank's particles it takes copies of, and where its own copies
+  // lie here.
+  struct Side {
+    int rank = -1;
+    std::uint32_t send_begin = 0, send_end = 0, receive_begin = 0, receive_end = 0;
+  };
+  Side below, above;
+  // Each column's values of this rank's copied particles sent, and the ghosts' received (every rank calls
+  // it alike, with the same columns in the same order).
+  void refresh(std::span<float* const> columns) const;
+  // Bytes and messages this rank has sent through refresh since it started (the bench's halo figures).
+  mutable std::uint64_t bytes_sent = 0, messages_sent = 0;
+};
+
+}  // namespace forcelab
