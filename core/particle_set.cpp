@@ -7,8 +7,10 @@
 
 #include "core/particle_set.h"
 
+#include <algorithm>
 #include <bit>
 #include <numeric>
+#include <stdexcept>
 
 #include <omp.h>
 
@@ -195,25 +197,40 @@ void ParticleSet::pack_rows(std::span<const std::uint32_t> rows, bool derived_to
   }
 }
 
-void ParticleSet::keep_rows(std::span<const std::uint32_t> keep, std::span<const float> packed,
-                            bool derived_too) {
+void ParticleSet::replace_rows(std::span<const std::uint32_t> drop, std::span<const float> packed,
+                               bool derived_too) {
   const auto columns = packed_columns(derived_too);
-  const std::size_t width = 1 + columns.size(), added = packed.size() / width, n = keep.size() + added;
+  const std::size_t width = 1 + columns.size(), n = size(), holes = drop.size(),
+                    added = packed.size() / width;
+  for (std::size_t k = 1; k < holes; ++k)
+    if (drop[k] <= drop[k - 1]) throw std::invalid_argument("replace_rows: rows not in increasing order");
+  const std::size_t kept = n - holes, m = kept + added;
   std::vector<std::vector<float>*> all = {&x, &y, &z, &vx, &vy, &vz, &ax, &ay, &az};
   for (auto& c : extra_) all.push_back(&c.data);
+  // The rows at or past m that are kept go to the holes below m, so that [0, m) holds every kept row.
+  std::size_t filled = std::min(holes, added);  // the holes the packed rows take
+  for (std::size_t from = n, h = holes; filled < holes && drop[filled] < m;) {
+    --from;
+    if (h > filled && drop[h - 1] == from) {  // a dropped row: nothing to keep
+      --h;
+      continue;
+    }
+    const std::uint32_t to = drop[filled++];
+    for (auto* c : all) (*c)[to] = (*c)[from];
+    id[to] = id[from];
+  }
   for (auto* c : all) {
-    std::vector<float> kept(n + kSlack, 0.0f);
-    for (std::size_t k = 0; k < keep.size(); ++k) kept[k] = (*c)[keep[k]];
-    c->swap(kept);
+    c->resize(m + kSlack);
+    std::fill(c->begin() + std::ptrdiff_t(m), c->end(), 0.0f);  // the slack stays zero
   }
-  std::vector<std::uint32_t> ids(n);
-  for (std::size_t k = 0; k < keep.size(); ++k) ids[k] = id[keep[k]];
+  id.resize(m);
+  // The packed rows: into the first holes, then after the kept rows.
   const float* in = packed.data();
-  for (std::size_t k = keep.size(); k < n; ++k) {
-    ids[k] = std::bit_cast<std::uint32_t>(*in++);
-    for (auto* c : columns) (*c)[k] = *in++;
+  for (std::size_t k = 0; k < added; ++k) {
+    const std::size_t to = k < holes ? drop[k] : kept + k;
+    id[to] = std::bit_cast<std::uint32_t>(*in++);
+    for (auto* c : columns) (*c)[to] = *in++;
   }
-  id.swap(ids);
 }
 
 std::vector<std::uint32_t> ParticleSet::index_by_id() const {

@@ -93,12 +93,14 @@ class ParticleSet {
 
   // Rows between the ranks of an mpirun (engine/decomposition.h). pack_rows appends to `out` the values of
   // each listed row, a row after another: its id's bits, then its state (what reorder_state carries), then
-  // with derived_too the acceleration and the derived extras, in the columns' order. keep_rows makes the set
-  // its listed rows, in that order, followed by the packed ones (rows of a set with the same columns,
-  // packed alike; with derived_too false, their derived values 0).
+  // with derived_too the acceleration and the derived extras, in the columns' order. replace_rows drops the
+  // listed rows (in increasing order) and adds the packed ones (of a set with the same columns, packed
+  // alike), in place: the packed rows take the dropped rows' places first, and the kept rows past the new
+  // end move into the rest, so its order is the old one only where every row is dropped (for a grid's build,
+  // which sorts them anyway); with derived_too false, the derived columns are stale, as after reorder_state.
   std::size_t row_width(bool derived_too) const;
   void pack_rows(std::span<const std::uint32_t> rows, bool derived_too, std::vector<float>& out) const;
-  void keep_rows(std::span<const std::uint32_t> keep, std::span<const float> packed, bool derived_too);
+  void replace_rows(std::span<const std::uint32_t> drop, std::span<const float> packed, bool derived_too);
 
   // Index of every particle by id (inverse of the id column).
   std::vector<std::uint32_t> index_by_id() const;

@@ -25,7 +25,8 @@ std::vector<int> cut(const std::vector<std::int64_t>& per_layer, int ranks) {
   int z = 0;
   for (int r = 1; r < ranks; ++r) {
     const std::int64_t target = total * r / ranks;
-    while (z < nz && below + per_layer[std::size_t(z)] <= target) below += per_layer[std::size_t(z++)];
+    // the layer boundary nearest the target
+    while (z < nz && below + per_layer[std::size_t(z)] / 2 < target) below += per_layer[std::size_t(z++)];
     // at least one layer each, and one left for every rank above
     const int lowest = bounds[std::size_t(r) - 1] + 1, highest = nz - (ranks - r);
     bounds[std::size_t(r)] = std::clamp(z, lowest, highest);
@@ -46,7 +47,8 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
     float l[3] = {far_lo[0], far_lo[1], far_lo[2]}, h[3] = {-far_lo[0], -far_lo[1], -far_lo[2]};
     const float* x[3] = {p.x.data(), p.y.data(), p.z.data()};
     for (std::uint32_t i = own_begin_; i < own_end_; ++i)
-      for (int a = 0; a < 3; ++a) l[a] = x[a][i] < l[a] ? x[a][i] : l[a], h[a] = x[a][i] > h[a] ? x[a][i] : h[a];
+      for (int a = 0; a < 3; ++a)
+        l[a] = x[a][i] < l[a] ? x[a][i] : l[a], h[a] = x[a][i] > h[a] ? x[a][i] : h[a];
     for (int a = 0; a < 3; ++a) lo[std::size_t(a)] = l[a], hi[std::size_t(a)] = h[a];
   }
   min_over_ranks(lo), max_over_ranks(hi);
@@ -55,8 +57,8 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
   grid.fit_cover();
   const int nz = grid.dims()[2];
   if (nz < ranks)
-    throw InputError(fmt::format("{} ranks: the grid has only {} layers of cells along z, one at least per rank",
-                                 ranks, nz));
+    throw InputError(fmt::format(
+        "{} ranks: the grid has only {} layers of cells along z, one at least per rank", ranks, nz));
   std::vector<int> layer(own_end_ - own_begin_);
   std::vector<std::int64_t> per_layer(std::size_t(nz), 0);
   for (std::uint32_t i = own_begin_; i < own_end_; ++i) {
@@ -66,24 +68,28 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
   }
   if (!whole_) sum_over_ranks(per_layer);
   bounds_ = cut(per_layer, ranks);
-  auto owner = [&](int z) {
-    return int(std::upper_bound(bounds_.begin(), bounds_.end(), z) - bounds_.begin()) - 1;
-  };
-  // Each particle to its owner, and to the neighbour whose ghost layer holds it; this rank's own share kept.
-  std::vector<std::uint32_t> keep;
+  // Each particle to its owner, and to the neighbour whose ghost layer holds it; what this rank keeps stays
+  // where it is (the build sorts it), the rest, with the old ghosts, is dropped.
+  std::vector<int> owner_of(static_cast<std::size_t>(nz));
+  for (int r = 0; r < ranks; ++r)
+    for (int z = bounds_[std::size_t(r)]; z < bounds_[std::size_t(r) + 1]; ++z) owner_of[std::size_t(z)] = r;
+  std::vector<std::uint32_t> drop;
+  for (std::uint32_t i = 0; i < own_begin_; ++i) drop.push_back(i);
   std::vector<std::vector<std::uint32_t>> rows(static_cast<std::size_t>(ranks));
   for (std::uint32_t i = own_begin_; i < own_end_; ++i) {
-    const int z = layer[i - own_begin_], r = owner(z);
+    const int z = layer[i - own_begin_], r = owner_of[std::size_t(z)];
     const bool to_below = r > 0 && z == bounds_[std::size_t(r)],
                to_above = r + 1 < ranks && z + 1 == bounds_[std::size_t(r) + 1];
+    bool kept = false;
     for (const int to : {r, to_below ? r - 1 : -1, to_above ? r + 1 : -1}) {
-      if (to < 0) continue;
       if (to == me)
-        keep.push_back(i);
-      else if (!whole_)
+        kept = true;
+      else if (to >= 0 && !whole_)
         rows[std::size_t(to)].push_back(i);
     }
+    if (!kept) drop.push_back(i);
   }
+  for (std::uint32_t i = own_end_; i < p.size(); ++i) drop.push_back(i);
   std::vector<float> received;
   if (!whole_) {
     std::vector<std::string> to(static_cast<std::size_t>(ranks));
@@ -100,7 +106,7 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
       std::memcpy(received.data() + at, from.data(), from.size());
     }
   }
-  p.keep_rows(keep, received, false);
+  p.replace_rows(drop, received, false);
   whole_ = false;
 }
 
@@ -117,13 +123,14 @@ void Decomposition::index(UniformGrid& grid) {
   grid.set_halo(&halo_);
 }
 
-std::optional<ParticleSet> Decomposition::gather(const ParticleSet& p, std::uint32_t begin, std::uint32_t end) {
+std::optional<ParticleSet> Decomposition::gather(const ParticleSet& p, std::uint32_t begin,
+                                                 std::uint32_t end) {
   std::vector<std::uint32_t> own(end - begin);
   for (std::uint32_t i = begin; i < end; ++i) own[i - begin] = i;
   std::vector<float> packed;
   p.pack_rows(own, true, packed);
-  const std::vector<std::string> parts =
-      gather_to_root(std::string(reinterpret_cast<const char*>(packed.data()), packed.size() * sizeof(float)));
+  const std::vector<std::string> parts = gather_to_root(
+      std::string(reinterpret_cast<const char*>(packed.data()), packed.size() * sizeof(float)));
   if (rank() != 0) return std::nullopt;
   std::vector<float> all;
   for (const std::string& part : parts) {
@@ -132,7 +139,9 @@ std::optional<ParticleSet> Decomposition::gather(const ParticleSet& p, std::uint
     std::memcpy(all.data() + at, part.data(), part.size());
   }
   ParticleSet whole = p;
-  whole.keep_rows({}, all, true);
+  std::vector<std::uint32_t> every(p.size());
+  for (std::uint32_t i = 0; i < p.size(); ++i) every[i] = i;
+  whole.replace_rows(every, all, true);
   return whole;
 }
 

@@ -207,7 +207,9 @@ std::optional<Simulation::Energy> Simulation::energy() {
   if (ranks_) {
     // Rank 0's sums over every particle, with cells of its own over them (the same cells as the ranks'
     // where the grid was just built; else laid afresh, so the sums may differ in their last bits from
-    // one process's), said to every rank.
+    // one process's), said to every rank; none gathered for a model without a potential (its own
+    // particles' sum is nullopt on every rank alike).
+    if (!model_->potential_energy(particles_, grid_)) return std::nullopt;
     std::optional<ParticleSet> all = gathered();
     std::array<double, 4> e = {0.0, 0.0, 0.0, 0.0};  // has a potential, kinetic, model, external
     if (all) {

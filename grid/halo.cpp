@@ -17,9 +17,11 @@ std::vector<float> pack(std::span<float* const> columns, std::uint32_t begin, st
   for (float* c : columns) out.insert(out.end(), c + begin, c + end);
   return out;
 }
-void unpack(std::span<float* const> columns, std::uint32_t begin, std::uint32_t end, const std::vector<float>& in) {
+void unpack(std::span<float* const> columns, std::uint32_t begin, std::uint32_t end,
+            const std::vector<float>& in) {
   const std::size_t n = end - begin;
-  for (std::size_t k = 0; k < columns.size(); ++k) std::memcpy(columns[k] + begin, in.data() + k * n, n * sizeof(float));
+  for (std::size_t k = 0; k < columns.size(); ++k)
+    std::memcpy(columns[k] + begin, in.data() + k * n, n * sizeof(float));
 }
 }  // namespace
 
@@ -28,7 +30,8 @@ void Halo::refresh(std::span<float* const> columns) const {
   for (const auto& [to, from] : {std::pair{&above, &below}, std::pair{&below, &above}}) {
     const std::vector<float> send = pack(columns, to->send_begin, to->send_end);
     std::vector<float> receive(columns.size() * (from->receive_end - from->receive_begin));
-    shift_bytes(to->rank, std::as_bytes(std::span(send)), from->rank, std::as_writable_bytes(std::span(receive)));
+    shift_bytes(to->rank, std::as_bytes(std::span(send)), from->rank,
+                std::as_writable_bytes(std::span(receive)));
     if (from->rank >= 0) unpack(columns, from->receive_begin, from->receive_end, receive);
     if (to->rank >= 0) bytes_sent += send.size() * sizeof(float), ++messages_sent;
   }
