@@ -140,6 +140,11 @@ void summarise(const Simulation& sim, long steps, double seconds, const std::str
   if (sim.model().interaction_radius() > 0.0f)
     fmt::print("  grid rebuilds: {} (skin {:g} of the interaction radius)\n", sim.grid().builds(),
                sim.grid().skin() / sim.model().interaction_radius());
+  if (const Decomposition* d = sim.decomposition()) {
+    const Halo& h = d->halo();
+    fmt::print("  rank 0 of {}: {} particles migrated, {} ghost copies sent, halo {:.1f} MB in {} messages\n",
+               rank_count(), d->migrated(), d->ghosts_sent(), double(h.bytes_sent) / 1e6, h.messages_sent);
+  }
   // Peak resident memory of the whole process (setup included), as the kernel accounts it.
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);

@@ -13,8 +13,9 @@
 namespace forcelab {
 
 namespace {
-// The slabs: K runs of whole layers, each at least one layer, each holding about 1/K of the particles
-// (rank r's first layer the first whose layers below hold r/K of them).
+// The slabs: K runs of whole layers, each holding about 1/K of the particles (rank r's first layer the
+// boundary nearest to r/K of them below it), each at least one layer where there are K layers (else the
+// ranks past the layers own none).
 std::vector<int> cut(const std::vector<std::int64_t>& per_layer, int ranks) {
   const int nz = int(per_layer.size());
   std::int64_t total = 0;
@@ -28,7 +29,8 @@ std::vector<int> cut(const std::vector<std::int64_t>& per_layer, int ranks) {
     // the layer boundary nearest the target
     while (z < nz && below + per_layer[std::size_t(z)] / 2 < target) below += per_layer[std::size_t(z++)];
     // at least one layer each, and one left for every rank above
-    const int lowest = bounds[std::size_t(r) - 1] + 1, highest = nz - (ranks - r);
+    const int lowest = std::min(bounds[std::size_t(r) - 1] + 1, nz),
+              highest = std::max(nz - (ranks - r), lowest);
     bounds[std::size_t(r)] = std::clamp(z, lowest, highest);
   }
   return bounds;
@@ -56,9 +58,6 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
                            Vec3f{float(hi[0]), float(hi[1]), float(hi[2])}});
   grid.fit_cover();
   const int nz = grid.dims()[2];
-  if (nz < ranks)
-    throw InputError(fmt::format(
-        "{} ranks: the grid has only {} layers of cells along z, one at least per rank", ranks, nz));
   std::vector<int> layer(own_end_ - own_begin_);
   std::vector<std::int64_t> per_layer(std::size_t(nz), 0);
   for (std::uint32_t i = own_begin_; i < own_end_; ++i) {
@@ -70,22 +69,23 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
   bounds_ = cut(per_layer, ranks);
   // Each particle to its owner, and to the neighbour whose ghost layer holds it; what this rank keeps stays
   // where it is (the build sorts it), the rest, with the old ghosts, is dropped.
-  std::vector<int> owner_of(static_cast<std::size_t>(nz));
+  owner_of_.assign(static_cast<std::size_t>(nz), 0);
   for (int r = 0; r < ranks; ++r)
-    for (int z = bounds_[std::size_t(r)]; z < bounds_[std::size_t(r) + 1]; ++z) owner_of[std::size_t(z)] = r;
+    for (int z = bounds_[std::size_t(r)]; z < bounds_[std::size_t(r) + 1]; ++z) owner_of_[std::size_t(z)] = r;
   std::vector<std::uint32_t> drop;
   for (std::uint32_t i = 0; i < own_begin_; ++i) drop.push_back(i);
   std::vector<std::vector<std::uint32_t>> rows(static_cast<std::size_t>(ranks));
   for (std::uint32_t i = own_begin_; i < own_end_; ++i) {
-    const int z = layer[i - own_begin_], r = owner_of[std::size_t(z)];
-    const bool to_below = r > 0 && z == bounds_[std::size_t(r)],
-               to_above = r + 1 < ranks && z + 1 == bounds_[std::size_t(r) + 1];
+    // its owner, and the owners of the layers below and above where those are another's
+    const int z = layer[i - own_begin_], r = owner_of_[std::size_t(z)];
+    const int below = z > 0 ? owner_of_[std::size_t(z) - 1] : r,
+              above = z + 1 < nz ? owner_of_[std::size_t(z) + 1] : r;
     bool kept = false;
-    for (const int to : {r, to_below ? r - 1 : -1, to_above ? r + 1 : -1}) {
+    for (const int to : {r, below != r ? below : -1, above != r ? above : -1}) {
       if (to == me)
         kept = true;
       else if (to >= 0 && !whole_)
-        rows[std::size_t(to)].push_back(i);
+        rows[std::size_t(to)].push_back(i), ++(to == r ? migrated_ : ghosts_sent_);
     }
     if (!kept) drop.push_back(i);
   }
@@ -98,7 +98,6 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
       packed.clear();
       p.pack_rows(rows[std::size_t(r)], false, packed);
       to[std::size_t(r)].assign(reinterpret_cast<const char*>(packed.data()), packed.size() * sizeof(float));
-      migrated_ += rows[std::size_t(r)].size();
     }
     for (const std::string& from : all_to_all(to)) {
       const std::size_t at = received.size();
@@ -111,15 +110,19 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
 }
 
 void Decomposition::index(UniformGrid& grid) {
-  const int ranks = rank_count(), me = rank();
+  const int me = rank(), nz = grid.dims()[2];
   const int first = bounds_[std::size_t(me)], end = bounds_[std::size_t(me) + 1];
   own_begin_ = grid.layer_begin(first), own_end_ = grid.layer_begin(end);
-  halo_.below = me > 0 ? Halo::Side{me - 1, grid.layer_begin(first), grid.layer_begin(first + 1),
-                                    grid.layer_begin(first - 1), grid.layer_begin(first)}
-                       : Halo::Side{};
-  halo_.above = me + 1 < ranks ? Halo::Side{me + 1, grid.layer_begin(end - 1), grid.layer_begin(end),
-                                            grid.layer_begin(end), grid.layer_begin(end + 1)}
-                               : Halo::Side{};
+  // The neighbours: the owners of the layers just below and above the slab (none for a rank past the layers).
+  const bool some = first < end;
+  halo_.below = some && first > 0 ? Halo::Side{owner_of_[std::size_t(first) - 1], grid.layer_begin(first),
+                                               grid.layer_begin(first + 1), grid.layer_begin(first - 1),
+                                               grid.layer_begin(first)}
+                                  : Halo::Side{};
+  halo_.above = some && end < nz
+                    ? Halo::Side{owner_of_[std::size_t(end)], grid.layer_begin(end - 1),
+                                 grid.layer_begin(end), grid.layer_begin(end), grid.layer_begin(end + 1)}
+                    : Halo::Side{};
   grid.set_halo(&halo_);
 }
 

@@ -44,15 +44,17 @@ class Decomposition {
   // The slabs: rank r's layers are [first_layer(r), first_layer(r + 1)).
   int first_layer(int rank) const { return bounds_[std::size_t(rank)]; }
   const Halo& halo() const { return halo_; }
-  // Particles migrated to another rank, and ghost copies sent, over every build (this rank's).
+  // This rank's particles sent to the rank that owns them now, and its ghost copies sent, over every build.
   std::uint64_t migrated() const { return migrated_; }
+  std::uint64_t ghosts_sent() const { return ghosts_sent_; }
 
  private:
-  bool whole_ = true;  // before the first build: every rank holds the whole set
-  std::vector<int> bounds_;
+  bool whole_ = true;          // before the first build: every rank holds the whole set
+  std::vector<int> bounds_;    // rank r's layers: [bounds_[r], bounds_[r + 1])
+  std::vector<int> owner_of_;  // each layer's rank
   Halo halo_;
   std::uint32_t own_begin_ = 0, own_end_ = 0;
-  std::uint64_t migrated_ = 0;
+  std::uint64_t migrated_ = 0, ghosts_sent_ = 0;
 };
 
 }  // namespace forcelab

@@ -80,6 +80,7 @@ class Simulation {
   // InputError for what it cannot split: a model without an interaction radius, a periodic z.
   void distribute();
   bool distributed() const { return ranks_ != nullptr; }
+  const Decomposition* decomposition() const { return ranks_.get(); }
   // Every particle, as one process holds it (in its memory order, every column): on rank 0 of a
   // distributed run, the ranks' own particles gathered (every rank calls it; elsewhere nullopt); else a copy.
   std::optional<ParticleSet> gathered() const;
