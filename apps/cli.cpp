@@ -18,6 +18,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -130,7 +131,14 @@ void list(const Registry& registry) {
 
 // steps: those this process ran (a resumed run's, after its checkpoint).
 void summarise(const Simulation& sim, long steps, double seconds, const std::string& timing_path) {
-  if (rank() != 0) return;  // a distributed run's: rank 0's phases
+  // A distributed run's traffic over every rank; its phases are rank 0's.
+  std::array<std::int64_t, 4> traffic{};
+  if (const Decomposition* d = sim.decomposition()) {
+    traffic = {std::int64_t(d->migrated()), std::int64_t(d->ghosts_sent()), std::int64_t(d->halo().bytes_sent),
+               std::int64_t(d->halo().messages_sent)};
+    sum_over_ranks(traffic);
+  }
+  if (rank() != 0) return;
   const double per = steps > 0 ? 1e3 / double(steps) : 0.0;
   fmt::print(
       "{} steps of {} particles, model {}, integrator {}, {} threads{}, simd {}: {:.3f} ms/step ({:.3f} s)\n",
@@ -140,11 +148,9 @@ void summarise(const Simulation& sim, long steps, double seconds, const std::str
   if (sim.model().interaction_radius() > 0.0f)
     fmt::print("  grid rebuilds: {} (skin {:g} of the interaction radius)\n", sim.grid().builds(),
                sim.grid().skin() / sim.model().interaction_radius());
-  if (const Decomposition* d = sim.decomposition()) {
-    const Halo& h = d->halo();
-    fmt::print("  rank 0 of {}: {} particles migrated, {} ghost copies sent, halo {:.1f} MB in {} messages\n",
-               rank_count(), d->migrated(), d->ghosts_sent(), double(h.bytes_sent) / 1e6, h.messages_sent);
-  }
+  if (sim.distributed())
+    fmt::print("  {} ranks: {} particles migrated, {} ghost copies sent, halo {:.1f} MB in {} messages\n",
+               rank_count(), traffic[0], traffic[1], double(traffic[2]) / 1e6, traffic[3]);
   // Peak resident memory of the whole process (setup included), as the kernel accounts it.
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);

@@ -108,13 +108,16 @@ if(CLANG_FORMAT)
        ${PROJECT_SOURCE_DIR}/validation/*.h ${PROJECT_SOURCE_DIR}/python/*.cpp ${PROJECT_SOURCE_DIR}/fuzz/*.cpp)
   add_test(NAME clang_format COMMAND ${CLANG_FORMAT} --dry-run -Werror ${FORMATTED_SOURCES})
 endif()
-# Under mpirun: sweeps and stability over 2 and 3 ranks equal to the serial ones, and bad input refused by
-# every rank with one line. Skipped (exit 77) in a build without MPI. Open MPI refuses to start as root
+# Under mpirun: runs on 2, 3 and 4 ranks with the dumps of 1 rank, sweeps and stability over 2 and 3 ranks
+# equal to the serial ones, and bad input refused by every rank with one line. Skipped (exit 77) in a build without MPI. Open MPI refuses to start as root
 # unless told twice.
 if(FORCELAB_HAVE_MPI)
   add_test(NAME mpi COMMAND ${FORCELAB_MODULE_PYTHON} ${PROJECT_SOURCE_DIR}/tests/mpi_check.py
                             --forcelab $<TARGET_FILE:forcelab> --mpirun ${MPIEXEC_EXECUTABLE}
-                            --scenes ${PROJECT_SOURCE_DIR}/scenes/validation --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_check)
+                            --scenes ${PROJECT_SOURCE_DIR}/scenes/validation --seed ${PROJECT_SOURCE_DIR}/scenes/seed_water.toml
+                            --plugin $<TARGET_FILE:lennard_jones_plugin>
+                            --plugin-scene ${PROJECT_SOURCE_DIR}/examples/lennard_jones/lennard_jones.toml
+                            --work ${CMAKE_CURRENT_BINARY_DIR}/mpi_check)
   set_tests_properties(mpi PROPERTIES ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
 else()
   add_test(NAME mpi COMMAND sh -c "echo 'mpi: skipped: forcelab was built without MPI (scripts/install-deps installs Open MPI; FORCELAB_MPI=ON)'; exit 77")

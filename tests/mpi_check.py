@@ -4,13 +4,24 @@
 1. Sweeps: `mpirun -np K forcelab sweep` for K = 2 and 3 (oversubscribed on a 2-core machine) writes the
    CSV of the serial sweep, row for row, but for wall_s, and the same curves file, byte for byte.
 2. Stability: `mpirun -np 3 forcelab stability` writes the serial map and critical dt, byte for byte.
-3. Errors: a bad option value, an unknown case and an output that cannot be written are refused under
-   3 ranks with exit code 2 and one line on stderr, within a time limit (no rank left waiting).
+3. Errors: a bad option value, an unknown case, an output that cannot be written, a bad scene value, a
+   periodic z and a command that does not run on ranks are refused under 3 ranks with exit code 2 and one
+   line on stderr, within a time limit (no rank left waiting).
+4. Runs: `mpirun -np K forcelab run` for K = 2, 3 and 4 writes the dump of the run on 1 rank, byte for
+   byte: sph, spring_mass and wcsph with leapfrog and rk4 on dam_break, wcsph on its own tank (boundary
+   particles, periodic along y), a plug-in model (Lennard-Jones), and the seed scene (a 32^3 block) with its
+   diagnostics too.
+5. A jet (dam_break's block at 2 m/s down, without gravity or walls, so that particles cross the slabs'
+   boundaries all along): the same dump and diagnostics on 3 ranks as on 1, particles migrated, and the
+   total momentum conserved to 1e-6 of its size (measured: 5e-9 for sph, 8e-9 for spring_mass, from the
+   rounding of the pair sums in float).
 Exits non-zero with a message on the first failure.
 """
 import argparse
 import csv
+import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -41,6 +52,9 @@ def main():
     parser.add_argument("--forcelab", required=True)
     parser.add_argument("--mpirun", required=True)
     parser.add_argument("--scenes", required=True)
+    parser.add_argument("--seed", required=True, help="the seed scene")
+    parser.add_argument("--plugin", required=True, help="the Lennard-Jones plug-in")
+    parser.add_argument("--plugin-scene", required=True)
     parser.add_argument("--work", required=True)
     a = parser.parse_args()
     shutil.rmtree(a.work, ignore_errors=True)
@@ -92,16 +106,76 @@ def main():
         fail("stability on 3 ranks: its table differs from the serial one's")
     print("mpi_check: stability on 3 ranks equal to the serial study")
 
+    dam_break = os.path.join(a.scenes, "dam_break.toml")
     # 3. Bad input under 3 ranks: exit 2, one line, nobody left waiting.
     for what, args in (("an unknown case", sweep + ["--case", "no_such_case"]),
                        ("an unwritable output", sweep + ["--out", "no/such/folder/x.csv"]),
                        ("a bad --threads", sweep + ["--threads", "0"]),
-                       ("run on 3 ranks", [a.forcelab, "run", os.path.join(a.scenes, "dam_break.toml")])):
+                       ("a bad scene value", [a.forcelab, "run", dam_break, "--set", "simulation.dt=-1"]),
+                       ("a periodic z", [a.forcelab, "run", dam_break, "--set", "walls.enabled=[true,true,false]",
+                                         "--set", "domain.periodic=[false,false,true]"]),
+                       ("check on 3 ranks", [a.forcelab, "check", "sph"])):
         r = run(mpirun + ["-np", "3"] + args, a.work)
         lines = [line for line in r.stderr.splitlines() if line.strip()]
         if r.returncode != 2 or len(lines) != 1 or not lines[0].startswith("forcelab:"):
             fail(f"{what} under 3 ranks: exit {r.returncode}, stderr {r.stderr!r} (want 2 and one line)")
         print(f"mpi_check: {what} under 3 ranks: exit 2, {lines[0]}")
+
+
+    # 4. Runs on 2, 3 and 4 ranks against 1.
+    def same_run(name, args, ranks=(2, 3, 4), files=("dump",)):
+        def outputs(tag, prefix):
+            paths = {f: os.path.join(a.work, f"{name}_{tag}.{f}.csv") for f in files}
+            flags = [x for f in files for x in (f"--{f}", paths[f])]
+            r = run(prefix + args + flags, a.work)
+            if r.returncode != 0:
+                fail(f"{name} on {tag}: exit {r.returncode}: {r.stderr.strip()}")
+            out = {}
+            for f, path in paths.items():
+                with open(path, "rb") as g:
+                    out[f] = g.read()
+            return out, r.stdout
+        reference, _ = outputs("1", [])
+        said = {}
+        for k in ranks:
+            got, said[k] = outputs(f"{k}ranks", mpirun + ["-np", str(k)])
+            for f in files:
+                if got[f] != reference[f]:
+                    fail(f"{name}: --{f} on {k} ranks differs from 1 rank's")
+        print(f"mpi_check: {name}: {', '.join(files)} on {', '.join(map(str, ranks))} ranks equal to 1 rank's")
+        return said
+
+    for model in ("sph", "spring_mass", "wcsph"):
+        for integrator in ("leapfrog", "rk4"):
+            # wcsph at its stable step (the scene's dt is sph's), reduced over the ranks
+            dt = ["--set", 'simulation.dt="auto"'] if model == "wcsph" else []
+            same_run(f"dam_break_{model}_{integrator}", [a.forcelab, "run", dam_break, "--model", model,
+                                                         "--integrator", integrator, "--steps", "150"] + dt)
+    for integrator in ("leapfrog", "rk4"):
+        same_run(f"tank_wcsph_{integrator}", [a.forcelab, "run", os.path.join(a.scenes, "dam_break.wcsph.toml"),
+                                              "--integrator", integrator, "--steps", "100"])
+    same_run("lennard_jones", [a.forcelab, "--plugin", a.plugin, "run", a.plugin_scene, "--steps", "100"])
+    for model in ("sph", "spring_mass"):
+        same_run(f"seed_{model}", [a.forcelab, "run", a.seed, "--model", model, "--steps", "15", "--set",
+                                   "block.0.count=[32,32,32]"], ranks=(2, 4), files=("dump", "diagnostics"))
+
+    # 5. A jet through the slabs' boundaries.
+    for model in ("sph", "spring_mass"):
+        said = same_run(f"jet_{model}", [a.forcelab, "run", dam_break, "--model", model, "--steps", "200",
+                                         "--set", "domain.gravity=[0,0,0]", "--set", "walls.enabled=false",
+                                         "--set", "block.0.velocity=[0.3,0,-2]"],
+                        ranks=(3,), files=("dump", "diagnostics"))
+        migrated = [int(m) for m in re.findall(r"(\d+) particles migrated", said[3])]
+        if not migrated or migrated[0] < 200:
+            fail(f"jet_{model}: {migrated} particles migrated in 200 steps (want at least one a step)")
+        with open(os.path.join(a.work, f"jet_{model}_3ranks.diagnostics.csv"), newline="") as f:
+            rows = list(csv.DictReader(f))
+        p0 = [float(rows[0][f"momentum_{c}"]) for c in "xyz"]
+        p1 = [float(rows[-1][f"momentum_{c}"]) for c in "xyz"]
+        drift = max(abs(x - y) for x, y in zip(p0, p1)) / math.hypot(*p0)
+        if not drift <= 1e-6:
+            fail(f"jet_{model}: total momentum changed by {drift:.3g} of itself over 200 steps")
+        print(f"mpi_check: jet_{model} on 3 ranks: {migrated[0]} particles migrated, momentum to {drift:.2g}")
 
 
 if __name__ == "__main__":
