@@ -132,11 +132,15 @@ void list(const Registry& registry) {
 // steps: those this process ran (a resumed run's, after its checkpoint).
 void summarise(const Simulation& sim, long steps, double seconds, const std::string& timing_path) {
   // A distributed run's traffic over every rank; its phases are rank 0's.
-  std::array<std::int64_t, 4> traffic{};
+  std::array<std::int64_t, 5> traffic{};
+  std::array<double, 2> own{}, most{};  // own particles, communication seconds: the sum and the largest
   if (const Decomposition* d = sim.decomposition()) {
-    traffic = {std::int64_t(d->migrated()), std::int64_t(d->ghosts_sent()), std::int64_t(d->halo().bytes_sent),
-               std::int64_t(d->halo().messages_sent)};
+    traffic = {std::int64_t(d->migrated()), std::int64_t(d->ghosts_sent()),
+               std::int64_t(d->halo().bytes_sent), std::int64_t(d->halo().messages_sent),
+               std::int64_t(d->exchange_bytes())};
     sum_over_ranks(traffic);
+    own = most = {double(d->own_end() - d->own_begin()), d->halo().seconds + d->exchange_seconds()};
+    max_over_ranks(most);
   }
   if (rank() != 0) return;
   const double per = steps > 0 ? 1e3 / double(steps) : 0.0;
@@ -148,9 +152,17 @@ void summarise(const Simulation& sim, long steps, double seconds, const std::str
   if (sim.model().interaction_radius() > 0.0f)
     fmt::print("  grid rebuilds: {} (skin {:g} of the interaction radius)\n", sim.grid().builds(),
                sim.grid().skin() / sim.model().interaction_radius());
-  if (sim.distributed())
-    fmt::print("  {} ranks: {} particles migrated, {} ghost copies sent, halo {:.1f} MB in {} messages\n",
-               rank_count(), traffic[0], traffic[1], double(traffic[2]) / 1e6, traffic[3]);
+  if (sim.distributed()) {
+    // per step, over every rank: the halo's bytes and messages, the migrants and the ghosts' copies
+    const double n = double(std::max(1L, steps)), k = rank_count();
+    fmt::print(
+        "  {} ranks, per step: halo {:.3g} MB in {:.3g} messages; at builds {:.3g} MB, {:.3g} particles "
+        "migrated, {:.3g} ghost copies sent; imbalance (most own particles over the mean) {:.3f} at the "
+        "end; communication {:.1f}% of rank 0's time ({:.1f}% at most on a rank)\n",
+        k, double(traffic[2]) / 1e6 / n, double(traffic[3]) / n, double(traffic[4]) / 1e6 / n,
+        double(traffic[0]) / n, double(traffic[1]) / n, most[0] / (double(sim.particle_count()) / k),
+        seconds > 0 ? 100.0 * own[1] / seconds : 0.0, seconds > 0 ? 100.0 * most[1] / seconds : 0.0);
+  }
   // Peak resident memory of the whole process (setup included), as the kernel accounts it.
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstring>
 #include <string>
 
@@ -53,7 +54,12 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
         l[a] = x[a][i] < l[a] ? x[a][i] : l[a], h[a] = x[a][i] > h[a] ? x[a][i] : h[a];
     for (int a = 0; a < 3; ++a) lo[std::size_t(a)] = l[a], hi[std::size_t(a)] = h[a];
   }
-  min_over_ranks(lo), max_over_ranks(hi);
+  auto exchange = [&](auto&& f) {  // timed as communication
+    const auto start = std::chrono::steady_clock::now();
+    f();
+    exchange_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  exchange([&] { min_over_ranks(lo), max_over_ranks(hi); });
   grid.set_cover(std::pair{Vec3f{float(lo[0]), float(lo[1]), float(lo[2])},
                            Vec3f{float(hi[0]), float(hi[1]), float(hi[2])}});
   grid.fit_cover();
@@ -65,7 +71,7 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
     layer[i - own_begin_] = z;
     ++per_layer[std::size_t(z)];
   }
-  if (!whole_) sum_over_ranks(per_layer);
+  if (!whole_) exchange([&] { sum_over_ranks(per_layer); });
   bounds_ = cut(per_layer, ranks);
   // Each particle to its owner, and to the neighbour whose ghost layer holds it; what this rank keeps stays
   // where it is (the build sorts it), the rest, with the old ghosts, is dropped.
@@ -98,8 +104,11 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
       packed.clear();
       p.pack_rows(rows[std::size_t(r)], false, packed);
       to[std::size_t(r)].assign(reinterpret_cast<const char*>(packed.data()), packed.size() * sizeof(float));
+      exchange_bytes_ += to[std::size_t(r)].size();
     }
-    for (const std::string& from : all_to_all(to)) {
+    std::vector<std::string> from_each;
+    exchange([&] { from_each = all_to_all(to); });
+    for (const std::string& from : from_each) {
       const std::size_t at = received.size();
       received.resize(at + from.size() / sizeof(float));
       std::memcpy(received.data() + at, from.data(), from.size());

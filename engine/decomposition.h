@@ -47,6 +47,10 @@ class Decomposition {
   // This rank's particles sent to the rank that owns them now, and its ghost copies sent, over every build.
   std::uint64_t migrated() const { return migrated_; }
   std::uint64_t ghosts_sent() const { return ghosts_sent_; }
+  // Seconds in redistribute's exchanges (the reductions and the rows sent, waiting for the others included).
+  double exchange_seconds() const { return exchange_seconds_; }
+  // Bytes of rows this rank has sent to other ranks at builds (the migrants and the ghosts' copies).
+  std::uint64_t exchange_bytes() const { return exchange_bytes_; }
 
  private:
   bool whole_ = true;          // before the first build: every rank holds the whole set
@@ -55,6 +59,8 @@ class Decomposition {
   Halo halo_;
   std::uint32_t own_begin_ = 0, own_end_ = 0;
   std::uint64_t migrated_ = 0, ghosts_sent_ = 0;
+  double exchange_seconds_ = 0.0;
+  std::uint64_t exchange_bytes_ = 0;
 };
 
 }  // namespace forcelab

@@ -1,5 +1,6 @@
 #include "grid/halo.h"
 
+#include <chrono>
 #include <cstddef>
 #include <cstring>
 #include <utility>
@@ -26,6 +27,7 @@ void unpack(std::span<float* const> columns, std::uint32_t begin, std::uint32_t 
 }  // namespace
 
 void Halo::refresh(std::span<float* const> columns) const {
+  const auto start = std::chrono::steady_clock::now();
   // Up (to the rank above, from the one below), then down: each a matched exchange, so none waits forever.
   for (const auto& [to, from] : {std::pair{&above, &below}, std::pair{&below, &above}}) {
     const std::vector<float> send = pack(columns, to->send_begin, to->send_end);
@@ -35,6 +37,7 @@ void Halo::refresh(std::span<float* const> columns) const {
     if (from->rank >= 0) unpack(columns, from->receive_begin, from->receive_end, receive);
     if (to->rank >= 0) bytes_sent += send.size() * sizeof(float), ++messages_sent;
   }
+  seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 }  // namespace forcelab

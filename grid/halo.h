@@ -20,8 +20,10 @@ struct Halo {
   // Each column's values of this rank's copied particles sent, and the ghosts' received (every rank calls
   // it alike, with the same columns in the same order).
   void refresh(std::span<float* const> columns) const;
-  // Bytes and messages this rank has sent through refresh since it started (the bench's halo figures).
+  // Bytes and messages this rank has sent through refresh, and the seconds refresh took (waiting for the
+  // neighbours included), since it started.
   mutable std::uint64_t bytes_sent = 0, messages_sent = 0;
+  mutable double seconds = 0.0;
 };
 
 }  // namespace forcelab

@@ -165,9 +165,9 @@ def main():
                                          "--set", "domain.gravity=[0,0,0]", "--set", "walls.enabled=false",
                                          "--set", "block.0.velocity=[0.3,0,-2]"],
                         ranks=(3,), files=("dump", "diagnostics"))
-        migrated = [int(m) for m in re.findall(r"(\d+) particles migrated", said[3])]
-        if not migrated or migrated[0] < 200:
-            fail(f"jet_{model}: {migrated} particles migrated in 200 steps (want at least one a step)")
+        migrated = [float(m) for m in re.findall(r"([0-9.e+]+) particles migrated", said[3])]
+        if not migrated or not migrated[0] >= 1.0:
+            fail(f"jet_{model}: {migrated} particles migrated a step (want at least one)")
         with open(os.path.join(a.work, f"jet_{model}_3ranks.diagnostics.csv"), newline="") as f:
             rows = list(csv.DictReader(f))
         p0 = [float(rows[0][f"momentum_{c}"]) for c in "xyz"]
@@ -175,7 +175,7 @@ def main():
         drift = max(abs(x - y) for x, y in zip(p0, p1)) / math.hypot(*p0)
         if not drift <= 1e-6:
             fail(f"jet_{model}: total momentum changed by {drift:.3g} of itself over 200 steps")
-        print(f"mpi_check: jet_{model} on 3 ranks: {migrated[0]} particles migrated, momentum to {drift:.2g}")
+        print(f"mpi_check: jet_{model} on 3 ranks: {migrated[0]} particles migrated a step, momentum to {drift:.2g}")
 
 
 if __name__ == "__main__":
