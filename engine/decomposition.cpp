@@ -132,6 +132,7 @@ void Decomposition::index(UniformGrid& grid) {
                     ? Halo::Side{owner_of_[std::size_t(end)], grid.layer_begin(end - 1),
                                  grid.layer_begin(end), grid.layer_begin(end), grid.layer_begin(end + 1)}
                     : Halo::Side{};
+  halo_.visits_end = end;
   grid.set_halo(&halo_);
 }
 

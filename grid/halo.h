@@ -17,6 +17,9 @@ struct Halo {
     std::uint32_t send_begin = 0, send_end = 0, receive_begin = 0, receive_end = 0;
   };
   Side below, above;
+  // The layers from this one on hold only the ghosts above: a pass's visits of them write to nothing this
+  // rank owns, and the layer schedule skips them.
+  int visits_end = 1 << 30;
   // Each column's values of this rank's copied particles sent, and the ghosts' received (every rank calls
   // it alike, with the same columns in the same order).
   void refresh(std::span<float* const> columns) const;
