@@ -206,12 +206,9 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
     const std::optional<ParticleSet> all = sim.gathered();
     return all ? measure(*all, sim.model().particle_mass()) : Diagnostics{};
   };
-  if (sim.distributed() && (!o.vtk.empty() || !o.probes.empty() || !o.checkpoint.empty()))
+  if (sim.distributed() && (!o.vtk.empty() || !o.checkpoint.empty()))
     throw InputError(fmt::format("{} on {} ranks: not yet (run it as one process)",
-                                 !o.vtk.empty()      ? "--vtk"
-                                 : !o.probes.empty() ? "--probes"
-                                                     : "--checkpoint",
-                                 rank_count()));
+                                 !o.vtk.empty() ? "--vtk" : "--checkpoint", rank_count()));
   std::optional<DiagnosticsWriter> diagnostics;
   std::optional<VtkWriter> vtk;
   collectively([&] {
@@ -219,12 +216,19 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
     if (root && !o.diagnostics.empty()) diagnostics.emplace(o.diagnostics);
   });
   const bool diagnosing = !o.diagnostics.empty();
-  std::optional<ProbeWriter> probes;
-  if (!o.probes.empty()) {
+  std::optional<ProbeWriter> probes;  // rank 0's; every rank measures (each probe is a collective step)
+  const bool probing = !o.probes.empty();
+  if (probing) {
     if (scene.probes.empty()) throw InputError(fmt::format("--probes: {} has no [[probe]]", scene.source));
     require_probes(sim, scene.probes);
-    probes.emplace(o.probes, scene.probes);
+    collectively([&] {
+      if (root) probes.emplace(o.probes, scene.probes);
+    });
   }
+  auto probe = [&](long step) {
+    const auto values = measure_probes(sim, scene.probes);
+    if (probes) probes->write(step, sim.time(), values);
+  };
   if (fresh) {
     if (diagnosing || vtk) sim.evaluate();  // densities for step 0; the first step reuses this evaluation
     if (diagnosing) {
@@ -232,7 +236,7 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
       if (diagnostics) diagnostics->write(0, 0.0, 0.0, d);
     }
     if (vtk) vtk->write(sim.particles(), 0.0);
-    if (probes) probes->write(0, 0.0, measure_probes(sim, scene.probes));
+    if (probing) probe(0);
   }
   if (!o.dump.empty()) sim.keep_last_good(true);
   const StopOnSignals stop;
@@ -246,7 +250,7 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
           if (diagnostics) diagnostics->write(s, sim.time(), dt, d);
         }
         if (vtk && s % o.every == 0) vtk->write(sim.particles(), sim.time());
-        if (probes && s % o.probe_every == 0) probes->write(s, sim.time(), measure_probes(sim, scene.probes));
+        if (probing && s % o.probe_every == 0) probe(s);
         if (!o.checkpoint.empty() && o.checkpoint_every > 0 && s % o.checkpoint_every == 0)
           write_checkpoint(o.checkpoint, scene, sim), saved = s;
         progress.update(s, elapsed());

@@ -101,6 +101,8 @@ class ParticleSet {
   std::size_t row_width(bool derived_too) const;
   void pack_rows(std::span<const std::uint32_t> rows, bool derived_too, std::vector<float>& out) const;
   void replace_rows(std::span<const std::uint32_t> drop, std::span<const float> packed, bool derived_too);
+  // The float columns in pack_rows's order: the state's, then (derived_too) the derived ones.
+  std::vector<std::vector<float>*> packed_columns(bool derived_too);
 
   // Index of every particle by id (inverse of the id column).
   std::vector<std::uint32_t> index_by_id() const;
@@ -117,8 +119,6 @@ class ParticleSet {
     bool derived;
   };
   void permute(std::span<const std::uint32_t> order, bool derived_too);
-  // The float columns in pack_rows's order: the state's, then (derived_too) the derived ones.
-  std::vector<std::vector<float>*> packed_columns(bool derived_too);
   std::vector<Column> extra_;
   std::vector<Integrated> integrated_;
   std::vector<float> scratch_;

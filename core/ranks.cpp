@@ -324,16 +324,16 @@ std::vector<std::string> gather_to_root(const std::string& bytes) {
   return {bytes};
 }
 
-void broadcast_from_root(std::string& bytes) {
+void broadcast_from(int root, std::string& bytes) {
 #ifdef FORCELAB_HAVE_MPI
   if (g_count > 1) {
     std::uint64_t size = bytes.size();
-    MPI_Bcast(&size, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+    MPI_Bcast(&size, 1, MPI_UINT64_T, root, MPI_COMM_WORLD);
     bytes.resize(size);
-    MPI_Bcast(bytes.data(), int(size), MPI_BYTE, 0, MPI_COMM_WORLD);
+    MPI_Bcast(bytes.data(), int(size), MPI_BYTE, root, MPI_COMM_WORLD);
   }
 #else
-  (void)bytes;
+  (void)root, (void)bytes;
 #endif
 }
 

@@ -64,8 +64,8 @@ void shift_bytes(int to, std::span<const std::byte> send, int from, std::span<st
 std::vector<std::string> all_to_all(const std::vector<std::string>& to);
 // On rank 0, every rank's bytes in rank order (its own first); elsewhere empty.
 std::vector<std::string> gather_to_root(const std::string& bytes);
-// Rank 0's bytes on every rank.
-void broadcast_from_root(std::string& bytes);
+// Rank `root`'s bytes on every rank.
+void broadcast_from(int root, std::string& bytes);
 
 // Several strings as one result of farm_tasks, and back.
 std::string pack_strings(const std::vector<std::string>& parts);

@@ -43,6 +43,7 @@ class Decomposition {
   static std::optional<ParticleSet> gather(const ParticleSet& p, std::uint32_t begin, std::uint32_t end);
   // The slabs: rank r's layers are [first_layer(r), first_layer(r + 1)).
   int first_layer(int rank) const { return bounds_[std::size_t(rank)]; }
+  int owner_of_layer(int z) const { return owner_of_[std::size_t(z)]; }
   const Halo& halo() const { return halo_; }
   // This rank's particles sent to the rank that owns them now, and its ghost copies sent, over every build.
   std::uint64_t migrated() const { return migrated_; }

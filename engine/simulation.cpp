@@ -100,6 +100,7 @@ ScanPart Simulation::own_scan(const ParticleSet& p) const {
 }
 
 void Simulation::evaluate_into(ParticleSet& p, const Finish& before, const Finish& then, bool scan) {
+  ghosts_current_ = false;
   const bool gridded = model_->interaction_radius() > 0.0f;
   // The integrator's update and the grid's check of the positions it leaves, in one pass over each
   // thread's chunk (untimed: it counts as the integrator's). The grid's own time is then its builds.
@@ -223,7 +224,7 @@ std::optional<Simulation::Energy> Simulation::energy() {
       }
     }
     std::string bytes(reinterpret_cast<const char*>(e.data()), sizeof e);
-    broadcast_from_root(bytes);
+    broadcast_from(0, bytes);
     std::memcpy(e.data(), bytes.data(), sizeof e);
     if (e[0] == 0.0) return std::nullopt;
     return Energy{e[1], e[2], e[3]};
@@ -236,10 +237,27 @@ std::optional<Simulation::Energy> Simulation::energy() {
 }
 
 std::optional<FieldSample> Simulation::sample(const Vec3f& x) {
-  if (ranks_)
-    throw InputError(
-        fmt::format("probes on {} ranks: not yet (run the probes as one process)", rank_count()));
   if (!acceleration_current_) evaluate();
+  if (ranks_) {
+    // The rank that owns x's layer holds its neighbours (its own and its ghosts, every column of theirs
+    // refreshed once after each step) in the one process's order, and says what it found.
+    if (!ghosts_current_) {
+      std::vector<float*> columns;
+      for (auto* c : particles_.packed_columns(true)) columns.push_back(c->data());
+      ranks_->halo().refresh(columns);
+      ghosts_current_ = true;
+    }
+    const int owner = ranks_->owner_of_layer(grid_.coord(x[2], 2));
+    std::string bytes;
+    if (rank() == owner)
+      if (const std::optional<FieldSample> s = model_->sample(particles_, grid_, x))
+        bytes.assign(reinterpret_cast<const char*>(&*s), sizeof *s);
+    broadcast_from(owner, bytes);
+    if (bytes.empty()) return std::nullopt;
+    FieldSample s;
+    std::memcpy(&s, bytes.data(), sizeof s);
+    return s;
+  }
   return model_->sample(particles_, grid_, x);
 }
 
@@ -269,6 +287,7 @@ void Simulation::step(double dt) {
     evaluate_into(p, before, then, scan);
   };
   integrator_->advance(particles_, static_cast<float>(dt), evaluate);
+  ghosts_current_ = false;
   model_->after_step(particles_, dt);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   profile_.add("integrate", total - (evaluated() - evaluated_before));
@@ -306,7 +325,7 @@ void Simulation::guard_ranks(double dt, ScanPart own) {
         message = failure->what(), particle = failure->particle;
     }
     message += fmt::format("\n{}", particle);
-    broadcast_from_root(message);
+    broadcast_from(0, message);
     const std::size_t cut = message.rfind('\n');
     if (cut > 0) throw NumericalError(message.substr(0, cut), steps_, std::stol(message.substr(cut + 1)));
   }

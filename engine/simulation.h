@@ -141,6 +141,7 @@ class Simulation {
   UniformGrid grid_;  // unused (empty) for a model with no interaction radius
   Profile profile_;
   std::unique_ptr<Decomposition> ranks_;  // a distributed run's
+  bool ghosts_current_ = false;           // every column of the ghosts refreshed since the state changed
   std::optional<ParticleSet> last_good_;
   std::pair<std::uint32_t, std::uint32_t> last_good_own_;
   StateBounds last_bounds_;      // of the state before the step

@@ -9,8 +9,8 @@
    line on stderr, within a time limit (no rank left waiting).
 4. Runs: `mpirun -np K forcelab run` for K = 2, 3 and 4 writes the dump of the run on 1 rank, byte for
    byte: sph, spring_mass and wcsph with leapfrog and rk4 on dam_break, wcsph on its own tank (boundary
-   particles, periodic along y), a plug-in model (Lennard-Jones), and the seed scene (a 32^3 block) with its
-   diagnostics too.
+   particles, periodic along y), a plug-in model (Lennard-Jones), the seed scene (a 32^3 block) with its
+   diagnostics too, and Lobovsky's tank with its probes (each measured by the rank that owns its layer).
 5. A jet (dam_break's block at 2 m/s down, without gravity or walls, so that particles cross the slabs'
    boundaries all along): the same dump and diagnostics on 3 ranks as on 1, particles migrated, and the
    total momentum conserved to 1e-6 of its size (measured: 5e-9 for sph, 8e-9 for spring_mass, from the
@@ -154,6 +154,8 @@ def main():
     for integrator in ("leapfrog", "rk4"):
         same_run(f"tank_wcsph_{integrator}", [a.forcelab, "run", os.path.join(a.scenes, "dam_break.wcsph.toml"),
                                               "--integrator", integrator, "--steps", "100"])
+    same_run("probes_lobovsky_wcsph", [a.forcelab, "run", os.path.join(a.scenes, "lobovsky_2014.wcsph.toml"),
+                                       "--steps", "60", "--probe-every", "10"], ranks=(2, 3), files=("dump", "probes"))
     same_run("lennard_jones", [a.forcelab, "--plugin", a.plugin, "run", a.plugin_scene, "--steps", "100"])
     for model in ("sph", "spring_mass"):
         same_run(f"seed_{model}", [a.forcelab, "run", a.seed, "--model", model, "--steps", "15", "--set",
