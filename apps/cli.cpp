@@ -206,16 +206,21 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
     const std::optional<ParticleSet> all = sim.gathered();
     return all ? measure(*all, sim.model().particle_mass()) : Diagnostics{};
   };
-  if (sim.distributed() && (!o.vtk.empty() || !o.checkpoint.empty()))
-    throw InputError(fmt::format("{} on {} ranks: not yet (run it as one process)",
-                                 !o.vtk.empty() ? "--vtk" : "--checkpoint", rank_count()));
+  if (sim.distributed() && !o.checkpoint.empty())
+    throw InputError(fmt::format("--checkpoint on {} ranks: not yet (run it as one process)", rank_count()));
   std::optional<DiagnosticsWriter> diagnostics;
   std::optional<VtkWriter> vtk;
   collectively([&] {
-    if (root && !o.vtk.empty()) vtk.emplace(o.vtk);
+    if ((root || sim.distributed()) && !o.vtk.empty()) vtk.emplace(o.vtk);  // a piece per rank
     if (root && !o.diagnostics.empty()) diagnostics.emplace(o.diagnostics);
   });
   const bool diagnosing = !o.diagnostics.empty();
+  auto frame = [&](double time) {
+    if (sim.distributed())
+      vtk->write_piece(sim.own_particles(), time, rank(), rank_count());
+    else
+      vtk->write(sim.particles(), time);
+  };
   std::optional<ProbeWriter> probes;  // rank 0's; every rank measures (each probe is a collective step)
   const bool probing = !o.probes.empty();
   if (probing) {
@@ -235,7 +240,7 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
       const Diagnostics d = measured();
       if (diagnostics) diagnostics->write(0, 0.0, 0.0, d);
     }
-    if (vtk) vtk->write(sim.particles(), 0.0);
+    if (vtk) frame(0.0);
     if (probing) probe(0);
   }
   if (!o.dump.empty()) sim.keep_last_good(true);
@@ -249,7 +254,7 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
           const Diagnostics d = measured();
           if (diagnostics) diagnostics->write(s, sim.time(), dt, d);
         }
-        if (vtk && s % o.every == 0) vtk->write(sim.particles(), sim.time());
+        if (vtk && s % o.every == 0) frame(sim.time());
         if (probing && s % o.probe_every == 0) probe(s);
         if (!o.checkpoint.empty() && o.checkpoint_every > 0 && s % o.checkpoint_every == 0)
           write_checkpoint(o.checkpoint, scene, sim), saved = s;
@@ -474,7 +479,10 @@ int cli_main(int argc, char** argv, Registry registry) {
     cmd->add_option("--diagnostics", o.diagnostics, "write one CSV row of observables per step");
     cmd->add_option("--dump", o.dump, "write the final state as CSV, one row per particle in id order");
     cmd->add_option("--timing", o.timing, "write the phase timings as CSV");
-    cmd->add_option("--vtk", o.vtk, "write VTK frames (DIR/frame_NNNNN.vtp) and their index DIR/run.pvd");
+    cmd->add_option(
+        "--vtk", o.vtk,
+        "write VTK frames (DIR/frame_NNNNN.vtp; on K ranks frame_NNNNN.pvtp and a piece a rank) and "
+        "their index DIR/run.pvd");
     cmd->add_option("--every", o.every,
                     "with --vtk: a frame every K steps (default 1; and a fresh run's step 0)")
         ->check(CLI::PositiveNumber);

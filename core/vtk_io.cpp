@@ -1,8 +1,10 @@
 #include "core/vtk_io.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <tuple>
 
 #include <fmt/core.h>
 
@@ -41,14 +43,17 @@ VtkWriter::VtkWriter(std::string dir) : dir_(std::move(dir)) {
   create_output_folder(dir_);
 }
 
-void VtkWriter::write(const ParticleSet& p, double time) {
+namespace {
+// One .vtp of p's particles, in id order.
+void write_vtp(const std::string& path, const ParticleSet& p) {
   const std::size_t n = p.size();
-  const std::vector<std::uint32_t> order = p.index_by_id();
+  std::vector<std::uint32_t> order(n);
+  for (std::uint32_t i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
   const std::size_t hd = p.find_column("density"), hp = p.find_column("pressure");
   auto column = [&](std::size_t h, std::uint32_t i) {
     return h == ParticleSet::npos ? 0.0f : p.column(h)[i];
   };
-  const std::string path = dir_ + "/" + frame_name(times_.size());
   require_finite(p, path);
 
   auto xyz = [&](const std::vector<float>& a, const std::vector<float>& b, const std::vector<float>& c) {
@@ -109,12 +114,54 @@ void VtkWriter::write(const ParticleSet& p, double time) {
     fmt::print(o, "\n</AppendedData>\n</VTKFile>\n");
     if (std::ferror(o)) throw InputError(fmt::format("{}: write error", path));
   }
-  times_.push_back(time);
+}
+}  // namespace
+
+void VtkWriter::write(const ParticleSet& p, double time) {
+  const std::string name = frame_name(times_.size());
+  write_vtp(dir_ + "/" + name, p);
+  add_to_collection(time, name);
+}
+
+void VtkWriter::write_piece(const ParticleSet& own, double time, int rank, int ranks) {
+  const std::string name = frame_name(times_.size()), stem = name.substr(0, name.size() - 4);
+  auto piece = [&](int r) { return fmt::format("{}_p{}.vtp", stem, r); };
+  write_vtp(dir_ + "/" + piece(rank), own);
+  if (rank != 0) {
+    times_.push_back(time);  // counts the frames
+    return;
+  }
+  const std::string path = dir_ + "/" + stem + ".pvtp";
+  {
+    const OutputFile f = open_output(path);
+    fmt::print(
+        f.get(),
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"PPolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+        "header_type=\"UInt64\">\n<PPolyData GhostLevel=\"0\">\n<PPoints>\n<PDataArray type=\"Float32\" "
+        "Name=\"position\" NumberOfComponents=\"3\"/>\n</PPoints>\n<PPointData Scalars=\"density\" "
+        "Vectors=\"velocity\">\n");
+    for (const auto& [type, array, components] : {std::tuple{"Float32", "velocity", 3},
+                                                  {"Float32", "density", 1},
+                                                  {"Float32", "pressure", 1},
+                                                  {"UInt32", "id", 1},
+                                                  {"UInt8", "kind", 1}})
+      fmt::print(f.get(), "<PDataArray type=\"{}\" Name=\"{}\" NumberOfComponents=\"{}\"/>\n", type, array,
+                 components);
+    fmt::print(f.get(), "</PPointData>\n");
+    for (int r = 0; r < ranks; ++r) fmt::print(f.get(), "<Piece Source=\"{}\"/>\n", piece(r));
+    fmt::print(f.get(), "</PPolyData>\n</VTKFile>\n");
+    if (std::ferror(f.get())) throw InputError(fmt::format("{}: write error", path));
+  }
+  add_to_collection(time, stem + ".pvtp");
+}
+
+void VtkWriter::add_to_collection(double time, const std::string& frame) {
+  times_.push_back(time), frames_.push_back(frame);
   const OutputFile c = open_output(dir_ + "/run.pvd");
   fmt::print(c.get(),
              "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
   for (std::size_t k = 0; k < times_.size(); ++k)
-    fmt::print(c.get(), "<DataSet timestep=\"{:.17g}\" part=\"0\" file=\"{}\"/>\n", times_[k], frame_name(k));
+    fmt::print(c.get(), "<DataSet timestep=\"{:.17g}\" part=\"0\" file=\"{}\"/>\n", times_[k], frames_[k]);
   fmt::print(c.get(), "</Collection>\n</VTKFile>\n");
   if (std::ferror(c.get())) throw InputError(fmt::format("{}: write error", dir_));
 }

@@ -81,6 +81,16 @@ std::optional<ParticleSet> Simulation::gathered() const {
   return Decomposition::gather(particles_, ranks_->own_begin(), ranks_->own_end());
 }
 
+ParticleSet Simulation::own_particles() const {
+  ParticleSet own = particles_;
+  const auto [begin, end] = this->own();
+  std::vector<std::uint32_t> others;
+  for (std::uint32_t i = 0; i < own.size(); ++i)
+    if (i < begin || i >= end) others.push_back(i);
+  own.replace_rows(others, {}, true);
+  return own;
+}
+
 std::optional<ParticleSet> Simulation::gathered_last_good() const {
   if (!last_good_) return std::nullopt;
   if (!ranks_) return last_good_;

@@ -84,6 +84,8 @@ class Simulation {
   // Every particle, as one process holds it (in its memory order, every column): on rank 0 of a
   // distributed run, the ranks' own particles gathered (every rank calls it; elsewhere nullopt); else a copy.
   std::optional<ParticleSet> gathered() const;
+  // This rank's own particles alone (a copy; all of them on one process).
+  ParticleSet own_particles() const;
   // The particles in the run: every rank's (a distributed run's particles() are this rank's and its ghosts).
   std::size_t particle_count() const { return particle_count_; }
   // Fills the acceleration (and model columns such as density) at the current state.

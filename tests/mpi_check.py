@@ -15,6 +15,8 @@
    boundaries all along): the same dump and diagnostics on 3 ranks as on 1, particles migrated, and the
    total momentum conserved to 1e-6 of its size (measured: 5e-9 for sph, 8e-9 for spring_mass, from the
    rounding of the pair sums in float).
+6. VTK: on 3 ranks, --vtk writes a .pvtp a frame with a piece a rank, listed in run.pvd; VTK's own
+   PPolyData reader gives the arrays of 1 rank's .vtp, particle for particle.
 Exits non-zero with a message on the first failure.
 """
 import argparse
@@ -178,6 +180,42 @@ def main():
         if not drift <= 1e-6:
             fail(f"jet_{model}: total momentum changed by {drift:.3g} of itself over 200 steps")
         print(f"mpi_check: jet_{model} on 3 ranks: {migrated[0]} particles migrated a step, momentum to {drift:.2g}")
+
+
+    # 6. VTK frames as pieces.
+    import numpy as np
+    import vtk
+    from vtk.util.numpy_support import vtk_to_numpy
+
+    def frame(path):
+        reader = vtk.vtkXMLPPolyDataReader() if path.endswith(".pvtp") else vtk.vtkXMLPolyDataReader()
+        reader.SetFileName(path)
+        reader.Update()
+        data = reader.GetOutput()
+        if data.GetNumberOfPoints() == 0:
+            fail(f"{path}: VTK reads no points")
+        arrays = {"position": vtk_to_numpy(data.GetPoints().GetData())}
+        for name in ("velocity", "density", "pressure", "id", "kind"):
+            arrays[name] = vtk_to_numpy(data.GetPointData().GetArray(name))
+        order = np.argsort(arrays["id"], kind="stable")
+        return {k: v[order] for k, v in arrays.items()}
+
+    vtk_args = [a.forcelab, "run", dam_break, "--steps", "20", "--every", "10", "--vtk"]
+    for tag, prefix in (("1", []), ("3", mpirun + ["-np", "3"])):
+        r = run(prefix + vtk_args + [f"vtk{tag}"], a.work)
+        if r.returncode != 0:
+            fail(f"--vtk on {tag} ranks: exit {r.returncode}: {r.stderr.strip()}")
+    with open(os.path.join(a.work, "vtk3", "run.pvd")) as f:
+        listed = re.findall(r'file="([^"]+)"', f.read())
+    if listed != [f"frame_{k:05d}.pvtp" for k in range(3)]:
+        fail(f"--vtk on 3 ranks: run.pvd lists {listed}")
+    for k in range(3):
+        one = frame(os.path.join(a.work, "vtk1", f"frame_{k:05d}.vtp"))
+        three = frame(os.path.join(a.work, "vtk3", listed[k]))
+        for name in one:
+            if not np.array_equal(one[name], three[name]):
+                fail(f"--vtk on 3 ranks: frame {k}'s {name} differs from 1 rank's")
+    print("mpi_check: --vtk on 3 ranks: 3 frames of 3 pieces, read by VTK, equal to 1 rank's")
 
 
 if __name__ == "__main__":
