@@ -438,6 +438,14 @@ int cli_main(int argc, char** argv, Registry registry) {
   // files, so each meets the same bad input: rank 0 alone says so.
   const RankSession ranks(argc, argv);
   const bool speaks = rank() == 0;
+  if (!built_with_mpi() && launched_ranks() > 1) {
+    if (launched_rank() == 0)
+      fmt::print(stderr,
+                 "forcelab: {} ranks: this build has no MPI (scripts/install-deps installs Open MPI, "
+                 "and the build finds it)\n",
+                 launched_ranks());
+    return 2;
+  }
   CLI::App app{"forcelab: compare particle force models on one particle system, grid and integrator set"};
   app.require_subcommand(0, 1);
   std::string simd;

@@ -215,6 +215,20 @@ void collectively(const std::function<void()>& f) {
   if (error) std::rethrow_exception(error);
 }
 
+namespace {
+int environment_number(const char* name, int otherwise) {
+  const char* v = std::getenv(name);
+  return v ? std::atoi(v) : otherwise;
+}
+}  // namespace
+
+int launched_ranks() {
+  return environment_number("OMPI_COMM_WORLD_SIZE", environment_number("PMI_SIZE", 1));
+}
+int launched_rank() {
+  return environment_number("OMPI_COMM_WORLD_RANK", environment_number("PMI_RANK", 0));
+}
+
 void farm_tasks(std::size_t count, const std::function<std::string(std::size_t)>& work,
                 const std::function<void(std::size_t, const std::string&)>& deliver) {
 #ifdef FORCELAB_HAVE_MPI

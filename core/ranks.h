@@ -31,6 +31,10 @@ int rank();
 int rank_count();
 // Whether the build has MPI (FORCELAB_HAVE_MPI).
 bool built_with_mpi();
+// The ranks mpirun started and this process's among them, from its environment (1 and 0 without mpirun),
+// for a build without MPI to refuse to run as K unconnected copies.
+int launched_ranks();
+int launched_rank();
 
 // Thrown on the ranks where a collective step succeeded when another rank's failed (that rank throws its own
 // error): the command ends with exit code 2, its error said once, by the rank that had it.
