@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <string>
 
 #include <fmt/core.h>
@@ -45,9 +46,8 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
   // the grid's own so that NaN changes nothing.
   std::array<double, 3> lo, hi;
   {
-    const Vec3f far_lo = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
-                          std::numeric_limits<float>::max()};
-    float l[3] = {far_lo[0], far_lo[1], far_lo[2]}, h[3] = {-far_lo[0], -far_lo[1], -far_lo[2]};
+    const float big = std::numeric_limits<float>::max();
+    float l[3] = {big, big, big}, h[3] = {-big, -big, -big};
     const float* x[3] = {p.x.data(), p.y.data(), p.z.data()};
     for (std::uint32_t i = own_begin_; i < own_end_; ++i)
       for (int a = 0; a < 3; ++a)
@@ -60,6 +60,11 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
     exchange_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
   exchange([&] { min_over_ranks(lo), max_over_ranks(hi); });
+  // As the grid folds its own box: from the domain's far faces (an axis where every particle lies past
+  // one face then covers that face alone, as on one process).
+  for (int a = 0; a < 3; ++a)
+    lo[std::size_t(a)] = std::min(lo[std::size_t(a)], double(grid.periodic().max[a])),
+    hi[std::size_t(a)] = std::max(hi[std::size_t(a)], double(grid.periodic().min[a]));
   grid.set_cover(std::pair{Vec3f{float(lo[0]), float(lo[1]), float(lo[2])},
                            Vec3f{float(hi[0]), float(hi[1]), float(hi[2])}});
   grid.fit_cover();
