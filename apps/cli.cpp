@@ -206,8 +206,6 @@ int advance(const Scene& scene, Simulation& sim, const RunOptions& o, bool fresh
     const std::optional<ParticleSet> all = sim.gathered();
     return all ? measure(*all, sim.model().particle_mass()) : Diagnostics{};
   };
-  if (sim.distributed() && !o.checkpoint.empty())
-    throw InputError(fmt::format("--checkpoint on {} ranks: not yet (run it as one process)", rank_count()));
   std::optional<DiagnosticsWriter> diagnostics;
   std::optional<VtkWriter> vtk;
   collectively([&] {
@@ -313,7 +311,9 @@ int resume(const RunOptions& o, const Registry& registry) {
     r.scene.end_time.reset();
   }
   if (o.threads > 0) omp_set_num_threads(o.threads);
-  fmt::print("resumed at step {} (t = {:.9g} s) of {}\n", r.sim.steps_done(), r.sim.time(), r.scene.source);
+  r.sim.distribute();  // under mpirun with several ranks: on any rank count
+  if (rank() == 0)
+    fmt::print("resumed at step {} (t = {:.9g} s) of {}\n", r.sim.steps_done(), r.sim.time(), r.scene.source);
   return advance(r.scene, r.sim, o, false);
 }
 
@@ -581,9 +581,9 @@ int cli_main(int argc, char** argv, Registry registry) {
     }
     // run splits its particles over the ranks, sweep and stability their runs; the rest would repeat the
     // same work on each.
-    if (rank_count() > 1 && !*run_cmd && !*sweep_cmd && !*stability_cmd)
+    if (rank_count() > 1 && !*run_cmd && !*resume_cmd && !*sweep_cmd && !*stability_cmd)
       throw InputError(
-          fmt::format("{} on {} ranks: only run, sweep and stability run under mpirun; run it "
+          fmt::format("{} on {} ranks: only run, resume, sweep and stability run under mpirun; run it "
                       "as one process",
                       app.get_subcommands()[0]->get_name(), rank_count()));
     if (*list_cmd) list(registry);

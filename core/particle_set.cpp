@@ -181,6 +181,17 @@ std::vector<std::vector<float>*> ParticleSet::packed_columns(bool derived_too) {
   return columns;
 }
 
+void ParticleSet::keep_range(std::uint32_t begin, std::uint32_t end) {
+  const std::size_t m = end - begin;
+  for (auto* c : packed_columns(true)) {
+    std::copy(c->begin() + begin, c->begin() + end, c->begin());
+    c->resize(m + kSlack);
+    std::fill(c->begin() + std::ptrdiff_t(m), c->end(), 0.0f);
+  }
+  std::copy(id.begin() + begin, id.begin() + end, id.begin());
+  id.resize(m);
+}
+
 std::size_t ParticleSet::row_width(bool derived_too) const {
   return 1 + const_cast<ParticleSet*>(this)->packed_columns(derived_too).size();
 }

@@ -98,6 +98,8 @@ class ParticleSet {
   // alike), in place: the packed rows take the dropped rows' places first, and the kept rows past the new
   // end move into the rest, so its order is the old one only where every row is dropped (for a grid's build,
   // which sorts them anyway); with derived_too false, the derived columns are stale, as after reorder_state.
+  // Only the rows [begin, end), in their order.
+  void keep_range(std::uint32_t begin, std::uint32_t end);
   std::size_t row_width(bool derived_too) const;
   void pack_rows(std::span<const std::uint32_t> rows, bool derived_too, std::vector<float>& out) const;
   void replace_rows(std::span<const std::uint32_t> drop, std::span<const float> packed, bool derived_too);

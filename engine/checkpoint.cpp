@@ -11,6 +11,7 @@
 #include <fmt/core.h>
 
 #include "core/error.h"
+#include "core/ranks.h"
 #include "core/state_io.h"
 
 namespace forcelab {
@@ -36,15 +37,10 @@ std::string build_fingerprint() {
   return fmt::format("forcelab {} ({})", FORCELAB_VERSION, __VERSION__);
 }
 
-void write_checkpoint(const std::string& path, const Scene& scene, const Simulation& sim) {
-  StateWriter payload;
-  payload.string(build_fingerprint());
-  payload.string(scene.source), payload.string(scene.text);
-  payload.value(std::uint64_t(scene.overrides.size()));
-  for (const auto& o : scene.overrides) payload.string(o);
-  sim.save(payload);
-  const auto& bytes = payload.buffer();
-
+namespace {
+// The checkpoint file: magic, format, size, the payload and its CRC, written to a temporary beside it and
+// renamed over it.
+void write_file(const std::string& path, const std::vector<unsigned char>& bytes) {
   const std::string tmp = path + ".tmp";
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) throw InputError(fmt::format("{}: cannot open for writing", tmp));
@@ -61,6 +57,20 @@ void write_checkpoint(const std::string& path, const Scene& scene, const Simulat
     std::remove(tmp.c_str());
     throw InputError(fmt::format("{}: cannot write the checkpoint", path));
   }
+}
+
+}  // namespace
+
+void write_checkpoint(const std::string& path, const Scene& scene, const Simulation& sim) {
+  StateWriter payload;
+  payload.string(build_fingerprint());
+  payload.string(scene.source), payload.string(scene.text);
+  payload.value(std::uint64_t(scene.overrides.size()));
+  for (const auto& o : scene.overrides) payload.string(o);
+  sim.save(payload);  // on every rank of a distributed run; rank 0 writes the file
+  collectively([&] {
+    if (rank() == 0) write_file(path, payload.buffer());
+  });
 }
 
 Resumed read_checkpoint(const std::string& path, const Registry& registry, bool allow_different_build) {

@@ -123,6 +123,23 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
   whole_ = false;
 }
 
+void Decomposition::adopt(ParticleSet& p, UniformGrid& grid) {
+  const int nz = grid.dims()[2], me = rank();
+  std::vector<std::int64_t> per_layer(static_cast<std::size_t>(nz));
+  for (int z = 0; z < nz; ++z) per_layer[std::size_t(z)] = grid.layer_begin(z + 1) - grid.layer_begin(z);
+  bounds_ = cut(per_layer, rank_count());
+  owner_of_.assign(static_cast<std::size_t>(nz), 0);
+  for (int r = 0; r < rank_count(); ++r)
+    for (int z = bounds_[std::size_t(r)]; z < bounds_[std::size_t(r) + 1]; ++z) owner_of_[std::size_t(z)] = r;
+  const int first = bounds_[std::size_t(me)], end = bounds_[std::size_t(me) + 1];
+  const std::uint32_t begin = first < end ? grid.layer_begin(std::max(first - 1, 0)) : 0,
+                      stop = first < end ? grid.layer_begin(std::min(end + 1, nz)) : 0;
+  p.keep_range(begin, stop);
+  grid.keep_window(begin, stop);
+  whole_ = false;
+  index(grid);
+}
+
 void Decomposition::index(UniformGrid& grid) {
   const int me = rank(), nz = grid.dims()[2];
   const int first = bounds_[std::size_t(me)], end = bounds_[std::size_t(me) + 1];

@@ -34,6 +34,10 @@ class Decomposition {
   void redistribute(ParticleSet& p, UniformGrid& grid);
   // After that build: this rank's own range and its halo, set on the grid.
   void index(UniformGrid& grid);
+  // For a state loaded whole on every rank (a checkpoint) whose grid is built: the slabs cut from its
+  // layers, and this rank's window of them (its own layers and a ghost layer each side) kept, in order,
+  // with the grid's cells over it, so that the run goes on without a build, as one process's would.
+  void adopt(ParticleSet& p, UniformGrid& grid);
 
   // This rank's own particles: [begin, end) of its set (every particle before the first build).
   std::uint32_t own_begin() const { return own_begin_; }

@@ -65,10 +65,21 @@ void Simulation::distribute() {
   if (external_.periodic[2])
     throw InputError(fmt::format(
         "domain.periodic along z on {} ranks: the ranks' slabs do not yet wrap along z", rank_count()));
-  if (steps_ > 0 || grid_.builds() > 0)
-    throw InputError(
-        "distribute: only a simulation that has not evaluated yet (a resumed run is one process)");
   ranks_ = std::make_unique<Decomposition>();
+  if (grid_.builds() > 0) {  // a loaded state: split without a build, as one process goes on
+    require_no_kept_state("resume");
+    ranks_->adopt(particles_, grid_);
+  }
+}
+
+void Simulation::require_no_kept_state(const char* what) const {
+  StateWriter kept;
+  model_->save_state(kept, grid_);
+  if (any_rank(!kept.buffer().empty()))
+    throw InputError(
+        fmt::format("{} on {} ranks: model {} keeps state between evaluations (its save_state), "
+                    "which a checkpoint does not yet gather over ranks; run it as one process",
+                    what, rank_count(), model_->name()));
 }
 
 std::pair<std::uint32_t, std::uint32_t> Simulation::own() const {
@@ -161,6 +172,31 @@ void Simulation::evaluate() {
 }
 
 void Simulation::save(StateWriter& w) const {
+  if (ranks_) {
+    // Rank 0 writes what one process would: every rank's particles and the grid's build rows gathered in
+    // the one process's memory order (every rank calls it).
+    require_no_kept_state("--checkpoint");
+    const std::optional<ParticleSet> all = gathered();
+    const std::vector<float> rows = grid_.build_rows(ranks_->own_begin(), ranks_->own_end());
+    const std::vector<std::string> parts =
+        gather_to_root(std::string(reinterpret_cast<const char*>(rows.data()), rows.size() * sizeof(float)));
+    if (!all) return;
+    std::vector<float> every;
+    for (const std::string& part : parts) {
+      const std::size_t at = every.size();
+      every.resize(at + part.size() / sizeof(float));
+      std::memcpy(every.data() + at, part.data(), part.size());
+    }
+    UniformGrid grid = grid_;
+    grid.set_build_rows(every);
+    w.value(time_), w.value(std::int64_t(steps_)), w.value(std::uint8_t(acceleration_current_));
+    w.value(last_bounds_);
+    w.value(std::uint8_t(initial_energy_.has_value()));
+    w.value(initial_energy_.value_or(Energy{0.0, 0.0, 0.0}));
+    all->save(w);
+    grid.save(w);
+    return;
+  }
   w.value(time_), w.value(std::int64_t(steps_)), w.value(std::uint8_t(acceleration_current_));
   w.value(last_bounds_);
   w.value(std::uint8_t(initial_energy_.has_value()));

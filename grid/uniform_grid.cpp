@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <cmath>
 
 #include <fmt/core.h>
@@ -345,6 +346,43 @@ void UniformGrid::save(StateWriter& w) const {
   w.value(std::int64_t(builds_)), w.value(std::uint8_t(just_built_));
   w.vector(cell_start_), w.vector(particle_cell_);
   w.vector(built_x_), w.vector(built_y_), w.vector(built_z_);
+}
+
+std::vector<float> UniformGrid::build_rows(std::uint32_t begin, std::uint32_t end) const {
+  const bool positions = !built_x_.empty();
+  std::vector<float> rows;
+  rows.reserve(std::size_t(end - begin) * (positions ? 4 : 1));
+  for (std::uint32_t i = begin; i < end; ++i) {
+    rows.push_back(std::bit_cast<float>(particle_cell_[i]));
+    if (positions) rows.insert(rows.end(), {built_x_[i], built_y_[i], built_z_[i]});
+  }
+  return rows;
+}
+
+void UniformGrid::set_build_rows(const std::vector<float>& rows) {
+  const bool positions = !built_x_.empty();
+  const std::size_t width = positions ? 4 : 1, n = rows.size() / width;
+  particle_cell_.resize(n);
+  if (positions) built_x_.resize(n), built_y_.resize(n), built_z_.resize(n);
+  std::fill(cell_start_.begin(), cell_start_.end(), 0u);
+  for (std::size_t i = 0; i < n; ++i) {
+    particle_cell_[i] = std::bit_cast<std::uint32_t>(rows[i * width]);
+    ++cell_start_[particle_cell_[i] + 1];
+    if (positions)
+      built_x_[i] = rows[i * width + 1], built_y_[i] = rows[i * width + 2], built_z_[i] = rows[i * width + 3];
+  }
+  for (std::size_t c = 1; c < cell_start_.size(); ++c) cell_start_[c] += cell_start_[c - 1];
+}
+
+void UniformGrid::keep_window(std::uint32_t begin, std::uint32_t end) {
+  for (auto& c : cell_start_) c = std::clamp(c, begin, end) - begin;
+  auto window = [&](auto& v) {
+    if (v.size() < end) return;
+    v.erase(v.begin() + end, v.end());
+    v.erase(v.begin(), v.begin() + begin);
+  };
+  window(particle_cell_), window(built_x_), window(built_y_), window(built_z_);
+  next_generation();
 }
 
 void UniformGrid::load(StateReader& r) {

@@ -122,6 +122,13 @@ class UniformGrid {
   int split_x() const { return split_x_; }
   const Periodic& periodic() const { return periodic_; }
 
+  // A distributed run's grid (engine/decomposition.h) as one process's, for checkpoints: each particle's
+  // cell and position at the last build, of [begin, end), packed; with every rank's rows in memory order,
+  // the grid those rows make (the cells' ranges counted again from them); and, for a rank resuming, the
+  // grid of the particles [begin, end) alone, a window of whole layers of this one (their order kept).
+  std::vector<float> build_rows(std::uint32_t begin, std::uint32_t end) const;
+  void set_build_rows(const std::vector<float>& rows);
+  void keep_window(std::uint32_t begin, std::uint32_t end);
   // The cells as the last build left them, with the positions of that build (a checkpoint). load() takes
   // a new generation: the cells are the same, but no other grid's data can be taken for them.
   void save(StateWriter& w) const;
