@@ -17,6 +17,10 @@
    rounding of the pair sums in float).
 6. VTK: on 3 ranks, --vtk writes a .pvtp a frame with a piece a rank, listed in run.pvd; VTK's own
    PPolyData reader gives the arrays of 1 rank's .vtp, particle for particle.
+7. Checkpoints: written on 2 ranks, the bytes of 1 rank's; resumed on 1, 3 and 4 ranks, the dump of the
+   straight run (sph, wcsph). A run on 2 ranks killed with SIGKILL (one rank) leaves its last checkpoint,
+   which resumes on 3 ranks to the straight run's dump. A model that keeps state between evaluations
+   (spring_mass) is refused a checkpoint on ranks in one line.
 Exits non-zero with a message on the first failure.
 """
 import argparse
@@ -25,8 +29,10 @@ import math
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 TIMEOUT_S = 600  # a whole sweep here takes ~10 s; a rank left waiting would hang until this
 
@@ -216,6 +222,66 @@ def main():
             if not np.array_equal(one[name], three[name]):
                 fail(f"--vtk on 3 ranks: frame {k}'s {name} differs from 1 rank's")
     print("mpi_check: --vtk on 3 ranks: 3 frames of 3 pieces, read by VTK, equal to 1 rank's")
+
+
+    # 7. Checkpoints over ranks.
+    def must(command, what):
+        r = run(command, a.work)
+        if r.returncode != 0:
+            fail(f"{what}: exit {r.returncode}: {r.stderr.strip()}")
+        return r
+
+    def read(name):
+        with open(os.path.join(a.work, name), "rb") as f:
+            return f.read()
+
+    for model, scene in (("sph", dam_break), ("wcsph", os.path.join(a.scenes, "dam_break.wcsph.toml"))):
+        base = [a.forcelab, "run", scene, "--model", model]
+        must(base + ["--steps", "100", "--dump", f"ck_{model}_ref.csv"], "straight run")
+        must(base + ["--steps", "60", "--checkpoint", f"ck_{model}_1.ckpt"], "checkpoint on 1 rank")
+        must(mpirun + ["-np", "2"] + base + ["--steps", "60", "--checkpoint", f"ck_{model}_2.ckpt"],
+             "checkpoint on 2 ranks")
+        if read(f"ck_{model}_1.ckpt") != read(f"ck_{model}_2.ckpt"):
+            fail(f"{model}: the checkpoint written on 2 ranks differs from 1 rank's")
+        for k in (1, 3, 4):
+            prefix = mpirun + ["-np", str(k)] if k > 1 else []
+            must(prefix + [a.forcelab, "resume", f"ck_{model}_2.ckpt", "--steps", "40", "--dump",
+                           f"ck_{model}_r{k}.csv"], f"resume on {k} ranks")
+            if read(f"ck_{model}_r{k}.csv") != read(f"ck_{model}_ref.csv"):
+                fail(f"{model}: resumed on {k} ranks, the dump differs from the straight run's")
+        print(f"mpi_check: {model}: checkpoint on 2 ranks = 1 rank's bytes; resumed on 1, 3, 4 ranks = straight run")
+    r = run(mpirun + ["-np", "2", a.forcelab, "run", dam_break, "--model", "spring_mass", "--steps", "5",
+                      "--checkpoint", "ck_spring.ckpt"], a.work)
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    if r.returncode != 2 or len(lines) != 1 or "keeps state" not in lines[0]:
+        fail(f"spring_mass checkpoint on 2 ranks: exit {r.returncode}, {r.stderr!r} (want 2 and one line)")
+
+    # SIGKILL one rank of a run that checkpoints every 20 steps.
+    steps = 2000
+    base = [a.forcelab, "run", dam_break, "--steps", str(steps)]
+    must(base + ["--dump", "kill_ref.csv"], "straight run")
+    checkpoint = os.path.join(a.work, "kill.ckpt")
+    with subprocess.Popen(mpirun + ["-np", "2"] + base + ["--checkpoint", checkpoint, "--checkpoint-every", "20"],
+                          cwd=a.work, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) as job:
+        deadline = time.monotonic() + 60
+        while not os.path.exists(checkpoint) and time.monotonic() < deadline and job.poll() is None:
+            time.sleep(0.01)
+        time.sleep(0.2)
+        ranks = subprocess.run(["pgrep", "-P", str(job.pid)], capture_output=True, text=True).stdout.split()
+        if job.poll() is not None or not ranks:
+            fail("the run to kill ended before it was killed (make it longer)")
+        os.kill(int(ranks[-1]), signal.SIGKILL)
+        job.wait(timeout=TIMEOUT_S)
+    if job.returncode == 0:
+        fail("mpirun exited 0 with a rank killed")
+    r = must(mpirun + ["-np", "3", a.forcelab, "resume", checkpoint, "--dump", "kill_resumed.csv"],
+             "resume of the killed run's checkpoint on 3 ranks")
+    at = re.search(r"resumed at step (\d+)", r.stdout)
+    if not at or not 0 < int(at.group(1)) < steps:
+        fail(f"the killed run's checkpoint resumed at {at.group(1) if at else '?'} (want a step inside the run)")
+    if read("kill_resumed.csv") != read("kill_ref.csv"):
+        fail("the killed run's checkpoint, resumed on 3 ranks, gives another dump than the straight run")
+    print(f"mpi_check: a rank killed at about step {at.group(1)}: its checkpoint resumed on 3 ranks = straight run")
 
 
 if __name__ == "__main__":
