@@ -155,6 +155,7 @@ void Decomposition::index(UniformGrid& grid) {
                                  grid.layer_begin(end), grid.layer_begin(end), grid.layer_begin(end + 1)}
                     : Halo::Side{};
   halo_.visits_end = end;
+  halo_.own_begin = own_begin_, halo_.own_end = own_end_;
   grid.set_halo(&halo_);
 }
 

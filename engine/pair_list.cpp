@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <limits>
 
+#include "core/ranks.h"
+
 namespace forcelab {
 
 PairList::Source PairList::source(const ParticleSet& p, const UniformGrid& grid) {
@@ -73,17 +75,21 @@ bool PairList::holds(const ParticleSet& p, const UniformGrid& grid) const {
   if (grid.generation() != listed_generation_) return false;
   if (listed_at_build_) return true;
   if (listed_x_.size() != p.size()) return false;
+  // On a rank of a distributed run, its own particles, and the list holds where it holds on every rank (a
+  // ghost's owner checks it): the one process's decision.
+  const Halo* halo = grid.halo();
   const float half = 0.5f * margin_, limit2 = half * half;
   const float *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const float *x0 = listed_x_.data(), *y0 = listed_y_.data(), *z0 = listed_z_.data();
-  const auto n = std::int64_t(p.size());
+  const auto begin = std::int64_t(halo ? halo->own_begin : 0),
+             end = std::int64_t(halo ? halo->own_end : p.size());
   float moved2 = 0.0f;
 #pragma omp parallel for simd schedule(static) reduction(max : moved2)
-  for (std::int64_t i = 0; i < n; ++i) {
+  for (std::int64_t i = begin; i < end; ++i) {
     const float dx = x[i] - x0[i], dy = y[i] - y0[i], dz = z[i] - z0[i];
     moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
   }
-  return moved2 < limit2;
+  return halo ? !any_rank(!(moved2 < limit2)) : moved2 < limit2;
 }
 
 }  // namespace forcelab

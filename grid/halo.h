@@ -20,6 +20,9 @@ struct Halo {
   // The layers from this one on hold only the ghosts above: a pass's visits of them write to nothing this
   // rank owns, and the layer schedule skips them.
   int visits_end = 1 << 30;
+  // This rank's own particles, [own_begin, own_end): what a decision over the particles is to read, and
+  // then to reduce over the ranks.
+  std::uint32_t own_begin = 0, own_end = 0;
   // Each column's values of this rank's copied particles sent, and the ghosts' received (every rank calls
   // it alike, with the same columns in the same order).
   void refresh(std::span<float* const> columns) const;

@@ -159,6 +159,9 @@ def main():
             dt = ["--set", 'simulation.dt="auto"'] if model == "wcsph" else []
             same_run(f"dam_break_{model}_{integrator}", [a.forcelab, "run", dam_break, "--model", model,
                                                          "--integrator", integrator, "--steps", "150"] + dt)
+    # spring_mass's contact list kept by positions (no skin: the list is not the grid's), decided over ranks
+    same_run("spring_mass_list_by_positions", [a.forcelab, "run", dam_break, "--model", "spring_mass", "--steps",
+                                               "300", "--set", "grid.skin=0"])
     for integrator in ("leapfrog", "rk4"):
         same_run(f"tank_wcsph_{integrator}", [a.forcelab, "run", os.path.join(a.scenes, "dam_break.wcsph.toml"),
                                               "--integrator", integrator, "--steps", "100"])
