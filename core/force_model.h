@@ -96,7 +96,10 @@ class ForceModel {
   }
   // What the model keeps between evaluations that its results depend on (a contact list met in its own
   // order), for a checkpoint to resume the same bits; the grid as saved and loaded with it. A model that
-  // keeps only scratch, recomputed by every evaluation, saves nothing.
+  // keeps only scratch, recomputed by every evaluation, saves nothing. On a rank of a distributed run (the
+  // grid has a halo) it is rank 0's save that is written, and it must be one a single process can load
+  // whole: nothing in this rank's indices (PairList saves an empty list there, which the next evaluation
+  // lists again with the same bits).
   virtual void save_state(StateWriter&, const UniformGrid&) const {}
   virtual void load_state(StateReader&, const UniformGrid&) {}
   // The same for a state: one pass to find its extremes.

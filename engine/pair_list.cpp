@@ -45,6 +45,12 @@ std::uint64_t generation_of(std::uint8_t relation, const UniformGrid& grid) {
 }  // namespace
 
 void PairList::save(StateWriter& w, const UniformGrid& grid) const {
+  if (grid.halo()) {  // a rank's list, in its own indices: saved as none (its passes meet the same pairs)
+    w.value(std::uint64_t(0));
+    for (int k = 0; k < 3; ++k) w.vector(std::vector<float>{});
+    w.value(std::uint8_t(0)), w.value(std::uint8_t(0)), w.value(std::uint8_t(0)), w.value(std::int64_t(0));
+    return;
+  }
   w.value(std::uint64_t(layers.size()));
   for (const auto& l : layers) w.vector(l);
   w.vector(listed_x_), w.vector(listed_y_), w.vector(listed_z_);

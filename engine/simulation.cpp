@@ -66,20 +66,9 @@ void Simulation::distribute() {
     throw InputError(fmt::format(
         "domain.periodic along z on {} ranks: the ranks' slabs do not yet wrap along z", rank_count()));
   ranks_ = std::make_unique<Decomposition>();
-  if (grid_.builds() > 0) {  // a loaded state: split without a build, as one process goes on
-    require_no_kept_state("resume");
-    ranks_->adopt(particles_, grid_);
-  }
-}
-
-void Simulation::require_no_kept_state(const char* what) const {
-  StateWriter kept;
-  model_->save_state(kept, grid_);
-  if (any_rank(!kept.buffer().empty()))
-    throw InputError(
-        fmt::format("{} on {} ranks: model {} keeps state between evaluations (its save_state), "
-                    "which a checkpoint does not yet gather over ranks; run it as one process",
-                    what, rank_count(), model_->name()));
+  // A loaded state: split without a build, as one process goes on. The window is the grid's new
+  // generation, so a model's kept state of the old one (a contact list) is made again, with the same bits.
+  if (grid_.builds() > 0) ranks_->adopt(particles_, grid_);
 }
 
 std::pair<std::uint32_t, std::uint32_t> Simulation::own() const {
@@ -175,7 +164,6 @@ void Simulation::save(StateWriter& w) const {
   if (ranks_) {
     // Rank 0 writes what one process would: every rank's particles and the grid's build rows gathered in
     // the one process's memory order (every rank calls it).
-    require_no_kept_state("--checkpoint");
     const std::optional<ParticleSet> all = gathered();
     const std::vector<float> rows = grid_.build_rows(ranks_->own_begin(), ranks_->own_end());
     const std::vector<std::string> parts =
@@ -195,6 +183,7 @@ void Simulation::save(StateWriter& w) const {
     w.value(initial_energy_.value_or(Energy{0.0, 0.0, 0.0}));
     all->save(w);
     grid.save(w);
+    model_->save_state(w, grid_);  // one a single process loads whole (ForceModel::save_state)
     return;
   }
   w.value(time_), w.value(std::int64_t(steps_)), w.value(std::uint8_t(acceleration_current_));

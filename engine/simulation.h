@@ -78,8 +78,8 @@ class Simulation {
   // Under mpirun with several ranks: splits the run over them (engine/decomposition.h), with the same bits
   // as one process: before the first step (every rank made the same simulation from the same scene), or
   // just after a load (every rank read the same checkpoint). Throws InputError for what it cannot split: a
-  // model without an interaction radius, a periodic z, and after a load a model that keeps state. A
-  // distributed save() is rank 0's, the one process's bytes (for a model that keeps no state).
+  // model without an interaction radius, a periodic z. A distributed save() is rank 0's, the one process's
+  // bytes but for a model's kept state, which is one the one process can load (ForceModel::save_state).
   void distribute();
   bool distributed() const { return ranks_ != nullptr; }
   const Decomposition* decomposition() const { return ranks_.get(); }
@@ -132,8 +132,6 @@ class Simulation {
   void guard_ranks(double dt, ScanPart own);
   // The own particles of a distributed run: [begin, end) of particles_ (all of them otherwise).
   std::pair<std::uint32_t, std::uint32_t> own() const;
-  // Throws InputError on every rank where the model keeps state between evaluations on some rank.
-  void require_no_kept_state(const char* what) const;
   ScanPart own_scan(const ParticleSet& p) const;
   void guard_energy(double dt);
   // Evaluates if the acceleration is stale, and before the first step finds the state's bounds.

@@ -18,9 +18,9 @@
 6. VTK: on 3 ranks, --vtk writes a .pvtp a frame with a piece a rank, listed in run.pvd; VTK's own
    PPolyData reader gives the arrays of 1 rank's .vtp, particle for particle.
 7. Checkpoints: written on 2 ranks, the bytes of 1 rank's; resumed on 1, 3 and 4 ranks, the dump of the
-   straight run (sph, wcsph). A run on 2 ranks killed with SIGKILL (one rank) leaves its last checkpoint,
-   which resumes on 3 ranks to the straight run's dump. A model that keeps state between evaluations
-   (spring_mass) is refused a checkpoint on ranks in one line.
+   straight run (sph, wcsph). spring_mass's (its contact list saved empty on ranks, listed again with the
+   same bits) resumes on 1 and 3 ranks to the straight run's dump. A run on 2 ranks killed with SIGKILL (one
+   rank) leaves its last checkpoint, which resumes on 3 ranks to the straight run's dump.
 Exits non-zero with a message on the first failure.
 """
 import argparse
@@ -253,11 +253,16 @@ def main():
             if read(f"ck_{model}_r{k}.csv") != read(f"ck_{model}_ref.csv"):
                 fail(f"{model}: resumed on {k} ranks, the dump differs from the straight run's")
         print(f"mpi_check: {model}: checkpoint on 2 ranks = 1 rank's bytes; resumed on 1, 3, 4 ranks = straight run")
-    r = run(mpirun + ["-np", "2", a.forcelab, "run", dam_break, "--model", "spring_mass", "--steps", "5",
-                      "--checkpoint", "ck_spring.ckpt"], a.work)
-    lines = [line for line in r.stderr.splitlines() if line.strip()]
-    if r.returncode != 2 or len(lines) != 1 or "keeps state" not in lines[0]:
-        fail(f"spring_mass checkpoint on 2 ranks: exit {r.returncode}, {r.stderr!r} (want 2 and one line)")
+    spring = [a.forcelab, "run", dam_break, "--model", "spring_mass"]
+    must(spring + ["--steps", "300", "--dump", "ck_spring_ref.csv"], "straight run")
+    must(mpirun + ["-np", "2"] + spring + ["--steps", "170", "--checkpoint", "ck_spring.ckpt"], "checkpoint")
+    for k in (1, 3):
+        prefix = mpirun + ["-np", str(k)] if k > 1 else []
+        must(prefix + [a.forcelab, "resume", "ck_spring.ckpt", "--steps", "130", "--dump", f"ck_spring_r{k}.csv"],
+             f"resume on {k} ranks")
+        if read(f"ck_spring_r{k}.csv") != read("ck_spring_ref.csv"):
+            fail(f"spring_mass: resumed on {k} ranks, the dump differs from the straight run's")
+    print("mpi_check: spring_mass: checkpoint on 2 ranks resumed on 1, 3 ranks = straight run")
 
     # SIGKILL one rank of a run that checkpoints every 20 steps.
     steps = 2000
