@@ -351,6 +351,20 @@ void broadcast_from(int root, std::string& bytes) {
 #endif
 }
 
+std::string bytes_of(std::span<const float> values) {
+  return std::string(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float));
+}
+
+std::vector<float> concatenated_floats(const std::vector<std::string>& parts) {
+  std::vector<float> all;
+  for (const std::string& part : parts) {
+    const std::size_t at = all.size();
+    all.resize(at + part.size() / sizeof(float));
+    std::memcpy(all.data() + at, part.data(), part.size());
+  }
+  return all;
+}
+
 std::string pack_strings(const std::vector<std::string>& parts) {
   std::string packed;
   for (const auto& s : parts) {

@@ -71,6 +71,10 @@ std::vector<std::string> gather_to_root(const std::string& bytes);
 // Rank `root`'s bytes on every rank.
 void broadcast_from(int root, std::string& bytes);
 
+// Floats as the bytes these exchanges carry, and the floats of every rank's bytes, in rank order.
+std::string bytes_of(std::span<const float> values);
+std::vector<float> concatenated_floats(const std::vector<std::string>& parts);
+
 // Several strings as one result of farm_tasks, and back.
 std::string pack_strings(const std::vector<std::string>& parts);
 std::vector<std::string> unpack_strings(const std::string& packed);

@@ -108,16 +108,10 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
     for (int r = 0; r < ranks; ++r) {
       packed.clear();
       p.pack_rows(rows[std::size_t(r)], false, packed);
-      to[std::size_t(r)].assign(reinterpret_cast<const char*>(packed.data()), packed.size() * sizeof(float));
+      to[std::size_t(r)] = bytes_of(packed);
       exchange_bytes_ += to[std::size_t(r)].size();
     }
-    std::vector<std::string> from_each;
-    exchange([&] { from_each = all_to_all(to); });
-    for (const std::string& from : from_each) {
-      const std::size_t at = received.size();
-      received.resize(at + from.size() / sizeof(float));
-      std::memcpy(received.data() + at, from.data(), from.size());
-    }
+    exchange([&] { received = concatenated_floats(all_to_all(to)); });
   }
   p.replace_rows(drop, received, false);
   whole_ = false;
@@ -165,15 +159,8 @@ std::optional<ParticleSet> Decomposition::gather(const ParticleSet& p, std::uint
   for (std::uint32_t i = begin; i < end; ++i) own[i - begin] = i;
   std::vector<float> packed;
   p.pack_rows(own, true, packed);
-  const std::vector<std::string> parts = gather_to_root(
-      std::string(reinterpret_cast<const char*>(packed.data()), packed.size() * sizeof(float)));
+  const std::vector<float> all = concatenated_floats(gather_to_root(bytes_of(packed)));
   if (rank() != 0) return std::nullopt;
-  std::vector<float> all;
-  for (const std::string& part : parts) {
-    const std::size_t at = all.size();
-    all.resize(at + part.size() / sizeof(float));
-    std::memcpy(all.data() + at, part.data(), part.size());
-  }
   ParticleSet whole = p;
   std::vector<std::uint32_t> every(p.size());
   for (std::uint32_t i = 0; i < p.size(); ++i) every[i] = i;

@@ -166,15 +166,8 @@ void Simulation::save(StateWriter& w) const {
     // the one process's memory order (every rank calls it).
     const std::optional<ParticleSet> all = gathered();
     const std::vector<float> rows = grid_.build_rows(ranks_->own_begin(), ranks_->own_end());
-    const std::vector<std::string> parts =
-        gather_to_root(std::string(reinterpret_cast<const char*>(rows.data()), rows.size() * sizeof(float)));
+    const std::vector<float> every = concatenated_floats(gather_to_root(bytes_of(rows)));
     if (!all) return;
-    std::vector<float> every;
-    for (const std::string& part : parts) {
-      const std::size_t at = every.size();
-      every.resize(at + part.size() / sizeof(float));
-      std::memcpy(every.data() + at, part.data(), part.size());
-    }
     UniformGrid grid = grid_;
     grid.set_build_rows(every);
     w.value(time_), w.value(std::int64_t(steps_)), w.value(std::uint8_t(acceleration_current_));
