@@ -169,16 +169,24 @@ void ParticleSet::permute(std::span<const std::uint32_t> order, bool derived_too
   id.swap(scratch_id_);
 }
 
-std::vector<std::vector<float>*> ParticleSet::packed_columns(bool derived_too) {
-  std::vector<std::vector<float>*> columns = {&x, &y, &z, &vx, &vy, &vz};
-  for (auto& c : extra_)
+template <class Self>
+auto ParticleSet::columns_of(Self& self, bool derived_too) {
+  std::vector<decltype(&self.x)> columns = {&self.x, &self.y, &self.z, &self.vx, &self.vy, &self.vz};
+  for (auto& c : self.extra_)
     if (!c.derived) columns.push_back(&c.data);
   if (derived_too) {
-    columns.insert(columns.end(), {&ax, &ay, &az});
-    for (auto& c : extra_)
+    columns.insert(columns.end(), {&self.ax, &self.ay, &self.az});
+    for (auto& c : self.extra_)
       if (c.derived) columns.push_back(&c.data);
   }
   return columns;
+}
+
+std::vector<std::vector<float>*> ParticleSet::packed_columns(bool derived_too) {
+  return columns_of(*this, derived_too);
+}
+std::vector<const std::vector<float>*> ParticleSet::packed_columns(bool derived_too) const {
+  return columns_of(*this, derived_too);
 }
 
 void ParticleSet::keep_range(std::uint32_t begin, std::uint32_t end) {
@@ -192,13 +200,9 @@ void ParticleSet::keep_range(std::uint32_t begin, std::uint32_t end) {
   id.resize(m);
 }
 
-std::size_t ParticleSet::row_width(bool derived_too) const {
-  return 1 + const_cast<ParticleSet*>(this)->packed_columns(derived_too).size();
-}
-
 void ParticleSet::pack_rows(std::span<const std::uint32_t> rows, bool derived_too,
                             std::vector<float>& out) const {
-  const auto columns = const_cast<ParticleSet*>(this)->packed_columns(derived_too);
+  const auto columns = packed_columns(derived_too);
   const std::size_t at = out.size(), width = 1 + columns.size();
   out.resize(at + rows.size() * width);
   float* o = out.data() + at;

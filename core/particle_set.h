@@ -100,11 +100,11 @@ class ParticleSet {
   // which sorts them anyway); with derived_too false, the derived columns are stale, as after reorder_state.
   // Only the rows [begin, end), in their order.
   void keep_range(std::uint32_t begin, std::uint32_t end);
-  std::size_t row_width(bool derived_too) const;
   void pack_rows(std::span<const std::uint32_t> rows, bool derived_too, std::vector<float>& out) const;
   void replace_rows(std::span<const std::uint32_t> drop, std::span<const float> packed, bool derived_too);
   // The float columns in pack_rows's order: the state's, then (derived_too) the derived ones.
   std::vector<std::vector<float>*> packed_columns(bool derived_too);
+  std::vector<const std::vector<float>*> packed_columns(bool derived_too) const;
 
   // Index of every particle by id (inverse of the id column).
   std::vector<std::uint32_t> index_by_id() const;
@@ -121,6 +121,8 @@ class ParticleSet {
     bool derived;
   };
   void permute(std::span<const std::uint32_t> order, bool derived_too);
+  template <class Self>
+  static auto columns_of(Self& self, bool derived_too);
   std::vector<Column> extra_;
   std::vector<Integrated> integrated_;
   std::vector<float> scratch_;
