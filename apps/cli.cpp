@@ -570,9 +570,10 @@ int cli_main(int argc, char** argv, Registry registry) {
     load_plugins(plugins, registry);
     if (show_version) {
       fmt::print(
-          "forcelab {}\nsimd targets compiled: {}\nsimd targets this CPU runs: {}\nsimd target chosen: {}\n",
+          "forcelab {}\nsimd targets compiled: {}\nsimd targets this CPU runs: {}\nsimd target chosen: {}\n"
+          "mpi: {}\n",
           version(), fmt::join(compiled_simd_targets(), ", "), fmt::join(available_simd_targets(), ", "),
-          chosen_simd_target());
+          chosen_simd_target(), built_with_mpi() ? "yes" : "no");
       return 0;
     }
     if (app.get_subcommands().empty()) {

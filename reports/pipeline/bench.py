@@ -35,13 +35,57 @@ def run(build, simd, models, size):
         with open(path) as f:
             texts[name] = f.read()
     shutil.rmtree(scratch)
+    ranks = ranks_run(build, simd, models, size)
+    if ranks:
+        texts["ranks.txt"] = ranks
     return texts
+
+
+RANKS_STEPS = 60  # of the seed scene, sph, in each run of the ranks' comparison
+
+
+def ranks_run(build, simd, models, size):
+    """With MPI, the seed scene's sph on 1 rank x 2 threads and on 2 ranks x 1 thread, 3 runs each,
+    interleaved: the run summaries (forcelab run), one after another; "" without MPI or the seed's full count."""
+    forcelab = os.path.join(build, "apps", "forcelab")
+    version = subprocess.run([forcelab, "--version"], capture_output=True, text=True).stdout
+    if "sph" not in models or 524288 not in size["counts"] or "mpi: yes" not in version or not shutil.which("mpirun"):
+        return ""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    run_cmd = [forcelab] + (["--simd", simd] if simd else []) + [
+        "run", os.path.join(root, "scenes", "seed_water.toml"), "--model", "sph", "--steps", str(RANKS_STEPS)]
+    env = dict(os.environ)
+    if os.geteuid() == 0:  # Open MPI will not start as root unless told twice
+        env.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    out = []
+    for _ in range(3):
+        for command in (run_cmd, ["mpirun", "-q", "-np", "2"] + run_cmd):
+            out.append(subprocess.run(command, capture_output=True, text=True, env=env, check=True).stdout)
+    return "\n".join(out)
+
+
+def ranks_summary(text):
+    """From ranks_run's summaries: the medians of ms per step on 1 and 2 ranks, and the 2-rank runs' last
+    traffic line (halo, rows at builds, imbalance, communication share); None without them."""
+    if not text:
+        return None
+    one, two, traffic = [], [], ""
+    for line in text.splitlines():
+        m = re.search(r"threads( x (\d+) ranks)?, simd \S+: ([0-9.]+) ms/step", line)
+        if m:
+            (two if m.group(1) else one).append(float(m.group(3)))
+        elif "ranks, per step:" in line:
+            traffic = line.strip()
+    if not one or not two:
+        return None
+    median = lambda v: sorted(v)[len(v) // 2]  # noqa: E731
+    return {"one": median(one), "two": median(two), "runs": len(one), "traffic": traffic}
 
 
 def load(texts, out, models):
     """Writes the JSON files into the report's folder, and from their texts the steps by (model,
-    particles, threads), the thread scaling by (model, particles) and the steps in the tank (BM_Walls) by
-    model."""
+    particles, threads), the thread scaling by (model, particles), the steps in the tank (BM_Walls) by
+    model and the ranks' comparison (ranks_summary)."""
     for name, text in texts.items():
         with open(os.path.join(out, name), "w") as f:
             f.write(text)
@@ -51,7 +95,7 @@ def load(texts, out, models):
     _, rows = bench_summary.parse(texts["threads.json"])
     counts = sorted({n for (_, n, _) in steps})
     scaling = {(m, n): bench_summary.speedup(rows, m, n) for m in models for n in counts}
-    return steps, scaling, tank
+    return steps, scaling, tank, ranks_summary(texts.get("ranks.txt", ""))
 
 
 def threads_of(steps):

@@ -132,7 +132,7 @@ def main():
     def report():
         colours = {m: f"C{i}" for i, m in enumerate(names)}
         labels = {m: models[m]["label"] for m in names}
-        steps, scaling, tank = bench.load(texts, args.out, names)
+        steps, scaling, tank, ranks = bench.load(texts, args.out, names)
         bench_figs = bench.figures(plt, steps, scaling, colours, args.out)
         metrics = list(dict.fromkeys(m for c in cases.values() for m in c["metrics"]))
         table, curves = sweep.write(rows, metrics, args.out)
@@ -151,7 +151,7 @@ def main():
         bench_figs["seed_cost"] = seedcost.figure(plt, steps, seed_rows, colours,
                                                   {m: models[m]["seed_stiffness"] for m in names}, args.out)
         pic_figs = pictures.figures(plt, shots[0], args.out)
-        write.write(args.out, args.size, info, stages.records, models, (steps, scaling, tank, bench_figs),
+        write.write(args.out, args.size, info, stages.records, models, (steps, scaling, tank, ranks, bench_figs),
                     (groups, table, cases, wp_figs, curve_fig), (critical, seed_rows, stab_figs),
                     (pic_figs, shots[1]), study)
 

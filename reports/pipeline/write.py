@@ -21,7 +21,7 @@ def machine_section(doc, info, size_name, records):
                 if r["cached"] else "now"] for r in records])
 
 
-def seed_section(doc, steps, scaling, tank, figs, seed_rows, models, names, seed_stiffness):
+def seed_section(doc, steps, scaling, tank, ranks, figs, seed_rows, models, names, seed_stiffness):
     doc.section(f"2. The seed's comparison: {models[0]} against {', '.join(models[1:])}" if len(models) > 1
                 else f"2. The seed scene: {models[0]}", "seed")
     reps = max(r.count for r in steps.values())
@@ -45,6 +45,11 @@ def seed_section(doc, steps, scaling, tank, figs, seed_rows, models, names, seed
                  "per-particle work included), the neighbours per particle those within the model's radius; "
                  "the walls' pass meets the pairs of fluid against boundary alone.")
         doc.table(header, rows)
+    if ranks:
+        doc.para(f"**Over ranks** (mpirun, the same bits as one process): the seed scene's sph, "
+                 f"{bench.RANKS_STEPS} steps, {ranks['runs']} interleaved runs each: {ranks['two']:.2f} ms a step "
+                 f"on 2 ranks × 1 thread against {ranks['one']:.2f} on 1 rank × 2 threads "
+                 f"({ranks['two'] / ranks['one']:.2f}×, medians). The 2-rank run's summary: {ranks['traffic']}")
     doc.para("**Per simulated second.** A model's cost per simulated second is its step's cost over its dt, "
              "at two steps: (a) its own `stable_dt` estimate for the bench's state, and (b) "
              f"{seedcost.FRACTION:g} of its critical dt measured on the seed scene's own state: a "
@@ -135,13 +140,13 @@ def write(out, size_name, info, records, model_info, bench_part, sweep_part, sta
     models = list(model_info)
     names = {m: model_info[m]["stiffness"] or "stiffness" for m in models}
     seed_stiffness = {m: model_info[m]["seed_stiffness"] for m in models}
-    steps, scaling, tank, bench_figs = bench_part
+    steps, scaling, tank, ranks, bench_figs = bench_part
     groups, rows, cases, wp_figs, curve_fig = sweep_part
     critical, seed_rows, stab_figs = stab_part
     pic_figs, auto = pics
     doc = Document("forcelab: model comparison report")
     machine_section(doc, info, size_name, records)
-    found = seed_section(doc, steps, scaling, tank, bench_figs, seed_rows, models, names, seed_stiffness)
+    found = seed_section(doc, steps, scaling, tank, ranks, bench_figs, seed_rows, models, names, seed_stiffness)
     recs = accuracy_section(doc, groups, rows, cases, wp_figs, curve_fig)
     chosen = recs[0]["case"] if recs else None
     for m in models:
