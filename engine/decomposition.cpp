@@ -69,6 +69,7 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
                            Vec3f{float(hi[0]), float(hi[1]), float(hi[2])}});
   grid.fit_cover();
   const int nz = grid.dims()[2];
+  const bool wraps = grid.periodic().axes[2];
   std::vector<int> layer(own_end_ - own_begin_);
   std::vector<std::int64_t> per_layer(std::size_t(nz), 0);
   for (std::uint32_t i = own_begin_; i < own_end_; ++i) {
@@ -89,10 +90,11 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
   for (std::uint32_t i = own_begin_; i < own_end_; ++i) {
     // its owner, and the owners of the layers below and above where those are another's
     const int z = layer[i - own_begin_], r = owner_of_[std::size_t(z)];
-    const int below = z > 0 ? owner_of_[std::size_t(z) - 1] : r,
-              above = z + 1 < nz ? owner_of_[std::size_t(z) + 1] : r;
+    // (round the wrap of a periodic z; once where both are one rank's)
+    const int below = z > 0 || wraps ? owner_of_[std::size_t((z - 1 + nz) % nz)] : r,
+              above = z + 1 < nz || wraps ? owner_of_[std::size_t((z + 1) % nz)] : r;
     bool kept = false;
-    for (const int to : {r, below != r ? below : -1, above != r ? above : -1}) {
+    for (const int to : {r, below != r ? below : -1, above != r && above != below ? above : -1}) {
       if (to == me)
         kept = true;
       else if (to >= 0 && !whole_)
@@ -119,6 +121,9 @@ void Decomposition::redistribute(ParticleSet& p, UniformGrid& grid) {
 
 void Decomposition::adopt(ParticleSet& p, UniformGrid& grid) {
   const int nz = grid.dims()[2], me = rank();
+  if (grid.periodic().axes[2])  // a window round the wrap is two runs of the memory
+    throw InputError(fmt::format(
+        "resume on {} ranks: a domain periodic along z resumes as one process for now", rank_count()));
   std::vector<std::int64_t> per_layer(static_cast<std::size_t>(nz));
   for (int z = 0; z < nz; ++z) per_layer[std::size_t(z)] = grid.layer_begin(z + 1) - grid.layer_begin(z);
   bounds_ = cut(per_layer, rank_count());
@@ -138,17 +143,20 @@ void Decomposition::index(UniformGrid& grid) {
   const int me = rank(), nz = grid.dims()[2];
   const int first = bounds_[std::size_t(me)], end = bounds_[std::size_t(me) + 1];
   own_begin_ = grid.layer_begin(first), own_end_ = grid.layer_begin(end);
-  // The neighbours: the owners of the layers just below and above the slab (none for a rank past the layers).
-  const bool some = first < end;
-  halo_.below = some && first > 0 ? Halo::Side{owner_of_[std::size_t(first) - 1], grid.layer_begin(first),
-                                               grid.layer_begin(first + 1), grid.layer_begin(first - 1),
-                                               grid.layer_begin(first)}
-                                  : Halo::Side{};
-  halo_.above = some && end < nz
-                    ? Halo::Side{owner_of_[std::size_t(end)], grid.layer_begin(end - 1),
-                                 grid.layer_begin(end), grid.layer_begin(end), grid.layer_begin(end + 1)}
+  // The neighbours: the owners of the layers just below and above the slab, round the wrap of a periodic z
+  // (none for a rank past the layers).
+  const bool some = first < end, wraps = grid.periodic().axes[2];
+  const int below = some && (first > 0 || wraps) ? (first - 1 + nz) % nz : -1,
+            above = some && (end < nz || wraps) ? end % nz : -1;
+  halo_.below = below >= 0 ? Halo::Side{owner_of_[std::size_t(below)], grid.layer_begin(first),
+                                        grid.layer_begin(first + 1), grid.layer_begin(below),
+                                        grid.layer_begin(below + 1)}
+                           : Halo::Side{};
+  halo_.above = above >= 0
+                    ? Halo::Side{owner_of_[std::size_t(above)], grid.layer_begin(end - 1),
+                                 grid.layer_begin(end), grid.layer_begin(above), grid.layer_begin(above + 1)}
                     : Halo::Side{};
-  halo_.visits_end = end;
+  halo_.first_layer = first, halo_.end_layer = end, halo_.ghost_below = below;
   halo_.own_begin = own_begin_, halo_.own_end = own_end_;
   grid.set_halo(&halo_);
 }

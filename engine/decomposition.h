@@ -14,7 +14,8 @@
 // (grid/halo.h). In memory each rank holds its ghost layer below, its own layers, its ghost layer above:
 // its own particles are one range, and the ranks' ranges in rank order are the one process's memory.
 //
-// Not along a periodic z (the last layer's visit writes layer 0): distribute refuses it.
+// Along a periodic z the neighbours wrap: rank 0's ghosts below are the last layer, the last rank's ghosts
+// above layer 0 (so rank 0's own particles are one range, its ghosts below after them in memory).
 #include <cstdint>
 #include <optional>
 #include <vector>

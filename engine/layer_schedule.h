@@ -76,7 +76,7 @@ class LayerSchedule {
     const bool wraps = grid.periodic().axes[2];  // the last layer's visit writes to layer 0 too
     auto begin_of = [&](int z) { return grid.layer_begin(z); };
     // On a rank's grid, the layers of its ghosts above are not visited (their terms are their owner's).
-    const int visits_end = grid.halo() ? grid.halo()->visits_end : nz;
+    const Halo* halo = grid.halo();
     if (layer_seconds_.size() != std::size_t(nz)) layer_seconds_.clear();  // other layers: estimate
     timing_seconds_.assign(std::size_t(nz), 0.0);
     std::vector<Run> runs(2 * std::size_t(threads));
@@ -93,7 +93,7 @@ class LayerSchedule {
                               above = begin_of(std::min(z + 2, nz));
           if (parity == 0) first(below, above);
           if (z == 1 && !wraps) last(begin_of(0), begin_of(1));
-          if (z < visits_end) visit(z, below, here);
+          if (!halo || halo->visits(z)) visit(z, below, here);
           if (parity == 1) last(below, above);
           if (parity == 1 && wraps && z == nz - 1) last(begin_of(0), begin_of(1));
           timing_seconds_[std::size_t(z)] = omp_get_wtime() - start;
@@ -126,7 +126,7 @@ class LayerSchedule {
     const int nz = grid.dims()[2], threads = omp_get_max_threads();
     const bool wraps = grid.periodic().axes[2];
     auto begin_of = [&](int z) { return grid.layer_begin(z); };
-    const int visits_end = grid.halo() ? grid.halo()->visits_end : nz;  // as for for_each_layer
+    const Halo* halo = grid.halo();  // as for for_each_layer
     if (layer_seconds_.size() != std::size_t(nz)) layer_seconds_.clear();
     timing_seconds_.assign(std::size_t(nz), 0.0);
     visits_done_.assign(std::size_t(nz), 0);
@@ -138,7 +138,8 @@ class LayerSchedule {
       auto visit_layer = [&](int z) {
         const double start = omp_get_wtime();
         const int next = z + 1 < nz ? z + 1 : wraps ? 0 : nz;
-        if (z < visits_end) visit(z, begin_of(z), begin_of(z + 1), begin_of(next), begin_of(next + 1));
+        if (!halo || halo->visits(z))
+          visit(z, begin_of(z), begin_of(z + 1), begin_of(next), begin_of(next + 1));
         // Layer k needs the visits of the layer before it and its own; the later one's thread finishes it
         // (acq_rel: it then sees the other visit's sums).
         for (int k : {z, next})

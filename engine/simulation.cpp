@@ -62,9 +62,6 @@ void Simulation::distribute() {
     throw InputError(
         fmt::format("model {} on {} ranks: a model without an interaction radius runs as one process",
                     model_->name(), rank_count()));
-  if (external_.periodic[2])
-    throw InputError(fmt::format(
-        "domain.periodic along z on {} ranks: the ranks' slabs do not yet wrap along z", rank_count()));
   ranks_ = std::make_unique<Decomposition>();
   // A loaded state: split without a build, as one process goes on. The window is the grid's new
   // generation, so a model's kept state of the old one (a contact list) is made again, with the same bits.

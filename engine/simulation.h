@@ -78,8 +78,9 @@ class Simulation {
   // Under mpirun with several ranks: splits the run over them (engine/decomposition.h), with the same bits
   // as one process: before the first step (every rank made the same simulation from the same scene), or
   // just after a load (every rank read the same checkpoint). Throws InputError for what it cannot split: a
-  // model without an interaction radius, a periodic z. A distributed save() is rank 0's, the one process's
-  // bytes but for a model's kept state, which is one the one process can load (ForceModel::save_state).
+  // model without an interaction radius (and, after a load, a periodic z). A distributed save() is rank 0's,
+  // the one process's bytes but for a model's kept state, which is one the one process can load
+  // (ForceModel::save_state).
   void distribute();
   bool distributed() const { return ranks_ != nullptr; }
   const Decomposition* decomposition() const { return ranks_.get(); }

@@ -17,9 +17,11 @@ struct Halo {
     std::uint32_t send_begin = 0, send_end = 0, receive_begin = 0, receive_end = 0;
   };
   Side below, above;
-  // The layers from this one on hold only the ghosts above: a pass's visits of them write to nothing this
-  // rank owns, and the layer schedule skips them.
-  int visits_end = 1 << 30;
+  // The layers a pass visits on this rank: its own, [first_layer, end_layer), and the ghosts' below it
+  // (ghost_below, -1 for none), whose visit adds to its lowest layer; a visit of any other (the ghosts above)
+  // writes to nothing this rank owns, and the layer schedule skips it.
+  int first_layer = 0, end_layer = 1 << 30, ghost_below = -1;
+  bool visits(int z) const { return (z >= first_layer && z < end_layer) || z == ghost_below; }
   // This rank's own particles, [own_begin, own_end): what a decision over the particles is to read, and
   // then to reduce over the ranks.
   std::uint32_t own_begin = 0, own_end = 0;

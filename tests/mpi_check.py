@@ -4,9 +4,9 @@
 1. Sweeps: `mpirun -np K forcelab sweep` for K = 2 and 3 (oversubscribed on a 2-core machine) writes the
    CSV of the serial sweep, row for row, but for wall_s, and the same curves file, byte for byte.
 2. Stability: `mpirun -np 3 forcelab stability` writes the serial map and critical dt, byte for byte.
-3. Errors: a bad option value, an unknown case, an output that cannot be written, a bad scene value, a
-   periodic z and a command that does not run on ranks are refused under 3 ranks with exit code 2 and one
-   line on stderr, within a time limit (no rank left waiting).
+3. Errors: a bad option value, an unknown case, an output that cannot be written, a bad scene value and a
+   command that does not run on ranks are refused under 3 ranks with exit code 2 and one line on stderr,
+   within a time limit (no rank left waiting).
 4. Runs: `mpirun -np K forcelab run` for K = 2, 3 and 4 writes the dump of the run on 1 rank, byte for
    byte: sph, spring_mass and wcsph with leapfrog and rk4 on dam_break, wcsph on its own tank (boundary
    particles, periodic along y), a plug-in model (Lennard-Jones), the seed scene (a 32^3 block) with its
@@ -14,7 +14,8 @@
 5. A jet (dam_break's block at 2 m/s down, without gravity or walls, so that particles cross the slabs'
    boundaries all along): the same dump and diagnostics on 3 ranks as on 1, particles migrated, and the
    total momentum conserved to 1e-6 of its size (measured: 5e-9 for sph, 8e-9 for spring_mass, from the
-   rounding of the pair sums in float).
+   rounding of the pair sums in float); and the jet round a domain periodic along z (the slabs' neighbours
+   wrap), on 2, 3 and 4 ranks.
 6. VTK: on 3 ranks, --vtk writes a .pvtp a frame with a piece a rank, listed in run.pvd; VTK's own
    PPolyData reader gives the arrays of 1 rank's .vtp, particle for particle.
 7. Checkpoints: written on 2 ranks, the bytes of 1 rank's; resumed on 1, 3 and 4 ranks, the dump of the
@@ -120,8 +121,6 @@ def main():
                        ("an unwritable output", sweep + ["--out", "no/such/folder/x.csv"]),
                        ("a bad --threads", sweep + ["--threads", "0"]),
                        ("a bad scene value", [a.forcelab, "run", dam_break, "--set", "simulation.dt=-1"]),
-                       ("a periodic z", [a.forcelab, "run", dam_break, "--set", "walls.enabled=[true,true,false]",
-                                         "--set", "domain.periodic=[false,false,true]"]),
                        ("check on 3 ranks", [a.forcelab, "check", "sph"])):
         r = run(mpirun + ["-np", "3"] + args, a.work)
         lines = [line for line in r.stderr.splitlines() if line.strip()]
@@ -189,6 +188,10 @@ def main():
         if not drift <= 1e-6:
             fail(f"jet_{model}: total momentum changed by {drift:.3g} of itself over 200 steps")
         print(f"mpi_check: jet_{model} on 3 ranks: {migrated[0]} particles migrated a step, momentum to {drift:.2g}")
+        same_run(f"jet_periodic_z_{model}",
+                 [a.forcelab, "run", dam_break, "--model", model, "--steps", "200", "--set", "domain.gravity=[0,0,0]",
+                  "--set", "walls.enabled=[true,true,false]", "--set", "domain.periodic=[false,false,true]",
+                  "--set", "block.0.velocity=[0.3,0,-2]"])
 
 
     # 6. VTK frames as pieces.
