@@ -254,10 +254,18 @@ bool any_rank(bool value) {
   return value;
 }
 
+#ifdef FORCELAB_HAVE_MPI
+namespace {
+void reduce_doubles(std::span<double> values, MPI_Op op) {
+  if (g_count > 1)
+    MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, op, MPI_COMM_WORLD);
+}
+}  // namespace
+#endif
+
 void min_over_ranks(std::span<double> values) {
 #ifdef FORCELAB_HAVE_MPI
-  if (g_count > 1)
-    MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+  reduce_doubles(values, MPI_MIN);
 #else
   (void)values;
 #endif
@@ -265,8 +273,7 @@ void min_over_ranks(std::span<double> values) {
 
 void max_over_ranks(std::span<double> values) {
 #ifdef FORCELAB_HAVE_MPI
-  if (g_count > 1)
-    MPI_Allreduce(MPI_IN_PLACE, values.data(), int(values.size()), MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+  reduce_doubles(values, MPI_MAX);
 #else
   (void)values;
 #endif
