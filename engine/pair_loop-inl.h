@@ -253,9 +253,10 @@ HWY_INLINE double Pow(double x, double y) {
 namespace engine {
 
 using forcelab::engine::kBlock;
-// The most particles of a cell that share a block's loads, a choice of speed only: no result depends on it
-// (measured for sph: with AVX-512 its passes 1.14 to 1.25x faster with 4 than with 2, 8 no faster than 4;
-// with AVX2 the step 1.05x faster with 4 than with 2).
+// The most particles of a cell that share a block's loads (a group of homes), chosen for speed and the same
+// on every target, since the lanes of a home's sums follow it: a group's own row starts past its first
+// home. Measured for sph: with AVX-512 its passes 1.14 to 1.25x faster with 4 than with 2, 8 no faster than
+// 4; with AVX2 the step 1.05x faster with 4 than with 2.
 constexpr int kHomes = 4;
 using forcelab::engine::with_flags;
 
