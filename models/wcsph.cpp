@@ -18,12 +18,14 @@ FORCELAB_MODEL_BEGIN(wcsph)
 template <class T>
 using Real = std::conditional_t<std::is_same_v<T, double>, double, float>;
 
-// One pair's terms (wcsph.h): i's acceleration, its density rate by the continuity equation, and the
-// density diffusion. Inputs: p, 1/rho, rho, the velocity, and with boundary particles the kind. Per pair:
-// one square root, one division, ~45 flops (with shifting's sums 4 more products).
+// One pair's terms (wcsph.h), each over the factor that every term of its sum shares, which the pass's
+// finish applies once a particle (finished()): i's acceleration over -M 105 / (16 pi h^5), its density rate
+// by the continuity equation over the same, and the density diffusion over that times 4 delta h c0.
+// Inputs: p, 1/rho, rho, the velocity, and with boundary particles 1 for fluid, 0 for boundary. Per pair:
+// one square root, one division, ~40 flops (with shifting's sums 4 more products).
 template <bool kKinds, bool kLaminar, bool kShifting = false>
 struct PairKernel {
-  enum Input : int { kPressure, kInvDensity, kDensity, kVx, kVy, kVz, kKind };
+  enum Input : int { kPressure, kInvDensity, kDensity, kVx, kVy, kVz, kFluid };
   // With shifting, 4 more: rho0 grad C and rho0 div r (the spacing's volume taken as M / rho0).
   static constexpr int kInputs = kKinds ? 7 : 6, kOutputs = kShifting ? 9 : 5;
   static constexpr auto kShare = [] {
@@ -34,36 +36,38 @@ struct PairKernel {
     return share;
   }();
   static constexpr bool kZeroBeyondCutoff = true;
-  float cutoff2;         // (2h)^2
-  float half_inv_h;      // 1 / (2h)
-  float gradient;        // M 105 / (16 pi h^5): M G = gradient (1 - q/2)^3
-  float eta2;            // 0.01 h^2
-  float viscosity;       // 2 alpha c0 h (the 2 of the mean density)
-  float diffusion;       // 4 delta h c0 (the 2 of psi, the 2 of V_j = 2 M / (rho_i + rho_j))
-  float hydrostatic[3];  // rho0 g / c0^2 [kg/m^4]
-  float laminar;         // 4 nu [m^2/s]
+  float cutoff2;           // (2h)^2
+  float minus_half_inv_h;  // -1 / (2h)
+  float eta2;              // 0.01 h^2
+  float minus_viscosity;   // -2 alpha c0 h (the 2 of the mean density)
+  float down[3];           // -rho0 g / c0^2 [kg/m^4]: the hydrostatic density difference's factors
+  float minus_laminar;     // -4 nu [m^2/s]
   template <class V>
   void operator()(const Pair<V, kInputs>& p, std::array<V, kOutputs>& out) const {
-    const V t = Max(1.0f - half_inv_h * Sqrt(p.r2), 0.0f);                                    // 1 - q/2
-    const V g = gradient * (t * t * t);                                                       // M G
+    const V t = Max(MulAdd(minus_half_inv_h, Sqrt(p.r2), 1.0f), 0.0f);  // 1 - q/2
+    const V g = t * t * t;                                              // M G over M 105/(16 pi h^5)
     const V dvx = p.j[kVx] - p.i[kVx], dvy = p.j[kVy] - p.i[kVy], dvz = p.j[kVz] - p.i[kVz];  // v_j - v_i
     const V vdx = MulAdd(dvz, p.dz, MulAdd(dvy, p.dy, dvx * p.dx));                           // v_ij . x_ij
-    const V soft = 1.0f / ((p.i[kDensity] + p.j[kDensity]) * (p.r2 + eta2));
-    // x_j - x_i times this is i's acceleration: pressure, and the artificial viscosity where they approach
-    const V s = g * (viscosity * Min(vdx, 0.0f) * soft -
-                     (p.i[kPressure] + p.j[kPressure]) * p.i[kInvDensity] * p.j[kInvDensity]);
+    const V gs = g / ((p.i[kDensity] + p.j[kDensity]) * (p.r2 + eta2));
+    // x_i - x_j times this is i's acceleration over the factor: pressure, and the artificial viscosity
+    // where they approach
+    const V s = MulAdd(g, (p.i[kPressure] + p.j[kPressure]) * p.i[kInvDensity] * p.j[kInvDensity],
+                       minus_viscosity * Min(vdx, 0.0f) * gs);
     out[0] = s * p.dx, out[1] = s * p.dy, out[2] = s * p.dz;
+    const V gsr2 = gs * p.r2;
     if constexpr (kLaminar) {
-      const V l = laminar * g * p.r2 * soft;
+      const V l = minus_laminar * gsr2;
       out[0] = MulAdd(l, dvx, out[0]), out[1] = MulAdd(l, dvy, out[1]), out[2] = MulAdd(l, dvz, out[2]);
     }
-    out[3] = -g * vdx;  // M (v_i - v_j) . grad_i W
-    const V hydrostatic_difference =
-        MulAdd(hydrostatic[2], p.dz, MulAdd(hydrostatic[1], p.dy, hydrostatic[0] * p.dx));
-    V d = diffusion * (p.j[kDensity] - p.i[kDensity] - hydrostatic_difference) * g * p.r2 * soft;
-    if constexpr (kKinds) d = d * ((1.0f - p.i[kKind]) * (1.0f - p.j[kKind]));  // fluid pairs only
+    out[3] = g * vdx;  // M (v_j - v_i) . grad_i W over the factor
+    // rho_j - rho_i less the hydrostatic difference rho0 g . (x_j - x_i) / c0^2
+    const V psi =
+        MulAdd(down[2], p.dz, MulAdd(down[1], p.dy, MulAdd(down[0], p.dx, p.j[kDensity] - p.i[kDensity])));
+    V d = psi * gsr2;
+    if constexpr (kKinds) d = d * (p.i[kFluid] * p.j[kFluid]);  // fluid pairs only
     out[4] = d;
-    if constexpr (kShifting) {  // M grad_i W_ij = G M (x_j - x_i), and -M x_ij . grad_i W_ij = G M r^2
+    // M grad_i W_ij = G M (x_j - x_i), and -M x_ij . grad_i W_ij = G M r^2, over M 105 / (16 pi h^5)
+    if constexpr (kShifting) {
       out[5] = g * p.dx, out[6] = g * p.dy, out[7] = g * p.dz;
       out[8] = g * p.r2;
     }
@@ -174,6 +178,7 @@ class Wcsph final : public ForceModel {
   double particle_mass() const override { return mass_; }
   float interaction_radius() const override { return float(2.0 * h_); }
   bool supports(Kind) const override { return true; }
+
   // Gravity for the diffusion's hydrostatic correction; one mass for every kind, no walls.particles.
   void attach_walls(const External& e) override {
     ForceModel::attach_walls(e);
@@ -201,6 +206,7 @@ class Wcsph final : public ForceModel {
     const float* rho = state;
     if (kind) {
       wall_density_.resize(n + ParticleSet::kSlack);
+      fluid_.resize(n + ParticleSet::kSlack);
       rho = wall_density_.data();
     }
     float *pressure = p.column(pressure_).data(), *inv = inv_density_.data();
@@ -224,6 +230,7 @@ class Wcsph final : public ForceModel {
         pressure[i] = pressure_of(r);
         inv[i] = 1.0f / r;
         if (walls) fluid_pressure[i] = is_fluid ? pressure[i] : 0.0f;
+        if (kind) fluid_[i] = is_fluid ? 1.0f : 0.0f;
       }
     });
     if (walls) {
@@ -264,9 +271,12 @@ class Wcsph final : public ForceModel {
       timer.emplace(profile, "wcsph.pair", ScopedTimer::kGoesOn);
     }
     float *rate = p.column(density_.rate).data(), *diffusion = diffusion_.data();
+    const float gradient = float(this->gradient()), minus_gradient = -gradient,
+                diffusion_factor = float(this->diffusion());
     const Finish done = [&](std::uint32_t b, std::uint32_t e) {
       for (std::uint32_t i = b; i < e; ++i) {
-        rate[i] += diffusion[i];
+        p.ax[i] *= minus_gradient, p.ay[i] *= minus_gradient, p.az[i] *= minus_gradient;
+        rate[i] = gradient * (diffusion_factor * diffusion[i] - rate[i]);
         // No density falls below the pressure floor's (a wall's below rho0): under it the pressure is the
         // floor's whatever the density, so a density further down would be a memory of expansion that the
         // particle has to be compressed out of before it pushes back. At a floor of 0, fluid spread thin
@@ -292,8 +302,8 @@ class Wcsph final : public ForceModel {
         [&]<bool kKinds, bool kLaminar, bool kShifting>() {
           using K = PairKernel<kKinds, kLaminar, kShifting>;
           std::array<const float*, K::kInputs> in;
-          const std::array<const float*, 7> all = {pressure,    inv,         rho, p.vx.data(),
-                                                   p.vy.data(), p.vz.data(), kind};
+          const std::array<const float*, 7> all = {
+              pressure, inv, rho, p.vx.data(), p.vy.data(), p.vz.data(), kind ? fluid_.data() : nullptr};
           std::copy_n(all.begin(), K::kInputs, in.begin());
           std::array<float*, K::kOutputs> out;
           std::copy_n(outputs.begin(), K::kOutputs, out.begin());
@@ -314,11 +324,12 @@ class Wcsph final : public ForceModel {
     if (!(shift_ > 0.0)) return;
     const std::size_t kinds = p.kinds();
     const float* kind = kinds == ParticleSet::npos ? nullptr : p.column(kinds).data();
-    const double dp = std::cbrt(mass_ / rho0_), limit = 0.1 * dp, scale = shift_ * h_ * dt / rho0_;
+    const double dp = std::cbrt(mass_ / rho0_), limit = 0.1 * dp, scale = shift_ * h_ * dt / rho0_,
+                 gradient = this->gradient();
     for_each_chunk(p.size(), [&](std::size_t b, std::size_t m) {
       for (std::size_t i = b; i < b + m; ++i) {
         if (kind && kind[i] != float(std::uint8_t(Kind::kFluid))) continue;
-        const double div = shift_sums_[3][i] / rho0_;
+        const double div = gradient * shift_sums_[3][i] / rho0_;
         if (div <= shift_surface_) continue;
         const double ramp = std::min(1.0, (div - shift_surface_) / (3.0 - shift_surface_));
         const double speed =
@@ -326,7 +337,7 @@ class Wcsph final : public ForceModel {
         const double f = -scale * speed * ramp;
         float* x[3] = {&p.x[i], &p.y[i], &p.z[i]};
         for (int a = 0; a < 3; ++a)
-          *x[a] += float(std::clamp(f * double(shift_sums_[std::size_t(a)][i]), -limit, limit));
+          *x[a] += float(std::clamp(f * gradient * shift_sums_[std::size_t(a)][i], -limit, limit));
       }
     });
   }
@@ -368,8 +379,8 @@ class Wcsph final : public ForceModel {
         [&]<bool kKinds, bool kLaminar>() {
           using K = PairKernel<kKinds, kLaminar>;
           std::array<const double*, K::kInputs> in;
-          const std::array<const double*, 7> all = {pressure.data(), inv.data(),  rho.data(), s.vx.data(),
-                                                    s.vy.data(),     s.vz.data(), kind.data()};
+          const std::array<const double*, 7> all = {pressure.data(), inv.data(),  rho.data(),  s.vx.data(),
+                                                    s.vy.data(),     s.vz.data(), fluid.data()};
           std::copy_n(all.begin(), K::kInputs, in.begin());
           engine::reference_pass(kernel<kKinds, kLaminar>(),
                                  ReferenceColumns<K::kInputs, 5>{
@@ -381,6 +392,8 @@ class Wcsph final : public ForceModel {
                                  n, grid.periodic());
         },
         kinds != ParticleSet::npos, nu_ > 0.0);
+    for (std::size_t i = 0; i < n; ++i)
+      for (double* a : {&s.ax[i], &s.ay[i], &s.az[i]}) *a *= -gradient();
     return s.accelerations();
   }
 
@@ -468,16 +481,18 @@ class Wcsph final : public ForceModel {
   template <bool kKinds, bool kLaminar, bool kShifting = false>
   PairKernel<kKinds, kLaminar, kShifting> kernel() const {
     const double c2 = c0_ * c0_;
-    return {
-        float(4.0 * h_ * h_),
-        float(0.5 / h_),
-        float(mass_ * 105.0 / (16.0 * std::numbers::pi * std::pow(h_, 5))),
-        float(0.01 * h_ * h_),
-        float(2.0 * alpha_ * c0_ * h_),
-        float(4.0 * delta_ * h_ * c0_),
-        {float(rho0_ * gravity_[0] / c2), float(rho0_ * gravity_[1] / c2), float(rho0_ * gravity_[2] / c2)},
-        float(4.0 * nu_)};
+    return {float(4.0 * h_ * h_),
+            float(-0.5 / h_),
+            float(0.01 * h_ * h_),
+            float(-2.0 * alpha_ * c0_ * h_),
+            {float(-rho0_ * gravity_[0] / c2), float(-rho0_ * gravity_[1] / c2),
+             float(-rho0_ * gravity_[2] / c2)},
+            float(-4.0 * nu_)};
   }
+  // The factors of PairKernel's sums: M 105 / (16 pi h^5), the Wendland C2 gradient's, and the diffusion's
+  // 4 delta h c0 (the 2 of psi, the 2 of V_j = 2 M / (rho_i + rho_j)).
+  double gradient() const { return mass_ * 105.0 / (16.0 * std::numbers::pi * std::pow(h_, 5)); }
+  double diffusion() const { return 4.0 * delta_ * h_ * c0_; }
 
   double mass_, rho0_, c0_, b_, h_, alpha_, delta_, nu_;  // b_: Tait's B = c0^2 rho0 / 7
   bool extrapolate_;
@@ -489,6 +504,7 @@ class Wcsph final : public ForceModel {
   std::vector<float> inv_density_, diffusion_;    // scratch: 1 / rho, and the diffusion's sums
   std::vector<float> wall_density_;               // scratch: the densities the pass reads, walls' at >= rho0
   std::vector<float> fluid_pressure_;             // scratch: the fluid's pressure (0 on walls)
+  std::vector<float> fluid_;                      // scratch: 1 for fluid, 0 for boundary
   std::array<std::vector<float>, 3> wall_sums_;   // scratch: WallKernel's sums
   GatherPlan plan_;                               // the walls' pass, per build of the grid
   std::array<std::vector<float>, 4> shift_sums_;  // the last evaluation's rho0 grad C and rho0 div r
