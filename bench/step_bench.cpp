@@ -10,8 +10,9 @@
 // radius, summed over passes), candidates/s (the candidate pairs of every pass: see count_work), and the
 // mean ms per step of each phase (grid, each model pass, integrate) from the run's own profile. Per model
 // pass PHASE: PHASE_pairs/s, its pair terms per second (the pairs it meets over its own time; a pass named
-// MODEL.walls meets the pairs across two kinds only, the rest every pair), and neighbours, the pairs per
-// particle (2 pairs / n) that explain two models' steps.
+// MODEL.walls meets the pairs across two kinds only, wcsph.pair those with a fluid particle, since it skips
+// two boundary particles' (their terms add nothing it reads), the rest every pair), and neighbours, the
+// pairs per particle (2 pairs / n) that explain two models' steps.
 // sim_s_cost_ms: ms of wall time per simulated second at the model's own largest stable dt.
 #include <algorithm>
 #include <chrono>
@@ -52,7 +53,8 @@ double step_dt(Simulation& sim) {
 }
 
 struct Work {
-  double pairs = 0, across = 0, candidates = 0;  // per pass; across: the pairs of two kinds
+  // per pass; across: the pairs of two kinds; boundary: the pairs of two boundary particles
+  double pairs = 0, across = 0, boundary = 0, candidates = 0;
 };
 
 // Neighbour pairs ({i, j}, r < radius, each once) and the candidate pairs a pass over the grid examines:
@@ -67,6 +69,7 @@ Work count_work(const Simulation& sim) {
     g.for_each_neighbour(p, i, r2, [&](std::uint32_t j, float, float, float, float) {
       w.pairs += j > i;
       w.across += j > i && p.kind(i) != p.kind(j);
+      w.boundary += j > i && p.kind(i) != Kind::kFluid && p.kind(j) != Kind::kFluid;
     });
   for (std::uint32_t c = 0; c < std::uint32_t(g.cell_count()); ++c)
     for (std::uint32_t a = g.first(c); a < g.end(c); ++a)
@@ -80,7 +83,9 @@ void report(benchmark::State& state, const Simulation& sim, const Profile& befor
   const double steps = double(state.iterations());
   const std::string prefix = std::string(sim.model().name()) + ".";
   // The pairs a pass of the model meets (see the counters above).
-  auto met = [&](const std::string& phase) { return phase == prefix + "walls" ? w.across : w.pairs; };
+  auto met = [&](const std::string& phase) {
+    return phase == prefix + "walls" ? w.across : phase == "wcsph.pair" ? w.pairs - w.boundary : w.pairs;
+  };
   double pairs = w.pairs * passes;  // per step
   if (passes == 0.0) {
     for (const auto& ph : sim.profile().phases())

@@ -18,6 +18,10 @@
 //     // optional: the input q that weighs each particle's share by the other's value: i takes its terms
 //     // times w_j, j its share times w_i (an SPH sum's m_j, with a mass per kind)
 //     static constexpr int kWeight = 0;
+//     // optional: the input q that is 0 on particles whose pairs among themselves add nothing that the
+//     // model reads (wcsph's boundary particles: the rates are 0 there, and no boundary particle moves), so
+//     // that the passes may skip such pairs in whole vectors
+//     static constexpr int kIdle = 0;
 //     float cutoff2;                        // the pairs with r^2 < cutoff2 interact
 //     float min_r2;                         // optional: and r^2 >= min_r2 (skips coincident pairs)
 //     template <class V>

@@ -290,6 +290,16 @@ constexpr int weight_input() {
     return -1;
 }
 
+// The input that is 0 on the particles whose pairs among themselves add nothing the model reads
+// (kIdle), or -1 for a kernel without one.
+template <class Kernel>
+constexpr int idle_input() {
+  if constexpr (requires { Kernel::kIdle; })
+    return Kernel::kIdle;
+  else
+    return -1;
+}
+
 // Whether the kernel skips pairs closer than its min_r2.
 template <class Kernel>
 constexpr bool kHasMinR2 = requires(const Kernel& k) {
@@ -383,12 +393,13 @@ void refresh_ghosts(const UniformGrid& grid, const PassColumns<kIn, kOut>& c) {
 // Homes a .. a + K - 1 of one cell against the candidates [begin, end) of one of their ranges, kBlock at
 // a time: the homes' terms summed lane by lane into acc and, with kShares, the candidates' shares added to
 // their columns with a masked store (lanes past the range may be particles another thread writes). In the
-// homes' own row (kOwnRow), which starts at a + 1, home a + k meets only the lanes past itself.
+// homes' own row (kOwnRow), which starts at a + 1, home a + k meets only the lanes past itself. idle: every
+// home is idle (kIdle), so a vector of idle candidates is skipped.
 template <int K, bool kOwnRow, bool kPeriodic, bool kShares, class Kernel, class D, class Acc>
 HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
                             const Periodic& w, std::uint32_t begin, std::uint32_t end, std::uint32_t a,
                             const Lanes<D>* hx, const Lanes<D>* hy, const Lanes<D>* hz,
-                            const std::array<Lanes<D>, Kernel::kInputs>* hin, Acc& acc) {
+                            const std::array<Lanes<D>, Kernel::kInputs>* hin, bool idle, Acc& acc) {
   constexpr int kIn = Kernel::kInputs, kOut = Kernel::kOutputs;
   const D d;
   const hn::RebindToSigned<D> di;
@@ -398,6 +409,8 @@ HWY_INLINE void block_range(const Kernel& kernel, const PassColumns<Kernel::kInp
   // are candidates (no mask for the range, and a plain store).
   auto vector_at = [&]<bool kFull>(std::uint32_t j0, std::uint32_t l0, std::uint32_t lanes) HWY_ATTR {
     const std::size_t j = std::size_t(j0) + l0;
+    if constexpr (constexpr int q = idle_input<Kernel>(); q >= 0)
+      if (idle && hn::AllTrue(d, hn::Eq(hn::LoadU(d, c.in[std::size_t(q)] + j), hn::Zero(d)))) return;
     const auto in_range = kFull ? hn::FirstN(d, N) : hn::FirstN(d, lanes - l0);
     const Lanes<D> jx = hn::LoadU(d, c.x + j), jy = hn::LoadU(d, c.y + j), jz = hn::LoadU(d, c.z + j);
     std::array<Lanes<D>, kIn> jin;
@@ -473,12 +486,15 @@ struct BlockHomes {
   Lanes<D> x[K], y[K], z[K];
   std::array<Lanes<D>, kIn> in[K];
   hn::Vec<D> acc[K][kOut][kVectors];
+  bool idle = idle_input<Kernel>() >= 0;  // every home idle (kIdle)
 
   HWY_INLINE BlockHomes(const PassColumns<kIn, kOut>& c, std::uint32_t a) {
     for (int k = 0; k < K; ++k) {
       const std::uint32_t i = a + std::uint32_t(k);
       x[k] = Lanes<D>(c.x[i]), y[k] = Lanes<D>(c.y[i]), z[k] = Lanes<D>(c.z[i]);
       for (int q = 0; q < kIn; ++q) in[k][std::size_t(q)] = Lanes<D>(c.in[std::size_t(q)][i]);
+      if constexpr (constexpr int q = idle_input<Kernel>(); q >= 0)
+        idle = idle && c.in[std::size_t(q)][i] == 0.0f;
       for (int o = 0; o < kOut; ++o)
         for (std::uint32_t s = 0; s < kVectors; ++s) acc[k][o][s] = hn::Zero(D());
     }
@@ -487,7 +503,7 @@ struct BlockHomes {
   template <bool kOwnRow, bool kPeriodic, bool kShares>
   HWY_INLINE void meet(const Kernel& kernel, const PassColumns<kIn, kOut>& c, const Periodic& w,
                        std::uint32_t begin, std::uint32_t end, std::uint32_t a) {
-    block_range<K, kOwnRow, kPeriodic, kShares>(kernel, c, w, begin, end, a, x, y, z, in, acc);
+    block_range<K, kOwnRow, kPeriodic, kShares>(kernel, c, w, begin, end, a, x, y, z, in, idle, acc);
   }
   // Each home's sums, its lanes added by the fixed tree, added to its out columns (kAdd) or put there.
   template <bool kAdd>

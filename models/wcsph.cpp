@@ -36,6 +36,9 @@ struct PairKernel {
     return share;
   }();
   static constexpr bool kZeroBeyondCutoff = true;
+  // Two boundary particles add nothing the model reads: at rest, their rates are 0, the diffusion is the
+  // fluid's alone, and their accelerations are held at 0 (engine/pair_kernel.h).
+  static constexpr int kIdle = kKinds ? kFluid : -1;
   float cutoff2;           // (2h)^2
   float minus_half_inv_h;  // -1 / (2h)
   float eta2;              // 0.01 h^2
