@@ -201,7 +201,8 @@ def table(steps, scaling, models):
 def pass_table(steps, tank, models):
     """Every pass of every model at 524,288 particles and 2 threads, on the seed scene and in the tank: its
     ms per step, the neighbours per particle and its pair terms per second (the pairs it meets over its
-    time: the walls' pass meets the pairs of fluid against boundary alone)."""
+    time: the walls' pass meets the pairs of fluid against boundary alone, wcsph's pair pass those with a
+    fluid particle)."""
     rows = []
     for scene, runs in (("seed", {m: steps.get((m, 524288, 2)) for m in models}), ("tank", tank)):
         for m in models:

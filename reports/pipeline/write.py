@@ -43,7 +43,8 @@ def seed_section(doc, steps, scaling, tank, ranks, figs, seed_rows, models, name
                  "boundary particles (BM_Walls: 3 layers on the floor and the sides in place of the penalty "
                  "walls): a pass's pair terms per second are the pairs it meets over its own time (the state's "
                  "per-particle work included), the neighbours per particle those within the model's radius; "
-                 "the walls' pass meets the pairs of fluid against boundary alone.")
+                 "the walls' pass meets the pairs of fluid against boundary alone, wcsph's pair pass those "
+                 "with a fluid particle (it skips two boundary particles' pairs, which add nothing it reads).")
         doc.table(header, rows)
     if ranks:
         doc.para(f"**Over ranks** (mpirun, the same bits as one process): the seed scene's sph, "
