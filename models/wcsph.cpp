@@ -19,7 +19,7 @@ template <class T>
 using Real = std::conditional_t<std::is_same_v<T, double>, double, float>;
 
 // One pair's terms (wcsph.h), each over the factor that every term of its sum shares, which the pass's
-// finish applies once a particle (finished()): i's acceleration over -M 105 / (16 pi h^5), its density rate
+// finish (compute's) applies once a particle: i's acceleration over -M 105 / (16 pi h^5), its density rate
 // by the continuity equation over the same, and the density diffusion over that times 4 delta h c0.
 // Inputs: p, 1/rho, rho, the velocity, and with boundary particles 1 for fluid, 0 for boundary. Per pair:
 // one square root, one division, ~40 flops (with shifting's sums 4 more products).
@@ -52,8 +52,8 @@ struct PairKernel {
     const V dvx = p.j[kVx] - p.i[kVx], dvy = p.j[kVy] - p.i[kVy], dvz = p.j[kVz] - p.i[kVz];  // v_j - v_i
     const V vdx = MulAdd(dvz, p.dz, MulAdd(dvy, p.dy, dvx * p.dx));                           // v_ij . x_ij
     const V gs = g / ((p.i[kDensity] + p.j[kDensity]) * (p.r2 + eta2));
-    // x_i - x_j times this is i's acceleration over the factor: pressure, and the artificial viscosity
-    // where they approach
+    // x_j - x_i times this is i's acceleration over -M 105 / (16 pi h^5): pressure, and the artificial
+    // viscosity where they approach
     const V s = MulAdd(g, (p.i[kPressure] + p.j[kPressure]) * p.i[kInvDensity] * p.j[kInvDensity],
                        minus_viscosity * Min(vdx, 0.0f) * gs);
     out[0] = s * p.dx, out[1] = s * p.dy, out[2] = s * p.dz;
@@ -62,7 +62,7 @@ struct PairKernel {
       const V l = minus_laminar * gsr2;
       out[0] = MulAdd(l, dvx, out[0]), out[1] = MulAdd(l, dvy, out[1]), out[2] = MulAdd(l, dvz, out[2]);
     }
-    out[3] = g * vdx;  // M (v_j - v_i) . grad_i W over the factor
+    out[3] = g * vdx;  // M (v_j - v_i) . grad_i W over M 105 / (16 pi h^5)
     // rho_j - rho_i less the hydrostatic difference rho0 g . (x_j - x_i) / c0^2
     const V psi =
         MulAdd(down[2], p.dz, MulAdd(down[1], p.dy, MulAdd(down[0], p.dx, p.j[kDensity] - p.i[kDensity])));
@@ -398,8 +398,9 @@ class Wcsph final : public ForceModel {
                                  n, grid.periodic());
         },
         kinds != ParticleSet::npos, nu_ > 0.0);
+    const double minus_gradient = -gradient();
     for (std::size_t i = 0; i < n; ++i)
-      for (double* a : {&s.ax[i], &s.ay[i], &s.az[i]}) *a *= -gradient();
+      for (double* a : {&s.ax[i], &s.ay[i], &s.az[i]}) *a *= minus_gradient;
     return s.accelerations();
   }
 
