@@ -158,31 +158,25 @@ void Simulation::evaluate() {
 }
 
 void Simulation::save(StateWriter& w) const {
+  // Rank 0 of a distributed run writes what one process would: every rank's particles and the grid's build
+  // rows gathered in the one process's memory order (every rank calls it).
+  std::optional<ParticleSet> all;
+  std::optional<UniformGrid> grid;
   if (ranks_) {
-    // Rank 0 writes what one process would: every rank's particles and the grid's build rows gathered in
-    // the one process's memory order (every rank calls it).
-    const std::optional<ParticleSet> all = gathered();
+    all = gathered();
     const std::vector<float> rows = grid_.build_rows(ranks_->own_begin(), ranks_->own_end());
     const std::vector<float> every = concatenated_floats(gather_to_root(bytes_of(rows)));
     if (!all) return;
-    UniformGrid grid = grid_;
-    grid.set_build_rows(every);
-    w.value(time_), w.value(std::int64_t(steps_)), w.value(std::uint8_t(acceleration_current_));
-    w.value(last_bounds_);
-    w.value(std::uint8_t(initial_energy_.has_value()));
-    w.value(initial_energy_.value_or(Energy{0.0, 0.0, 0.0}));
-    all->save(w);
-    grid.save(w);
-    model_->save_state(w, grid_);  // one a single process loads whole (ForceModel::save_state)
-    return;
+    grid.emplace(grid_);
+    grid->set_build_rows(every);
   }
   w.value(time_), w.value(std::int64_t(steps_)), w.value(std::uint8_t(acceleration_current_));
   w.value(last_bounds_);
   w.value(std::uint8_t(initial_energy_.has_value()));
   w.value(initial_energy_.value_or(Energy{0.0, 0.0, 0.0}));
-  particles_.save(w);
-  grid_.save(w);
-  model_->save_state(w, grid_);
+  (all ? *all : particles_).save(w);
+  (grid ? *grid : grid_).save(w);
+  model_->save_state(w, grid_);  // on a rank, one a single process loads whole (ForceModel::save_state)
 }
 
 void Simulation::load(StateReader& r) {
