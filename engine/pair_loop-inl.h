@@ -31,6 +31,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -592,22 +593,101 @@ HWY_INLINE void map_particles(std::uint32_t begin, std::uint32_t end, const std:
   }
 }
 
-// Homes a .. a + K - 1 against the candidates of the runs [begin[r], end[r]) for r in [r0, r1), their sums
-// put in their out columns (gather_pass).
+// Homes a .. a + K - 1 of a cell against its gathered candidates g (gather_pass), their sums put in their
+// out columns.
 template <int K, bool kPeriodic, class Kernel>
 HWY_NOINLINE void gather_homes(const Kernel& kernel, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c,
-                               const Periodic& w, const GatherPlan& plan, std::uint32_t r0, std::uint32_t r1,
-                               std::uint32_t a) {
+                               const Periodic& w, const PassColumns<Kernel::kInputs, Kernel::kOutputs>& g,
+                               std::uint32_t count, std::uint32_t a) {
   BlockHomes<K, Kernel> homes(c, a);
-  for (std::uint32_t r = r0; r < r1; ++r)
-    homes.template meet<false, kPeriodic, false>(kernel, c, w, plan.begin()[r], plan.end()[r], a);
+  homes.template meet<false, kPeriodic, false>(kernel, g, w, 0, count, a);
   homes.template store<false>(c, a);
 }
 
+// For up to 8 lanes: the kept lanes of each mask first, in order, 4 bits a lane's index (Highway 1.0's
+// Compress keeps its table in a local array, which GCC copies to the stack at every call).
+inline constexpr auto kKeptFirst = [] {
+  std::array<std::uint32_t, 256> t{};
+  for (std::uint32_t m = 0; m < 256; ++m)
+    for (std::uint32_t l = 0, k = 0; l < 8; ++l)
+      if (m >> l & 1) t[m] |= l << (4 * k++);
+  return t;
+}();
+
+// What moves the lanes of a vector where keep is true to its first lanes, in order (the lanes past them
+// are any of its lanes): one permutation for every column of a block.
+template <class D>
+HWY_INLINE auto kept_first(D d, hn::Mask<D> keep) {
+  if constexpr (hn::MaxLanes(D()) > 8) {
+    return [keep](hn::Vec<D> v) HWY_ATTR { return hn::Compress(v, keep); };
+  } else {
+    const hn::RebindToUnsigned<D> du;
+    std::uint8_t bits[8] = {};
+    hn::StoreMaskBits(d, keep, bits);
+    const auto packed = hn::Set(du, kKeptFirst[bits[0]]);
+    const auto lane = hn::And(hn::Shr(packed, hn::ShiftLeft<2>(hn::Iota(du, 0))), hn::Set(du, 7u));
+    const auto index = hn::IndicesFromVec(d, hn::BitCast(hn::RebindToSigned<D>(), lane));
+    return [index](hn::Vec<D> v) HWY_ATTR { return hn::TableLookupLanes(v, index); };
+  }
+}
+
+// One thread's candidates of a cell in reach of its homes, packed (gather_pass): positions and inputs, with
+// kBlock values of slack past them, which the blocks load.
+template <int kIn>
+struct Gathered {
+  std::vector<float> x, y, z;
+  std::array<std::vector<float>, kIn> in;
+  std::uint32_t count = 0;
+
+  // The candidates of runs [r0, r1) of the plan whose distance to the box [lo, hi] is under the cutoff, in
+  // their order. The box holds the homes, so that each dropped candidate is beyond the cutoff of all of
+  // them: its distance to the box is computed with the operations of a pair's r^2, each rounded up no
+  // further than the pair's (rounding is monotonic), so it is no more than any home's r^2. On a periodic
+  // grid every candidate is kept.
+  template <bool kPeriodic, int kOut>
+  HWY_INLINE void gather(const PassColumns<kIn, kOut>& c, const GatherPlan& plan, std::uint32_t r0,
+                         std::uint32_t r1, const Vec3f& lo, const Vec3f& hi, float cutoff2) {
+    using D = hn::CappedTag<float, kBlock>;
+    const D d;
+    constexpr std::uint32_t N = std::uint32_t(hn::MaxLanes(D()));
+    std::size_t most = 0;
+    for (std::uint32_t r = r0; r < r1; ++r) most += plan.end()[r] - plan.begin()[r];
+    if (x.size() < most + kBlock)
+      for (auto* v : {&x, &y, &z}) v->resize(2 * most + kBlock);
+    for (auto& v : in)
+      if (v.size() < x.size()) v.resize(x.size());
+    const auto lx = hn::Set(d, lo[0]), ly = hn::Set(d, lo[1]), lz = hn::Set(d, lo[2]), ux = hn::Set(d, hi[0]),
+               uy = hn::Set(d, hi[1]), uz = hn::Set(d, hi[2]), cut = hn::Set(d, cutoff2);
+    count = 0;
+    for (std::uint32_t r = r0; r < r1; ++r)
+      for (std::uint32_t j = plan.begin()[r], e = plan.end()[r]; j < e; j += N) {
+        const auto jx = hn::LoadU(d, c.x + j), jy = hn::LoadU(d, c.y + j), jz = hn::LoadU(d, c.z + j);
+        auto keep = hn::FirstN(d, e - j);
+        if constexpr (!kPeriodic) {
+          const auto zero = hn::Zero(d);
+          const auto ex = hn::Max(hn::Max(hn::Sub(lx, jx), hn::Sub(jx, ux)), zero),
+                     ey = hn::Max(hn::Max(hn::Sub(ly, jy), hn::Sub(jy, uy)), zero),
+                     ez = hn::Max(hn::Max(hn::Sub(lz, jz), hn::Sub(jz, uz)), zero);
+          keep = hn::And(keep, hn::Lt(hn::MulAdd(ez, ez, hn::MulAdd(ey, ey, hn::Mul(ex, ex))), cut));
+        }
+        // Packed in a register and stored whole (a packing store to memory is microcoded on some CPUs):
+        // the lanes past the kept ones land in the slack.
+        const auto pack = kept_first(d, keep);
+        hn::StoreU(pack(jx), d, x.data() + count);
+        hn::StoreU(pack(jy), d, y.data() + count);
+        hn::StoreU(pack(jz), d, z.data() + count);
+        for (int q = 0; q < kIn; ++q)
+          hn::StoreU(pack(hn::LoadU(d, c.in[std::size_t(q)] + j)), d, in[std::size_t(q)].data() + count);
+        count += std::uint32_t(hn::CountTrue(d, keep));
+      }
+  }
+};
+
 // A one-sided pass, for a kernel whose terms matter on one class of particle and come from the other
 // alone (a wall's sums over its fluid neighbours), on the plan of the grid's cells (GatherPlan, made for
-// this build of the grid): in each of the plan's cells, the homes take the terms of the candidates of its
-// runs, and their sums are put in the out columns (no other particle's are written); then
+// this build of the grid): in each of the plan's cells, the candidates of its runs within the cutoff of the
+// homes' box are packed (Gathered: whole blocks, where a cell's runs are a few particles each), the homes
+// take their terms, and their sums are put in the out columns (no other particle's are written); then
 // when_final(homes, stop). The plan's alone homes are not visited. The candidates' shares are not
 // computed, so each pair costs one evaluation on one side. Each home's sums come from its own candidates in
 // one order, the same for any thread count, and in the logical blocks of block_pass, the same on every
@@ -619,17 +699,30 @@ void gather_pass(const UniformGrid& grid, const Kernel& kernel,
   refresh_ghosts(grid, c);
   const Periodic& w = grid.periodic();
   const auto count = std::int64_t(plan.cells().size());
+  constexpr int kIn = Kernel::kInputs;
   with_flags(
       [&]<bool kPeriodic>() {
-#pragma omp parallel for schedule(dynamic, 16)
-        for (std::int64_t q = 0; q < count; ++q) {
-          const GatherPlan::Cell& cell = plan.cells()[std::size_t(q)];
-          const std::uint32_t r1 = plan.runs_end(std::size_t(q));
-          for (std::uint32_t a = cell.homes; a < cell.stop; a += kHomes)
-            with_homes<kHomes>(cell.stop - a, [&]<int K>() {
-              gather_homes<K, kPeriodic>(kernel, c, w, plan, cell.runs, r1, a);
-            });
-          when_final(cell.homes, cell.stop);
+#pragma omp parallel
+        {
+          Gathered<kIn> g;
+#pragma omp for schedule(dynamic, 16)
+          for (std::int64_t q = 0; q < count; ++q) {
+            const GatherPlan::Cell& cell = plan.cells()[std::size_t(q)];
+            constexpr float kInf = std::numeric_limits<float>::infinity();
+            Vec3f lo = {kInf, kInf, kInf}, hi = {-kInf, -kInf, -kInf};
+            for (std::uint32_t i = cell.homes; i < cell.stop; ++i) {
+              lo = {std::min(lo[0], c.x[i]), std::min(lo[1], c.y[i]), std::min(lo[2], c.z[i])};
+              hi = {std::max(hi[0], c.x[i]), std::max(hi[1], c.y[i]), std::max(hi[2], c.z[i])};
+            }
+            g.template gather<kPeriodic>(c, plan, cell.runs, plan.runs_end(std::size_t(q)), lo, hi,
+                                         kernel.cutoff2);
+            PassColumns<kIn, Kernel::kOutputs> gc{g.x.data(), g.y.data(), g.z.data(), {}, c.out};
+            for (int i = 0; i < kIn; ++i) gc.in[std::size_t(i)] = g.in[std::size_t(i)].data();
+            for (std::uint32_t a = cell.homes; a < cell.stop; a += kHomes)
+              with_homes<kHomes>(cell.stop - a,
+                                 [&]<int K>() { gather_homes<K, kPeriodic>(kernel, c, w, gc, g.count, a); });
+            when_final(cell.homes, cell.stop);
+          }
         }
       },
       w.any());
