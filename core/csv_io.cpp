@@ -97,9 +97,9 @@ ParticleSet particles_from_rows(const std::vector<std::array<double, 6>>& rows, 
 
 void require_finite(const ParticleSet& p, const std::string& path) {
   const std::size_t hd = p.find_column("density"), hp = p.find_column("pressure");
-  const std::pair<const char*, const std::vector<float>*> columns[] = {
-      {"x", &p.x},   {"y", &p.y},   {"z", &p.z},   {"vx", &p.vx}, {"vy", &p.vy},
-      {"vz", &p.vz}, {"ax", &p.ax}, {"ay", &p.ay}, {"az", &p.az}};
+  const std::pair<const char*, const Column*> columns[] = {{"x", &p.x},   {"y", &p.y},   {"z", &p.z},
+                                                           {"vx", &p.vx}, {"vy", &p.vy}, {"vz", &p.vz},
+                                                           {"ax", &p.ax}, {"ay", &p.ay}, {"az", &p.az}};
   auto refuse = [&](std::size_t i, const char* what) {
     throw NumericalError(fmt::format(
         "{}: not written: particle {} has a non-finite {} (the state is not valid)", path, p.id[i], what));

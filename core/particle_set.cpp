@@ -79,17 +79,17 @@ void ParticleSet::load(StateReader& r) {
   id = r.vector<std::uint32_t>();
   const std::size_t n = id.size();
   for (auto* c : {&x, &y, &z, &vx, &vy, &vz, &ax, &ay, &az}) {
-    *c = r.vector<float>(kSlack);
+    *c = r.vector<float, Column::allocator_type>(kSlack);
     if (c->size() != n + kSlack) r.fail();
   }
   extra_.clear();
   integrated_.clear();
   const std::uint64_t extras = r.value<std::uint64_t>();
   for (std::uint64_t k = 0; k < extras; ++k) {
-    Column c;
+    Extra c;
     c.name = r.string();
     c.derived = r.value<std::uint8_t>() != 0;
-    c.data = r.vector<float>(kSlack);
+    c.data = r.vector<float, Column::allocator_type>(kSlack);
     if (c.data.size() != n + kSlack) r.fail();
     extra_.push_back(std::move(c));
   }
@@ -114,7 +114,7 @@ std::size_t ParticleSet::add_column(std::string_view name, bool derived) {
     extra_[h].derived = extra_[h].derived && derived;  // state if anyone needs it carried
     return h;
   }
-  extra_.push_back({std::string(name), std::vector<float>(size() + kSlack, 0.0f), derived});
+  extra_.push_back({std::string(name), Column(size() + kSlack, 0.0f), derived});
   return extra_.size() - 1;
 }
 
@@ -145,7 +145,7 @@ void ParticleSet::reorder_state(std::span<const std::uint32_t> order) {
 // and one spare column of memory. The swaps after it hand each column its new buffer.
 void ParticleSet::permute(std::span<const std::uint32_t> order, bool derived_too) {
   const std::size_t n = size();
-  std::vector<std::vector<float>*> columns = {&x, &y, &z, &vx, &vy, &vz};
+  std::vector<Column*> columns = {&x, &y, &z, &vx, &vy, &vz};
   if (derived_too) columns.insert(columns.end(), {&ax, &ay, &az});
   for (auto& c : extra_)
     if (derived_too || !c.derived) columns.push_back(&c.data);
@@ -182,10 +182,10 @@ auto ParticleSet::columns_of(Self& self, bool derived_too) {
   return columns;
 }
 
-std::vector<std::vector<float>*> ParticleSet::packed_columns(bool derived_too) {
+std::vector<Column*> ParticleSet::packed_columns(bool derived_too) {
   return columns_of(*this, derived_too);
 }
-std::vector<const std::vector<float>*> ParticleSet::packed_columns(bool derived_too) const {
+std::vector<const Column*> ParticleSet::packed_columns(bool derived_too) const {
   return columns_of(*this, derived_too);
 }
 
@@ -220,7 +220,7 @@ void ParticleSet::replace_rows(std::span<const std::uint32_t> drop, std::span<co
   for (std::size_t k = 1; k < holes; ++k)
     if (drop[k] <= drop[k - 1]) throw std::invalid_argument("replace_rows: rows not in increasing order");
   const std::size_t kept = n - holes, m = kept + added;
-  std::vector<std::vector<float>*> all = {&x, &y, &z, &vx, &vy, &vz, &ax, &ay, &az};
+  std::vector<Column*> all = {&x, &y, &z, &vx, &vy, &vz, &ax, &ay, &az};
   for (auto& c : extra_) all.push_back(&c.data);
   // The rows at or past m that are kept go to the holes below m, so that [0, m) holds every kept row.
   std::size_t filled = std::min(holes, added);  // the holes the packed rows take

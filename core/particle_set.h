@@ -13,6 +13,8 @@
 #include <string_view>
 #include <vector>
 
+#include "core/column.h"
+
 namespace forcelab {
 
 // A point or a vector in space [m, m/s, m/s^2].
@@ -42,7 +44,7 @@ class ParticleSet {
   static constexpr std::size_t kSlack = 16;
 
   // Core columns, public for the hot loops; each holds size() values, then kSlack more.
-  std::vector<float> x, y, z, vx, vy, vz, ax, ay, az;
+  Column x, y, z, vx, vy, vz, ax, ay, az;
   std::vector<std::uint32_t> id;
 
   // The three components of a vector column, for loops over axes. Valid until the next reorder().
@@ -103,8 +105,8 @@ class ParticleSet {
   void pack_rows(std::span<const std::uint32_t> rows, bool derived_too, std::vector<float>& out) const;
   void replace_rows(std::span<const std::uint32_t> drop, std::span<const float> packed, bool derived_too);
   // The float columns in pack_rows's order: the state's, then (derived_too) the derived ones.
-  std::vector<std::vector<float>*> packed_columns(bool derived_too);
-  std::vector<const std::vector<float>*> packed_columns(bool derived_too) const;
+  std::vector<Column*> packed_columns(bool derived_too);
+  std::vector<const Column*> packed_columns(bool derived_too) const;
 
   // Index of every particle by id (inverse of the id column).
   std::vector<std::uint32_t> index_by_id() const;
@@ -115,17 +117,17 @@ class ParticleSet {
   void load(StateReader& r);
 
  private:
-  struct Column {
+  struct Extra {
     std::string name;
-    std::vector<float> data;
+    Column data;
     bool derived;
   };
   void permute(std::span<const std::uint32_t> order, bool derived_too);
   template <class Self>
   static auto columns_of(Self& self, bool derived_too);
-  std::vector<Column> extra_;
+  std::vector<Extra> extra_;
   std::vector<Integrated> integrated_;
-  std::vector<float> scratch_;
+  Column scratch_;
   std::vector<std::uint32_t> scratch_id_;
 };
 

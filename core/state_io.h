@@ -5,6 +5,7 @@
 // or finds a length that cannot be, throws InputError naming its source.
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -24,13 +25,13 @@ class StateWriter {
     static_assert(std::is_trivially_copyable_v<T>);
     bytes(&v, sizeof v);
   }
-  template <class T>
-  void vector(const std::vector<T>& v, std::size_t count) {  // the first count values
+  template <class T, class A>
+  void vector(const std::vector<T, A>& v, std::size_t count) {  // the first count values
     value(std::uint64_t(count));
     bytes(v.data(), count * sizeof(T));
   }
-  template <class T>
-  void vector(const std::vector<T>& v) {
+  template <class T, class A>
+  void vector(const std::vector<T, A>& v) {
     vector(v, v.size());
   }
   void string(const std::string& s) {
@@ -61,11 +62,11 @@ class StateReader {
     return v;
   }
   // A vector of count values, with room for `slack` more (zero) after them.
-  template <class T>
-  std::vector<T> vector(std::size_t slack = 0) {
+  template <class T, class A = std::allocator<T>>
+  std::vector<T, A> vector(std::size_t slack = 0) {
     const std::uint64_t count = value<std::uint64_t>();
     if (count > (size_ - at_) / sizeof(T)) fail();
-    std::vector<T> v(count + slack);
+    std::vector<T, A> v(count + slack);
     bytes(v.data(), count * sizeof(T));
     return v;
   }

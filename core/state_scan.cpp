@@ -104,8 +104,7 @@ StateScan scan_state(const ParticleSet& p, bool with_acceleration) {
 namespace {
 
 // The index of the largest |(c0, c1, c2)| over the particles, the first of equals.
-std::size_t largest(const std::vector<float>& c0, const std::vector<float>& c1, const std::vector<float>& c2,
-                    std::size_t n) {
+std::size_t largest(const Column& c0, const Column& c1, const Column& c2, std::size_t n) {
   std::size_t best = StateScan::npos;
   float max2 = -1.0f;
   for (std::size_t i = 0; i < n; ++i)

@@ -56,7 +56,7 @@ void write_vtp(const std::string& path, const ParticleSet& p) {
   };
   require_finite(p, path);
 
-  auto xyz = [&](const std::vector<float>& a, const std::vector<float>& b, const std::vector<float>& c) {
+  auto xyz = [&](const Column& a, const Column& b, const Column& c) {
     return [&](std::size_t k) {
       const std::uint32_t i = order[k / 3];
       return (k % 3 == 0 ? a : k % 3 == 1 ? b : c)[i];

@@ -109,7 +109,7 @@ struct ReferenceState {
   }
 
  private:
-  static std::vector<double> wide(const std::vector<float>& v, std::size_t n) {
+  static std::vector<double> wide(const Column& v, std::size_t n) {
     return std::vector<double>(v.begin(), v.begin() + std::ptrdiff_t(n));
   }
 };

@@ -47,7 +47,7 @@ class PairList {
   // Per layer of cells: per particle, its count of candidates and then their indices (the pass's).
   std::vector<std::vector<std::uint32_t>> layers;
   // Per output, the sums of each particle's pairs with the layer below its own (the pass's).
-  std::vector<std::vector<float>> below;
+  std::vector<Column> below;
   LayerSchedule schedule;
 
  private:

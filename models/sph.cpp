@@ -385,11 +385,11 @@ class Sph final : public ForceModel {
   Vec3f box_min_{}, box_max_{};
   std::array<bool, 3> walls_{};
   float boundary_weight_ = 1.0f;  // a boundary particle's mass over M
-  std::vector<float> weight_;     // each particle's mass over M, where a boundary's is not M
+  Column weight_;                 // each particle's mass over M, where a boundary's is not M
   // Written by pass 1 for pass 2, in the particles' order (4 bytes per particle each, plus the slack).
-  std::vector<float> pressure_term_;  // p_i / rho_i^2 times M 45/(pi h^6)
-  std::vector<float> inv_density_;    // 1 / rho_i
-  LayerSchedule schedule_;            // both passes': they spread over the layers alike
+  Column pressure_term_;    // p_i / rho_i^2 times M 45/(pi h^6)
+  Column inv_density_;      // 1 / rho_i
+  LayerSchedule schedule_;  // both passes': they spread over the layers alike
 };
 
 FORCELAB_MODEL_END(sph, Sph)

@@ -508,13 +508,13 @@ class Wcsph final : public ForceModel {
   std::array<double, 3> gravity_{};
   ParticleSet::Integrated density_{};
   std::size_t pressure_ = ParticleSet::npos;
-  std::vector<float> inv_density_, diffusion_;    // scratch: 1 / rho, and the diffusion's sums
-  std::vector<float> wall_density_;               // scratch: the densities the pass reads, walls' at >= rho0
-  std::vector<float> fluid_pressure_;             // scratch: the fluid's pressure (0 on walls)
-  std::vector<float> fluid_;                      // scratch: 1 for fluid, 0 for boundary
-  std::array<std::vector<float>, 3> wall_sums_;   // scratch: WallKernel's sums
-  GatherPlan plan_;                               // the walls' pass, per build of the grid
-  std::array<std::vector<float>, 4> shift_sums_;  // the last evaluation's rho0 grad C and rho0 div r
+  Column inv_density_, diffusion_;    // scratch: 1 / rho, and the diffusion's sums
+  Column wall_density_;               // scratch: the densities the pass reads, walls' at >= rho0
+  Column fluid_pressure_;             // scratch: the fluid's pressure (0 on walls)
+  Column fluid_;                      // scratch: 1 for fluid, 0 for boundary
+  std::array<Column, 3> wall_sums_;   // scratch: WallKernel's sums
+  GatherPlan plan_;                   // the walls' pass, per build of the grid
+  std::array<Column, 4> shift_sums_;  // the last evaluation's rho0 grad C and rho0 div r
   LayerSchedule schedule_;
 };
 

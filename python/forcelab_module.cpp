@@ -113,7 +113,7 @@ py::array_t<float> by_id(const ParticleSet& p, std::vector<std::span<const float
   return out;
 }
 
-std::span<const float> span_of(const std::vector<float>& v, std::size_t n) {
+std::span<const float> span_of(const Column& v, std::size_t n) {
   return {v.data(), n};
 }
 

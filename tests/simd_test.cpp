@@ -1,6 +1,7 @@
 // The SIMD targets: every target this CPU runs gives the same bits as the scalar one, and the command line
 // picks and reports them.
 #include <algorithm>
+#include <cstdint>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -94,4 +95,31 @@ TEST_CASE("simd: choose_simd_target switches the pair loops' target and back", "
   choose_simd_target("best");
   CHECK(chosen_simd_target() == available_simd_targets().front());
   CHECK_THROWS_AS(choose_simd_target("neon2"), InputError);
+}
+
+TEST_CASE("simd: a particle set's columns start at distinct lines of their pages, and keep their values",
+          "[simd]") {
+  // 65,536 particles: each column 256 KiB, staggered (core/column.h); 20 columns with the extras.
+  ParticleSet p(65536);
+  for (int k = 0; k < 11; ++k) p.add_column("extra" + std::to_string(k));
+  std::vector<const float*> starts = {p.x.data(),  p.y.data(),  p.z.data(),  p.vx.data(), p.vy.data(),
+                                      p.vz.data(), p.ax.data(), p.ay.data(), p.az.data()};
+  for (int k = 0; k < 11; ++k) starts.push_back(p.column(p.find_column("extra" + std::to_string(k))).data());
+  std::vector<std::uintptr_t> lines;
+  for (const float* s : starts) {
+    const auto a = reinterpret_cast<std::uintptr_t>(s);
+    CHECK(a % 64 == 0);
+    lines.push_back(a % 4096 / 64);
+  }
+  std::sort(lines.begin(), lines.end());
+  CHECK(std::adjacent_find(lines.begin(), lines.end()) == lines.end());
+  // A small column is only aligned; a reorder swaps the buffers and moves the values with them.
+  Column small(100, 1.0f);
+  CHECK(reinterpret_cast<std::uintptr_t>(small.data()) % 64 == 0);
+  for (std::size_t i = 0; i < p.size(); ++i) p.x[i] = float(i);
+  std::vector<std::uint32_t> order(p.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = std::uint32_t(order.size() - 1 - i);
+  p.reorder(order);
+  CHECK(p.x[0] == float(p.size() - 1));
+  CHECK(p.x[p.size() - 1] == 0.0f);
 }

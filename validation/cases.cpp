@@ -284,8 +284,7 @@ CaseResult hydrostatic(const Scene& scene, const Registry& registry) {
 
 // The largest coordinate c (x or z) among the particles listed in order with another listed particle
 // within radius, so that one stray particle does not count; order is sorted in place. NaN if none.
-double leading(const ParticleSet& p, const std::vector<float>& c, double radius,
-               std::vector<std::uint32_t>& order) {
+double leading(const ParticleSet& p, const Column& c, double radius, std::vector<std::uint32_t>& order) {
   std::sort(order.begin(), order.end(), [&](auto a, auto b) { return c[a] > c[b]; });
   const double r2 = radius * radius;
   for (std::size_t k = 0; k < order.size(); ++k) {

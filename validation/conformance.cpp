@@ -77,7 +77,7 @@ Fixture make_fixture(const ModelEntry& entry, const Registry& registry) {
   return f;
 }
 
-std::vector<float> by_id(const ParticleSet& p, const std::vector<float>& column) {
+std::vector<float> by_id(const ParticleSet& p, const Column& column) {
   std::vector<float> out(p.size());
   for (std::size_t i = 0; i < p.size(); ++i) out[p.id[i]] = column[i];
   return out;
@@ -351,8 +351,8 @@ CheckResult energy_gradient(const Fixture& f) {
   model->compute(p, grid, profile, finish_nothing);
   const double mass = model->particle_mass(), h = 1e-4 * f.scene.blocks.front().spacing;
   double worst = 0.0, scale = 0.0;
-  std::vector<float>* axes[3] = {&p.x, &p.y, &p.z};
-  const std::vector<float>* acc[3] = {&p.ax, &p.ay, &p.az};
+  Column* axes[3] = {&p.x, &p.y, &p.z};
+  const Column* acc[3] = {&p.ax, &p.ay, &p.az};
   // Central differences of U at ten particles spread over the set: -(U(x + h) - U(x - h)) / (2 h).
   for (std::size_t s = 0; s < 10; ++s) {
     const std::size_t i = s * p.size() / 10;
