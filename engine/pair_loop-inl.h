@@ -686,12 +686,12 @@ struct Gathered {
 // A one-sided pass, for a kernel whose terms matter on one class of particle and come from the other
 // alone (a wall's sums over its fluid neighbours), on the plan of the grid's cells (GatherPlan, made for
 // this build of the grid): in each of the plan's cells, the candidates of its runs within the cutoff of the
-// homes' box are packed (Gathered: whole blocks, where a cell's runs are a few particles each), the homes
-// take their terms, and their sums are put in the out columns (no other particle's are written); then
-// when_final(homes, stop). The plan's alone homes are not visited. The candidates' shares are not
-// computed, so each pair costs one evaluation on one side. Each home's sums come from its own candidates in
-// one order, the same for any thread count, and in the logical blocks of block_pass, the same on every
-// target. No home may be a candidate.
+// homes' box are packed (Gathered: in BM_Walls 37 of a cell's 130, once for its 8 homes rather than
+// tested by each of their groups), the homes take their terms, and their sums are put in the out columns (no
+// other particle's are written); then when_final(homes, stop). The plan's alone homes are not visited. The
+// candidates' shares are not computed, so each pair costs one evaluation on one side. Each home's sums come
+// from its own candidates in one order, the same for any thread count, and in the logical blocks of
+// block_pass, the same on every target. No home may be a candidate.
 template <class Kernel>
 void gather_pass(const UniformGrid& grid, const Kernel& kernel,
                  const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, const GatherPlan& plan,
