@@ -102,7 +102,8 @@ void check_against_reference(const Scene& scene, const Registry& reg) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.kind(i) != Kind::kFluid) continue;  // held: their accelerations are set to 0
     // The reference is the pairs' alone: gravity taken off (the walls' sums hold it as the model's input)
-    const double got[3] = {p.ax[i], p.ay[i], p.az[i] - scene.gravity[2]};
+    const double got[3] = {p.ax[i] - scene.gravity[0], p.ay[i] - scene.gravity[1],
+                           p.az[i] - scene.gravity[2]};
     for (int k = 0; k < 3; ++k)
       scale = std::max(scale, std::abs(a[i][k])), diff = std::max(diff, std::abs(got[k] - a[i][k]));
   }
@@ -165,6 +166,10 @@ open = ["z-", "z+"]
     REQUIRE(made.id[0] == 0);
     REQUIRE(made.kind(0) == Kind::kBoundary);
     check_against_reference(scene, reg);
+    // Gravity off the z axis: the x and y terms of the hydrostatic difference and of the walls' sums.
+    const Scene tilted = parse_scene(text, "tank", {"domain.gravity=[1.5,-1.0,-9.6]"}, reg);
+    REQUIRE(tilted.gravity[0] == 1.5);
+    check_against_reference(tilted, reg);
   }
 }
 
