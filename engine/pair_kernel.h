@@ -22,6 +22,9 @@
 //     // model reads (wcsph's boundary particles: the rates are 0 there, and no boundary particle moves), so
 //     // that the passes may skip such pairs in whole vectors
 //     static constexpr int kIdle = 0;
+//     // optional: the most homes of a group in block_pass (4 without it): a cell's homes then go in the
+//     // fewest groups, as even as can be, each sharing the loads of its candidates' blocks
+//     static constexpr int kMostHomes = 9;
 //     float cutoff2;                        // the pairs with r^2 < cutoff2 interact
 //     float min_r2;                         // optional: and r^2 >= min_r2 (skips coincident pairs)
 //     template <class V>

@@ -529,6 +529,27 @@ HWY_NOINLINE void block_homes(const Kernel& kernel, const PassColumns<Kernel::kI
   homes.template store<true>(c, a);
 }
 
+// The most homes of a group: kHomes, or the kernel's kMostHomes (engine/pair_kernel.h), with which a cell's
+// homes go in the fewest groups, as even as can be: 9 homes in one group, not 4, 4 and 1. A group's size
+// changes the lanes of its homes' sums, so the grouping is a kernel's, the same on every target.
+template <class Kernel>
+constexpr int most_homes() {
+  if constexpr (requires { Kernel::kMostHomes; })
+    return Kernel::kMostHomes;
+  else
+    return kHomes;
+}
+template <class Kernel>
+HWY_INLINE std::uint32_t group_size(std::uint32_t left) {
+  if constexpr (requires { Kernel::kMostHomes; }) {
+    constexpr std::uint32_t kMost = Kernel::kMostHomes;
+    const std::uint32_t groups = (left + kMost - 1) / kMost;
+    return (left + groups - 1) / groups;
+  } else {
+    return std::min<std::uint32_t>(left, kHomes);
+  }
+}
+
 // Calls f.template operator()<K>() for the runtime count in [1, kMost].
 template <int kMost, class F>
 HWY_INLINE void with_homes(std::uint32_t count, F&& f) {
@@ -539,14 +560,15 @@ HWY_INLINE void with_homes(std::uint32_t count, F&& f) {
 
 // Every pair of particles closer than the kernel's cutoff, once: the out columns are cleared and receive
 // the kernel's terms of every pair on both particles, i's and j's (kShare times i's). Each cell's
-// particles go up to kHomes at a time against their forward ranges, sharing each block's loads. Then the
-// phases (PassPhases): when_final(begin, end) once on every particle, as soon as no pair adds to its sums
-// any more (from inside the pass: it must not write what the pass reads, the positions and inputs, nor
-// the out columns of particles other than its own; it may write their out columns and any other column);
-// after_pass, if given, once after the pass, on every particle in chunks (a block loads up to kBlock - 1
-// lanes past its range, which may be particles another thread has passed to when_final). Requires the
-// grid built on these positions. On a periodic grid each offset is taken to its minimum image (another
-// instantiation of the blocks: the pass over a grid that does not wrap has no such step).
+// particles go in groups of up to kHomes (or the kernel's kMostHomes) against their forward ranges, sharing
+// each block's loads. Then the phases (PassPhases): when_final(begin, end) once on every particle, as soon
+// as no pair adds to its sums any more (from inside the pass: it must not write what the pass reads, the
+// positions and inputs, nor the out columns of particles other than its own; it may write their out
+// columns and any other column); after_pass, if given, once after the pass, on every particle in chunks (a
+// block loads up to kBlock - 1 lanes past its range, which may be particles another thread has passed to
+// when_final). Requires the grid built on these positions. On a periodic grid each offset is taken to its
+// minimum image (another instantiation of the blocks: the pass over a grid that does not wrap has no such
+// step).
 template <class Kernel, class WhenFinal = LayerSchedule::NoRange>
 void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& kernel,
                 const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, std::size_t n,
@@ -561,10 +583,11 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
         schedule.for_each_cell_in_layers(
             grid,
             [&](std::uint32_t cell, std::uint32_t begin, std::uint32_t end) {
-              for (std::uint32_t a = begin; a < end; a += kHomes) {
-                const std::uint32_t k = std::min<std::uint32_t>(end - a, kHomes);
+              constexpr int kMost = most_homes<Kernel>();
+              for (std::uint32_t a = begin, k; a < end; a += k) {
+                k = group_size<Kernel>(end - a);
                 Ranges r = forward_ranges(grid, cell, a + 1);
-                with_homes<kHomes>(k, [&]<int K>() { block_homes<K, kPeriodic>(kernel, c, w, r, a); });
+                with_homes<kMost>(k, [&]<int K>() { block_homes<K, kPeriodic>(kernel, c, w, r, a); });
               }
             },
             clear, phases.when_final);

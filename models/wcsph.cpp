@@ -39,6 +39,9 @@ struct PairKernel {
   // Two boundary particles add nothing the model reads: at rest, their rates are 0, the diffusion is the
   // fluid's alone, and their accelerations are held at 0 (engine/pair_kernel.h).
   static constexpr int kIdle = kKinds ? kFluid : -1;
+  // A cell's homes in one group of up to 9 (a lattice's cells hold 4, 6 or 9): each block's loads of 9 or
+  // 10 columns and its 5 sums serve them all (docs/benchmarks.md).
+  static constexpr int kMostHomes = 9;
   float cutoff2;           // (2h)^2
   float minus_half_inv_h;  // -1 / (2h)
   float eta2;              // 0.01 h^2
