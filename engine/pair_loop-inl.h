@@ -97,6 +97,11 @@ template <class D, class B>
 HWY_INLINE Lanes<D> Min(Lanes<D> a, B b) {
   return hn::Min(a.v, Lanes<D>(b).v);
 }
+// a <= b ? yes : no, lane by lane (for a per-particle kernel's cases: map_particles).
+template <class D, class B, class Y, class N>
+HWY_INLINE Lanes<D> IfAtMost(Lanes<D> a, B b, Y yes, N no) {
+  return hn::IfThenElse(hn::Le(a.v, Lanes<D>(b).v), Lanes<D>(yes).v, Lanes<D>(no).v);
+}
 
 // a * b + c, rounded once on every target: the target's fused multiply-add where it has one, else lane by
 // lane with std::fma, which is correctly rounded too (in hardware where the CPU has it, else in software).
@@ -140,6 +145,9 @@ template <class A, class B, class = std::enable_if_t<std::is_arithmetic_v<A> && 
 HWY_INLINE std::common_type_t<A, B> Min(A a, B b) {
   using T = std::common_type_t<A, B>;
   return T(b) < T(a) ? T(b) : T(a);
+}
+HWY_INLINE float IfAtMost(float a, float b, float yes, float no) {
+  return a <= b ? yes : no;
 }
 
 // Exp, Log and Pow for kernels: the same bits on every target and for V = float, since they are built
@@ -598,8 +606,10 @@ void block_pass(const UniformGrid& grid, LayerSchedule& schedule, const Kernel& 
 
 // f(in, out) on each particle of [begin, end), a vector of N at a time: a per-particle kernel, written once
 // for any V as a pair kernel is (std::array<V, kIn> in, std::array<V, kOut>& out), with the same bits on
-// every target, since each lane is computed on its own. The lanes past end are loaded (the columns' slack)
-// and computed but not stored.
+// every target, since each lane is computed on its own. The lanes past end are computed but not stored;
+// on AVX2 and AVX-512 the last vector loads them masked, so that no particle past end is read (f may write
+// its in columns in place while another thread maps the next range); on the other targets they are read
+// (the columns' slack, or the next range) and dropped.
 template <int kIn, int kOut, class F>
 HWY_INLINE void map_particles(std::uint32_t begin, std::uint32_t end, const std::array<const float*, kIn>& in,
                               const std::array<float*, kOut>& out, const F& f) {
@@ -607,12 +617,26 @@ HWY_INLINE void map_particles(std::uint32_t begin, std::uint32_t end, const std:
   const D d;
   constexpr std::uint32_t N = std::uint32_t(hn::MaxLanes(D()));
   for (std::uint32_t j = begin; j < end; j += N) {
+    const auto mask = hn::FirstN(d, end - j);
+    const bool whole = end - j >= N;
     std::array<Lanes<D>, kIn> x;
-    for (int q = 0; q < kIn; ++q) x[std::size_t(q)] = hn::LoadU(d, in[std::size_t(q)] + j);
+    for (int q = 0; q < kIn; ++q) {
+      const float* from = in[std::size_t(q)] + j;
+#if HWY_TARGET <= HWY_AVX2  // below AVX2, Highway 1.0's MaskedLoad is an aligned load
+      x[std::size_t(q)] = whole ? hn::LoadU(d, from) : hn::MaskedLoad(mask, d, from);
+#else
+      x[std::size_t(q)] = hn::LoadU(d, from);
+#endif
+    }
     std::array<Lanes<D>, kOut> y;
     f(x, y);
-    const auto mask = hn::FirstN(d, end - j);
-    for (int o = 0; o < kOut; ++o) hn::BlendedStore(y[std::size_t(o)].v, mask, d, out[std::size_t(o)] + j);
+    for (int o = 0; o < kOut; ++o) {
+      float* to = out[std::size_t(o)] + j;
+      if (whole)
+        hn::StoreU(y[std::size_t(o)].v, d, to);
+      else
+        hn::BlendedStore(y[std::size_t(o)].v, mask, d, to);
+    }
   }
 }
 

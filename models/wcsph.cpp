@@ -230,18 +230,33 @@ class Wcsph final : public ForceModel {
     // bench's pairs per second per pass).
     std::optional<ScopedTimer> timer;
     timer.emplace(profile, "wcsph.pair");
-    for_each_chunk(n, [&](std::size_t b, std::size_t m) {
-      for (std::size_t i = b; i < b + m; ++i) {
-        float r = state[i];
-        const bool is_fluid = !kind || kind[i] == float(std::uint8_t(Kind::kFluid));
-        if (!is_fluid) r = std::max(r, float(rho0_));
-        if (kind) wall_density_[i] = r;
-        pressure[i] = pressure_of(r);
-        inv[i] = 1.0f / r;
-        if (walls) fluid_pressure[i] = is_fluid ? pressure[i] : 0.0f;
-        if (kind) fluid_[i] = is_fluid ? 1.0f : 0.0f;
-      }
-    });
+    // Each particle's pressure and 1 / rho, and with boundary particles the densities the pass reads, 1
+    // for fluid (kind 0) and 0 for boundary, and for the walls' pass the fluid's pressure.
+    engine::with_flags(
+        [&]<bool kKinds, bool kWalls>() {
+          constexpr int kIn = kKinds ? 2 : 1, kOut = kKinds ? (kWalls ? 5 : 4) : 2;
+          std::array<const float*, kIn> in{state};
+          std::array<float*, kOut> out{pressure, inv};
+          if constexpr (kKinds) {
+            in[1] = kind, out[2] = wall_density_.data(), out[3] = fluid_.data();
+            if constexpr (kWalls) out[4] = fluid_pressure;
+          }
+          const auto state_of = [&](const auto& x, auto& y) {
+            using V = std::decay_t<decltype(x[0])>;
+            V r = x[0];
+            if constexpr (kKinds) r = IfAtMost(x[1], 0.0f, r, Max(r, float(rho0_)));
+            y[0] = pressure_of(r);
+            y[1] = 1.0f / r;
+            if constexpr (kKinds) {
+              y[2] = r, y[3] = IfAtMost(x[1], 0.0f, V(1.0f), V(0.0f));
+              if constexpr (kWalls) y[4] = IfAtMost(x[1], 0.0f, y[0], V(0.0f));
+            }
+          };
+          for_each_chunk(n, [&](std::size_t b, std::size_t m) {
+            engine::map_particles<kIn, kOut>(std::uint32_t(b), std::uint32_t(b + m), in, out, state_of);
+          });
+        },
+        kind != nullptr, walls);
     if (walls) {
       timer.reset();
       ScopedTimer walls_timer(profile, "wcsph.walls");
@@ -282,18 +297,29 @@ class Wcsph final : public ForceModel {
     float *rate = p.column(density_.rate).data(), *diffusion = diffusion_.data();
     const float gradient = float(this->gradient()), minus_gradient = -gradient,
                 diffusion_factor = float(this->diffusion());
+    // The sums' factors, and no density falls below the pressure floor's (a wall's below rho0): under it
+    // the pressure is the floor's whatever the density, so a density further down would be a memory of
+    // expansion that the particle has to be compressed out of before it pushes back. At a floor of 0, fluid
+    // spread thin in a splash (SPHERIC Test 2's at 0.5-1 s: 3,082 of its particles under 900 kg/m^3 at 1
+    // s, some below 0) met a wall with no pressure and went through it.
+    const float least = least_density_, rho0 = float(rho0_);
     const Finish done = [&](std::uint32_t b, std::uint32_t e) {
-      for (std::uint32_t i = b; i < e; ++i) {
-        p.ax[i] *= minus_gradient, p.ay[i] *= minus_gradient, p.az[i] *= minus_gradient;
-        rate[i] = gradient * (diffusion_factor * diffusion[i] - rate[i]);
-        // No density falls below the pressure floor's (a wall's below rho0): under it the pressure is the
-        // floor's whatever the density, so a density further down would be a memory of expansion that the
-        // particle has to be compressed out of before it pushes back. At a floor of 0, fluid spread thin
-        // in a splash (SPHERIC Test 2's at 0.5-1 s: 3,082 of its particles under 900 kg/m^3 at 1 s, some
-        // below 0) met a wall with no pressure and went through it.
-        const bool is_fluid = !kind || kind[i] == float(std::uint8_t(Kind::kFluid));
-        if (state[i] <= (is_fluid ? least_density_ : float(rho0_))) rate[i] = std::max(rate[i], 0.0f);
-      }
+      engine::with_flags(
+          [&]<bool kKinds>() {
+            std::array<const float*, kKinds ? 7 : 6> in{p.ax.data(), p.ay.data(), p.az.data(),
+                                                        rate,        diffusion,   state};
+            if constexpr (kKinds) in[6] = kind;
+            engine::map_particles<kKinds ? 7 : 6, 4>(
+                b, e, in, {p.ax.data(), p.ay.data(), p.az.data(), rate}, [&](const auto& x, auto& y) {
+                  using V = std::decay_t<decltype(x[0])>;
+                  y[0] = x[0] * minus_gradient, y[1] = x[1] * minus_gradient, y[2] = x[2] * minus_gradient;
+                  const V r = gradient * (diffusion_factor * x[4] - x[3]);
+                  V limit(least);
+                  if constexpr (kKinds) limit = IfAtMost(x[6], 0.0f, limit, V(rho0));
+                  y[3] = IfAtMost(x[5], limit, Max(r, 0.0f), r);
+                });
+          },
+          kind != nullptr);
       finish(b, e);
     };
     if (shift_ > 0.0)
@@ -483,10 +509,12 @@ class Wcsph final : public ForceModel {
             float(0.5 / h_),
             {-float(gravity_[0]), -float(gravity_[1]), -float(gravity_[2])}};
   }
+  // Tait's pressure at density rho, at least the floor. T: float, double or a vector of floats.
   template <class T>
   T pressure_of(T rho) const {
-    const T r = rho / T(rho0_), r2 = r * r, r4 = r2 * r2;
-    return std::max(T(floor_), T(b_) * (r4 * r2 * r - T(1)));
+    using S = Real<T>;
+    const T r = rho / S(rho0_), r2 = r * r, r4 = r2 * r2;
+    return Max(T(S(floor_)), S(b_) * (r4 * r2 * r - S(1)));
   }
   template <bool kKinds, bool kLaminar, bool kShifting = false>
   PairKernel<kKinds, kLaminar, kShifting> kernel() const {
