@@ -547,15 +547,13 @@ constexpr int most_homes() {
   else
     return kHomes;
 }
+// The size of the next group of a cell's `left` homes: kHomes at a time without the kernel's kMostHomes.
 template <class Kernel>
 HWY_INLINE std::uint32_t group_size(std::uint32_t left) {
-  if constexpr (requires { Kernel::kMostHomes; }) {
-    constexpr std::uint32_t kMost = Kernel::kMostHomes;
-    const std::uint32_t groups = (left + kMost - 1) / kMost;
-    return (left + groups - 1) / groups;
-  } else {
-    return std::min<std::uint32_t>(left, kHomes);
-  }
+  constexpr auto kMost = std::uint32_t(most_homes<Kernel>());
+  if constexpr (!requires { Kernel::kMostHomes; }) return std::min(left, kMost);
+  const std::uint32_t groups = (left + kMost - 1) / kMost;
+  return (left + groups - 1) / groups;
 }
 
 // Calls f.template operator()<K>() for the runtime count in [1, kMost].
