@@ -733,7 +733,10 @@ struct Gathered {
 // this build of the grid): in each of the plan's cells, the candidates of its runs within the cutoff of the
 // homes' box are packed (Gathered: in BM_Walls 37 of a cell's 130, once for its 8 homes rather than
 // tested by each of their groups), the homes take their terms, and their sums are put in the out columns (no
-// other particle's are written); then when_final(homes, stop). The plan's alone homes are not visited. The
+// other particle's are written). when_final comes on the homes of up to 16 of a thread's cells at a time,
+// the ranges of consecutive cells joined: called once a cell, whose homes are 8 on average in BM_Walls, it
+// ran a vector of lanes half used, its work waiting on the sums just stored, and took a third of the
+// walls' pass (wcsph's Pow). The plan's alone homes are not visited. The
 // candidates' shares are not computed, so each pair costs one evaluation on one side. Each home's sums come
 // from its own candidates in one order, the same for any thread count, and in the logical blocks of
 // block_pass, the same on every target. No home may be a candidate.
@@ -750,7 +753,13 @@ void gather_pass(const UniformGrid& grid, const Kernel& kernel,
 #pragma omp parallel
         {
           Gathered<kIn> g;
-#pragma omp for schedule(dynamic, 16)
+          std::array<std::array<std::uint32_t, 2>, 16> done;  // the thread's homes whose finish is to come
+          std::size_t pending = 0;
+          auto flush = [&] {
+            for (std::size_t k = 0; k < pending; ++k) when_final(done[k][0], done[k][1]);
+            pending = 0;
+          };
+#pragma omp for schedule(dynamic, 16) nowait
           for (std::int64_t q = 0; q < count; ++q) {
             const GatherPlan::Cell& cell = plan.cells()[std::size_t(q)];
             constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -766,8 +775,14 @@ void gather_pass(const UniformGrid& grid, const Kernel& kernel,
             for (std::uint32_t a = cell.homes; a < cell.stop; a += kHomes)
               with_homes<kHomes>(cell.stop - a,
                                  [&]<int K>() { gather_homes<K, kPeriodic>(kernel, c, w, gc, g.count, a); });
-            when_final(cell.homes, cell.stop);
+            if (pending > 0 && done[pending - 1][1] == cell.homes) {
+              done[pending - 1][1] = cell.stop;  // the homes of the cell before run on into these
+            } else {
+              if (pending == done.size()) flush();
+              done[pending++] = {cell.homes, cell.stop};
+            }
           }
+          flush();
         }
       },
       w.any());
