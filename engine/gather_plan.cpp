@@ -18,13 +18,28 @@ void GatherPlan::plan(const UniformGrid& grid, const float* kind) {
       split_[c] = i;
     }
   });
-  cells_.clear(), begin_.clear(), end_.clear(), alone_.clear();
-  for (std::uint32_t c = 0; c < count; ++c) {
-    const std::uint32_t homes = split_[c], stop = grid.end(c);
-    if (homes == stop) continue;
-    const auto runs = std::uint32_t(begin_.size());
-    grid.for_each_row_of_cells(c, [&](int, int, std::uint32_t cb, std::uint32_t ce) {
-      for (std::uint32_t cc = cb; cc < ce; ++cc) {
+  cells_.clear(), homes_.clear(), begin_.clear(), end_.clear(), alone_.clear();
+  const auto nx = std::uint32_t(grid.dims()[0]);
+  const std::uint32_t most = grid.periodic().any() ? 1 : std::uint32_t(grid.split_x());
+  auto has_homes = [&](std::uint32_t c) { return split_[c] != grid.end(c); };
+  for (std::uint32_t c = 0; c < count;) {
+    if (!has_homes(c)) {
+      ++c;
+      continue;
+    }
+    // The plan's cell: c to the last cell with homes of the next `most` of c's row. Its rows run from
+    // the first cell of c's to the last of last's (the same rows, in the same order; last is c where the
+    // grid wraps, whose rows may come in two ranges).
+    std::uint32_t last = c;
+    for (std::uint32_t k = c + 1; k < c + most && k < count && k % nx != 0; ++k)
+      if (has_homes(k)) last = k;
+    std::array<std::uint32_t, 18> firsts;
+    std::size_t rows = 0;
+    grid.for_each_row_of_cells(c, [&](int, int, std::uint32_t cb, std::uint32_t) { firsts[rows++] = cb; });
+    const auto runs = std::uint32_t(begin_.size()), homes = std::uint32_t(homes_.size());
+    rows = 0;
+    grid.for_each_row_of_cells(last, [&](int, int, std::uint32_t, std::uint32_t ce) {
+      for (std::uint32_t cc = firsts[rows++]; cc < ce; ++cc) {
         const std::uint32_t b = grid.first(cc), e = split_[cc];
         if (b == e) continue;
         if (end_.size() > runs && end_.back() == b)
@@ -33,12 +48,19 @@ void GatherPlan::plan(const UniformGrid& grid, const float* kind) {
           begin_.push_back(b), end_.push_back(e);
       }
     });
-    if (begin_.size() > runs)
-      cells_.push_back({homes, stop, runs});
-    else if (!alone_.empty() && alone_.back()[1] == homes)
-      alone_.back()[1] = stop;
-    else
-      alone_.push_back({homes, stop});
+    // Each range of homes joined to the one before where it runs on from it (within the plan's cell).
+    auto join = [](std::vector<Range>& ranges, std::size_t from, std::uint32_t first, std::uint32_t stop) {
+      if (ranges.size() > from && ranges.back()[1] == first)
+        ranges.back()[1] = stop;
+      else
+        ranges.push_back({first, stop});
+    };
+    const bool reached = begin_.size() > runs;
+    for (std::uint32_t k = c; k <= last; ++k)
+      if (has_homes(k))
+        reached ? join(homes_, homes, split_[k], grid.end(k)) : join(alone_, 0, split_[k], grid.end(k));
+    if (reached) cells_.push_back({homes, runs});
+    c = last + 1;
   }
 }
 

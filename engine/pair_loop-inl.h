@@ -731,15 +731,14 @@ struct Gathered {
 // A one-sided pass, for a kernel whose terms matter on one class of particle and come from the other
 // alone (a wall's sums over its fluid neighbours), on the plan of the grid's cells (GatherPlan, made for
 // this build of the grid): in each of the plan's cells, the candidates of its runs within the cutoff of the
-// homes' box are packed (Gathered: in BM_Walls 37 of a cell's 130, once for its 8 homes rather than
-// tested by each of their groups), the homes take their terms, and their sums are put in the out columns (no
-// other particle's are written). when_final comes on the homes of up to 16 of a thread's cells at a time,
-// the ranges of consecutive cells joined: called once a cell, whose homes are 8 on average in BM_Walls, it
-// ran a vector of lanes half used, its work waiting on the sums just stored, and took a third of the
-// walls' pass (wcsph's Pow). The plan's alone homes are not visited. The
-// candidates' shares are not computed, so each pair costs one evaluation on one side. Each home's sums come
-// from its own candidates in one order, the same for any thread count, and in the logical blocks of
-// block_pass, the same on every target. No home may be a candidate.
+// homes' box are packed (Gathered: in BM_Walls 56 of a planned cell's 166, once for its 21 homes rather
+// than tested by each of their groups), the homes take their terms, and their sums are put in the out
+// columns (no other particle's are written). when_final comes on up to 16 of a thread's ranges of homes
+// at a time, consecutive ranges joined: called on each range as it was done, it ran vectors of lanes
+// half used on sums just stored, and took a third of the walls' pass (wcsph's Pow). The plan's alone
+// homes are not visited. The candidates' shares are not computed, so each pair costs one evaluation on
+// one side. Each home's sums come from its own candidates in one order, the same for any thread count,
+// and in the logical blocks of block_pass, the same on every target. No home may be a candidate.
 template <class Kernel>
 void gather_pass(const UniformGrid& grid, const Kernel& kernel,
                  const PassColumns<Kernel::kInputs, Kernel::kOutputs>& c, const GatherPlan& plan,
@@ -753,7 +752,7 @@ void gather_pass(const UniformGrid& grid, const Kernel& kernel,
 #pragma omp parallel
         {
           Gathered<kIn> g;
-          std::array<std::array<std::uint32_t, 2>, 16> done;  // the thread's homes whose finish is to come
+          std::array<GatherPlan::Range, 16> done;  // the thread's homes whose finish is to come
           std::size_t pending = 0;
           auto flush = [&] {
             for (std::size_t k = 0; k < pending; ++k) when_final(done[k][0], done[k][1]);
@@ -761,25 +760,30 @@ void gather_pass(const UniformGrid& grid, const Kernel& kernel,
           };
 #pragma omp for schedule(dynamic, 16) nowait
           for (std::int64_t q = 0; q < count; ++q) {
-            const GatherPlan::Cell& cell = plan.cells()[std::size_t(q)];
+            const GatherPlan::Range *first = plan.homes().data() + plan.cells()[std::size_t(q)].homes,
+                                    *stop = plan.homes().data() + plan.homes_end(std::size_t(q));
             constexpr float kInf = std::numeric_limits<float>::infinity();
             Vec3f lo = {kInf, kInf, kInf}, hi = {-kInf, -kInf, -kInf};
-            for (std::uint32_t i = cell.homes; i < cell.stop; ++i) {
-              lo = {std::min(lo[0], c.x[i]), std::min(lo[1], c.y[i]), std::min(lo[2], c.z[i])};
-              hi = {std::max(hi[0], c.x[i]), std::max(hi[1], c.y[i]), std::max(hi[2], c.z[i])};
-            }
-            g.template gather<kPeriodic>(c, plan, cell.runs, plan.runs_end(std::size_t(q)), lo, hi,
-                                         kernel.cutoff2);
+            for (const GatherPlan::Range* h = first; h < stop; ++h)
+              for (std::uint32_t i = (*h)[0]; i < (*h)[1]; ++i) {
+                lo = {std::min(lo[0], c.x[i]), std::min(lo[1], c.y[i]), std::min(lo[2], c.z[i])};
+                hi = {std::max(hi[0], c.x[i]), std::max(hi[1], c.y[i]), std::max(hi[2], c.z[i])};
+              }
+            g.template gather<kPeriodic>(c, plan, plan.cells()[std::size_t(q)].runs,
+                                         plan.runs_end(std::size_t(q)), lo, hi, kernel.cutoff2);
             PassColumns<kIn, Kernel::kOutputs> gc{g.x.data(), g.y.data(), g.z.data(), {}, c.out};
             for (int i = 0; i < kIn; ++i) gc.in[std::size_t(i)] = g.in[std::size_t(i)].data();
-            for (std::uint32_t a = cell.homes; a < cell.stop; a += kHomes)
-              with_homes<kHomes>(cell.stop - a,
-                                 [&]<int K>() { gather_homes<K, kPeriodic>(kernel, c, w, gc, g.count, a); });
-            if (pending > 0 && done[pending - 1][1] == cell.homes) {
-              done[pending - 1][1] = cell.stop;  // the homes of the cell before run on into these
-            } else {
-              if (pending == done.size()) flush();
-              done[pending++] = {cell.homes, cell.stop};
+            for (const GatherPlan::Range* h = first; h < stop; ++h) {
+              const auto [homes, end] = *h;
+              for (std::uint32_t a = homes; a < end; a += kHomes)
+                with_homes<kHomes>(
+                    end - a, [&]<int K>() { gather_homes<K, kPeriodic>(kernel, c, w, gc, g.count, a); });
+              if (pending > 0 && done[pending - 1][1] == homes) {
+                done[pending - 1][1] = end;  // the homes before run on into these
+              } else {
+                if (pending == done.size()) flush();
+                done[pending++] = {homes, end};
+              }
             }
           }
           flush();

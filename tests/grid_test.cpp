@@ -243,7 +243,9 @@ TEST_CASE("a gather plan gives each boundary particle its fluid in reach, or non
   for (std::size_t i = 0; i < p.size(); ++i)
     kind[i] =
         float(std::uint8_t((p.x[i] > 0.3f && p.x[i] < 0.7f) || i % 10 == 0 ? Kind::kBoundary : Kind::kFluid));
-  UniformGrid g({0, 0, 0}, {1, 1, 1}, radius);
+  // With cells a third of the radius along x, a planned cell joins up to 3 of a row.
+  const int split = GENERATE(1, 3);
+  UniformGrid g({0, 0, 0}, {1, 1, 1}, radius, 0.0f, split);
   g.build(p);
   kind = p.column(p.kinds()).data();
   GatherPlan plan;
@@ -263,12 +265,13 @@ TEST_CASE("a gather plan gives each boundary particle its fluid in reach, or non
         REQUIRE(fluid(j));
         candidate[j] = 1;
       }
-    for (std::uint32_t i = cell.homes; i < cell.stop; ++i) {
-      REQUIRE_FALSE(fluid(i));
-      ++seen[i], ++reached;
-      for (std::uint32_t j = 0; j < p.size(); ++j)
-        if (fluid(j) && in_reach(i, j)) REQUIRE(candidate[j]);
-    }
+    for (std::uint32_t h = cell.homes; h < plan.homes_end(q); ++h)
+      for (std::uint32_t i = plan.homes()[h][0]; i < plan.homes()[h][1]; ++i) {
+        REQUIRE_FALSE(fluid(i));
+        ++seen[i], ++reached;
+        for (std::uint32_t j = 0; j < p.size(); ++j)
+          if (fluid(j) && in_reach(i, j)) REQUIRE(candidate[j]);
+      }
   }
   for (const auto& [first, stop] : plan.alone())
     for (std::uint32_t i = first; i < stop; ++i) {
@@ -279,13 +282,20 @@ TEST_CASE("a gather plan gives each boundary particle its fluid in reach, or non
   for (std::uint32_t i = 0; i < p.size(); ++i) REQUIRE(seen[i] == (fluid(i) ? 0 : 1));
   CHECK(reached > 0);
   CHECK(alone > 0);
+  std::set<std::uint32_t> cells;  // the grid's cells of the planned homes
+  for (const auto& [first, stop] : plan.homes())
+    for (std::uint32_t i = first; i < stop; ++i) cells.insert(g.cell_of(p.x[i], p.y[i], p.z[i]));
+  if (split == 1)
+    CHECK(cells.size() == plan.cells().size());
+  else
+    CHECK(cells.size() > plan.cells().size());
   // A plan is made once per build: the next build's plan follows the particles to their new order.
   for (std::size_t i = 0; i < p.size(); ++i) p.x[i] = 1.0f - p.x[i], p.y[i] = 1.0f - p.y[i];
   g.build(p);
   kind = p.column(p.kinds()).data();
   plan.plan(g, kind);
-  for (const GatherPlan::Cell& cell : plan.cells())
-    for (std::uint32_t i = cell.homes; i < cell.stop; ++i) REQUIRE_FALSE(fluid(i));
+  for (const auto& [first, stop] : plan.homes())
+    for (std::uint32_t i = first; i < stop; ++i) REQUIRE_FALSE(fluid(i));
 }
 
 TEST_CASE("a reorder moves every column it carries, within runs of successive indices and outside them",
