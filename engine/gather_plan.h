@@ -4,7 +4,7 @@
 // are its homes, and the fluid of the cells in reach of it their candidates, in runs along the grid's rows
 // (contiguous runs joined). A cell of the plan is up to split_x cells of one row (on a grid that does not
 // wrap; one cell on one that does), a cell of the radius along x: the homes of its cells share one packing
-// of their candidates (gather_pass), whose rows reach split_x + 1 cells further than one cell's. Cells
+// of their candidates (gather_pass), whose rows reach up to split_x - 1 cells further than one cell's. Cells
 // with homes and no candidate in reach are not in the plan's cells but in its alone ranges: gather_pass
 // does not visit those homes, so the pass costs nothing for the homes no fluid reaches (most of a tank's
 // walls) and no search for the ones it does.
