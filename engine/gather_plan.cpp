@@ -33,7 +33,7 @@ void GatherPlan::plan(const UniformGrid& grid, const float* kind) {
     std::uint32_t last = c;
     for (std::uint32_t k = c + 1; k < c + most && k < count && k % nx != 0; ++k)
       if (has_homes(k)) last = k;
-    std::array<std::uint32_t, 18> firsts;
+    std::array<std::uint32_t, UniformGrid::kMaxRowRanges> firsts;
     std::size_t rows = 0;
     grid.for_each_row_of_cells(c, [&](int, int, std::uint32_t cb, std::uint32_t) { firsts[rows++] = cb; });
     const auto runs = std::uint32_t(begin_.size()), homes = std::uint32_t(homes_.size());

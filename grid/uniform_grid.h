@@ -222,6 +222,8 @@ class UniformGrid {
   }
   // The most ranges for_each_forward_range hands out: 5, and twice as many where a row wraps along x.
   static constexpr int kMaxForwardRanges = 10;
+  // The most ranges for_each_row_of_cells hands out: one a row of 9, two where a row wraps along x.
+  static constexpr int kMaxRowRanges = 18;
 
   // The first particle of layer z of cells along z (z = dims()[2]: the end of the last layer): a layer's
   // particles are [layer_begin(z), layer_begin(z + 1)). z past the last layer is clamped to the end.
