@@ -760,7 +760,8 @@ void gather_pass(const UniformGrid& grid, const Kernel& kernel,
           };
 #pragma omp for schedule(dynamic, 16) nowait
           for (std::int64_t q = 0; q < count; ++q) {
-            const GatherPlan::Range *first = plan.homes().data() + plan.cells()[std::size_t(q)].homes,
+            const GatherPlan::Cell& cell = plan.cells()[std::size_t(q)];
+            const GatherPlan::Range *first = plan.homes().data() + cell.homes,
                                     *stop = plan.homes().data() + plan.homes_end(std::size_t(q));
             constexpr float kInf = std::numeric_limits<float>::infinity();
             Vec3f lo = {kInf, kInf, kInf}, hi = {-kInf, -kInf, -kInf};
@@ -769,8 +770,8 @@ void gather_pass(const UniformGrid& grid, const Kernel& kernel,
                 lo = {std::min(lo[0], c.x[i]), std::min(lo[1], c.y[i]), std::min(lo[2], c.z[i])};
                 hi = {std::max(hi[0], c.x[i]), std::max(hi[1], c.y[i]), std::max(hi[2], c.z[i])};
               }
-            g.template gather<kPeriodic>(c, plan, plan.cells()[std::size_t(q)].runs,
-                                         plan.runs_end(std::size_t(q)), lo, hi, kernel.cutoff2);
+            g.template gather<kPeriodic>(c, plan, cell.runs, plan.runs_end(std::size_t(q)), lo, hi,
+                                         kernel.cutoff2);
             PassColumns<kIn, Kernel::kOutputs> gc{g.x.data(), g.y.data(), g.z.data(), {}, c.out};
             for (int i = 0; i < kIn; ++i) gc.in[std::size_t(i)] = g.in[std::size_t(i)].data();
             for (const GatherPlan::Range* h = first; h < stop; ++h) {
