@@ -21,13 +21,13 @@ using Real = std::conditional_t<std::is_same_v<T, double>, double, float>;
 // One pair's terms (wcsph.h), each over the factor that every term of its sum shares, which the pass's
 // finish (compute's) applies once a particle: i's acceleration over -M 105 / (16 pi h^5), its density rate
 // by the continuity equation over the same, and the density diffusion over that times 4 delta h c0.
-// Inputs: p, 1/rho, rho, the velocity, and with boundary particles 1 for fluid, 0 for boundary. Per pair:
-// one square root, one division, ~40 flops (with shifting's sums 4 more products).
+// Inputs: p / rho^2, rho, the velocity, and with boundary particles 1 for fluid, 0 for boundary. Per pair:
+// one square root, one division, ~38 flops (with shifting's sums 4 more products).
 template <bool kKinds, bool kLaminar, bool kShifting = false>
 struct PairKernel {
-  enum Input : int { kPressure, kInvDensity, kDensity, kVx, kVy, kVz, kFluid };
+  enum Input : int { kPressure, kDensity, kVx, kVy, kVz, kFluid };  // kPressure: p / rho^2
   // With shifting, 4 more: rho0 grad C and rho0 div r (the spacing's volume taken as M / rho0).
-  static constexpr int kInputs = kKinds ? 7 : 6, kOutputs = kShifting ? 9 : 5;
+  static constexpr int kInputs = kKinds ? 6 : 5, kOutputs = kShifting ? 9 : 5;
   static constexpr auto kShare = [] {
     std::array<int, kOutputs> share;
     share.fill(Share::kOpposite);
@@ -57,8 +57,7 @@ struct PairKernel {
     const V gs = g / ((p.i[kDensity] + p.j[kDensity]) * (p.r2 + eta2));
     // x_j - x_i times this is i's acceleration over -M 105 / (16 pi h^5): pressure, and the artificial
     // viscosity where they approach
-    const V s = MulAdd(g, (p.i[kPressure] + p.j[kPressure]) * p.i[kInvDensity] * p.j[kInvDensity],
-                       minus_viscosity * Min(vdx, 0.0f) * gs);
+    const V s = MulAdd(g, p.i[kPressure] + p.j[kPressure], minus_viscosity * Min(vdx, 0.0f) * gs);
     out[0] = s * p.dx, out[1] = s * p.dy, out[2] = s * p.dz;
     const V gsr2 = gs * p.r2;
     if constexpr (kLaminar) {
@@ -206,7 +205,7 @@ class Wcsph final : public ForceModel {
 
   void compute(ParticleSet& p, const UniformGrid& grid, Profile& profile, const Finish& finish) override {
     const std::size_t n = p.size();
-    inv_density_.resize(n + ParticleSet::kSlack);
+    term_.resize(n + ParticleSet::kSlack);
     diffusion_.resize(n + ParticleSet::kSlack);
     const std::size_t kinds = p.kinds();
     const float* kind = kinds == ParticleSet::npos ? nullptr : p.column(kinds).data();
@@ -218,7 +217,7 @@ class Wcsph final : public ForceModel {
       fluid_.resize(n + ParticleSet::kSlack);
       rho = wall_density_.data();
     }
-    float *pressure = p.column(pressure_).data(), *inv = inv_density_.data();
+    float *pressure = p.column(pressure_).data(), *term = term_.data();
     const bool walls = kind && extrapolate_;
     if (walls) {
       fluid_pressure_.resize(n + ParticleSet::kSlack);
@@ -230,13 +229,13 @@ class Wcsph final : public ForceModel {
     // bench's pairs per second per pass).
     std::optional<ScopedTimer> timer;
     timer.emplace(profile, "wcsph.pair");
-    // Each particle's pressure and 1 / rho, and with boundary particles the densities the pass reads, 1
+    // Each particle's pressure and p / rho^2, and with boundary particles the densities the pass reads, 1
     // for fluid (kind 0) and 0 for boundary, and for the walls' pass the fluid's pressure.
     engine::with_flags(
         [&]<bool kKinds, bool kWalls>() {
           constexpr int kIn = kKinds ? 2 : 1, kOut = kKinds ? (kWalls ? 5 : 4) : 2;
           std::array<const float*, kIn> in{state};
-          std::array<float*, kOut> out{pressure, inv};
+          std::array<float*, kOut> out{pressure, term};
           if constexpr (kKinds) {
             in[1] = kind, out[2] = wall_density_.data(), out[3] = fluid_.data();
             if constexpr (kWalls) out[4] = fluid_pressure;
@@ -246,7 +245,7 @@ class Wcsph final : public ForceModel {
             V r = x[0];
             if constexpr (kKinds) r = IfAtMost(x[1], 0.0f, r, Max(r, float(rho0_)));
             y[0] = pressure_of(r);
-            y[1] = 1.0f / r;
+            y[1] = pressure_term(y[0], r);
             if constexpr (kKinds) {
               y[2] = r, y[3] = IfAtMost(x[1], 0.0f, V(1.0f), V(0.0f));
               if constexpr (kWalls) y[4] = IfAtMost(x[1], 0.0f, y[0], V(0.0f));
@@ -265,10 +264,10 @@ class Wcsph final : public ForceModel {
       // nothing but the probes' weights V_j = M / rho_j.
       const Finish wall_done = [&](std::uint32_t b, std::uint32_t e) {
         engine::map_particles<3, 3>(b, e, {wall_sums_[0].data(), wall_sums_[1].data(), wall_sums_[2].data()},
-                                    {pressure, wall_density_.data(), inv}, [&](const auto& sum, auto& out) {
+                                    {pressure, wall_density_.data(), term}, [&](const auto& sum, auto& out) {
                                       out[0] = wall_pressure(sum[0], sum[1], sum[2]);
                                       out[1] = density_of(out[0]);
-                                      out[2] = 1.0f / out[1];
+                                      out[2] = pressure_term(out[0], out[1]);
                                     });
       };
       plan_.plan(grid, kind);
@@ -282,14 +281,15 @@ class Wcsph final : public ForceModel {
                           plan_, wall_done);
       // The boundary particles no fluid reaches: every sum 0.
       const float alone_pressure = wall_pressure(0.0f, 0.0f, 0.0f),
-                  alone_density = density_of(alone_pressure), alone_inv = 1.0f / alone_density;
+                  alone_density = density_of(alone_pressure),
+                  alone_term = pressure_term(alone_pressure, alone_density);
       const auto& alone = plan_.alone();
       for_each_chunk(alone.size(), [&](std::size_t b, std::size_t m) {
         for (std::size_t r = b; r < b + m; ++r) {
           const auto [first, stop] = alone[r];
           std::fill(pressure + first, pressure + stop, alone_pressure);
           std::fill(wall_density_.data() + first, wall_density_.data() + stop, alone_density);
-          std::fill(inv + first, inv + stop, alone_inv);
+          std::fill(term + first, term + stop, alone_term);
         }
       });
       timer.emplace(profile, "wcsph.pair", ScopedTimer::kGoesOn);
@@ -337,8 +337,8 @@ class Wcsph final : public ForceModel {
         [&]<bool kKinds, bool kLaminar, bool kShifting>() {
           using K = PairKernel<kKinds, kLaminar, kShifting>;
           std::array<const float*, K::kInputs> in;
-          const std::array<const float*, 7> all = {
-              pressure, inv, rho, p.vx.data(), p.vy.data(), p.vz.data(), kind ? fluid_.data() : nullptr};
+          const std::array<const float*, 6> all = {term,        rho,         p.vx.data(),
+                                                   p.vy.data(), p.vz.data(), kind ? fluid_.data() : nullptr};
           std::copy_n(all.begin(), K::kInputs, in.begin());
           std::array<float*, K::kOutputs> out;
           std::copy_n(outputs.begin(), K::kOutputs, out.begin());
@@ -382,14 +382,14 @@ class Wcsph final : public ForceModel {
                                                              const UniformGrid& grid) const override {
     ReferenceState s(p);
     const std::size_t n = p.size(), kinds = p.kinds();
-    std::vector<double> pressure(n), inv(n), rho(n), kind(n, 0.0), rate(n), diffusion(n);
+    std::vector<double> pressure(n), term(n), rho(n), kind(n, 0.0), rate(n), diffusion(n);
     std::vector<double> fluid_pressure(n), fluid(n);
     for (std::size_t i = 0; i < n; ++i) {
       kind[i] = kinds == ParticleSet::npos ? 0.0 : p.column(kinds)[i];
       rho[i] = p.column(density_.value)[i];
       if (kind[i] != 0.0) rho[i] = std::max(rho[i], rho0_);
       pressure[i] = pressure_of(rho[i]);
-      inv[i] = 1.0 / rho[i];
+      term[i] = pressure_term(pressure[i], rho[i]);
       fluid[i] = kind[i] == 0.0 ? 1.0 : 0.0, fluid_pressure[i] = fluid[i] * pressure[i];
     }
     if (kinds != ParticleSet::npos && extrapolate_) {
@@ -407,15 +407,15 @@ class Wcsph final : public ForceModel {
         if (fluid[i] == 0.0) {
           pressure[i] = wall_pressure(sums[0][i], sums[1][i], sums[2][i]);
           rho[i] = density_of(pressure[i]);
-          inv[i] = 1.0 / rho[i];
+          term[i] = pressure_term(pressure[i], rho[i]);
         }
     }
     engine::with_flags(
         [&]<bool kKinds, bool kLaminar>() {
           using K = PairKernel<kKinds, kLaminar>;
           std::array<const double*, K::kInputs> in;
-          const std::array<const double*, 7> all = {pressure.data(), inv.data(),  rho.data(),  s.vx.data(),
-                                                    s.vy.data(),     s.vz.data(), fluid.data()};
+          const std::array<const double*, 6> all = {term.data(), rho.data(),  s.vx.data(),
+                                                    s.vy.data(), s.vz.data(), fluid.data()};
           std::copy_n(all.begin(), K::kInputs, in.begin());
           engine::reference_pass(kernel<kKinds, kLaminar>(),
                                  ReferenceColumns<K::kInputs, 5>{
@@ -516,6 +516,11 @@ class Wcsph final : public ForceModel {
     const T r = rho / S(rho0_), r2 = r * r, r4 = r2 * r2;
     return Max(T(S(floor_)), S(b_) * (r4 * r2 * r - S(1)));
   }
+  // The pressure term's share of a particle, p / rho^2. T: float, double or a vector of floats.
+  template <class T>
+  static T pressure_term(T pressure, T rho) {
+    return pressure / (rho * rho);
+  }
   template <bool kKinds, bool kLaminar, bool kShifting = false>
   PairKernel<kKinds, kLaminar, kShifting> kernel() const {
     const double c2 = c0_ * c0_;
@@ -539,7 +544,7 @@ class Wcsph final : public ForceModel {
   std::array<double, 3> gravity_{};
   ParticleSet::Integrated density_{};
   std::size_t pressure_ = ParticleSet::npos;
-  Column inv_density_, diffusion_;    // scratch: 1 / rho, and the diffusion's sums
+  Column term_, diffusion_;           // scratch: p / rho^2, and the diffusion's sums
   Column wall_density_;               // scratch: the densities the pass reads, walls' at >= rho0
   Column fluid_pressure_;             // scratch: the fluid's pressure (0 on walls)
   Column fluid_;                      // scratch: 1 for fluid, 0 for boundary

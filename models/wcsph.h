@@ -13,7 +13,7 @@
 // For each pair within 2h, with v_ij = v_i - v_j, x_ij = x_i - x_j, eta^2 = 0.01 h^2:
 //   drho_i/dt = M sum_j v_ij . grad_i W_ij                                          (continuity)
 //             + delta h c0 sum_j 2 (rho_j - rho_i - rho0 g . x_ji / c0^2) G V_j      (diffusion, fluid pairs)
-//   dv_i/dt   = -M sum_j [ (p_i + p_j) / (rho_i rho_j) + Pi_ij ] grad_i W_ij + g
+//   dv_i/dt   = -M sum_j [ p_i / rho_i^2 + p_j / rho_j^2 + Pi_ij ] grad_i W_ij + g   (Monaghan 1992)
 //             + M sum_j 4 nu G r^2 / ((rho_i + rho_j)(r^2 + eta^2)) (v_j - v_i)      (laminar, nu > 0)
 //   Pi_ij     = -alpha c0 h min(v_ij . x_ij, 0) / ((r^2 + eta^2) (rho_i + rho_j) / 2)
 //   p_i       = B ((rho_i / rho0)^7 - 1),  B = c0^2 rho0 / 7
