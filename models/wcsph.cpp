@@ -183,9 +183,9 @@ class Wcsph final : public ForceModel {
   double particle_mass() const override { return mass_; }
   float interaction_radius() const override { return float(2.0 * h_); }
   bool supports(Kind) const override { return true; }
-  // Rows of 2.2 radii: its pair pass measured 1-5% faster than with sph's 3 (rows of 2.33), and faster than
-  // with 1 (docs/benchmarks.md).
-  int grid_split_x() const override { return 5; }
+  // Rows of 2.33 radii (sph's): its pair pass measured faster than with 1 (the walls' pass slower, measured
+  // before a cell of its plan spanned 3 of a row; docs/benchmarks.md).
+  int grid_split_x() const override { return 3; }
 
   // Gravity for the diffusion's hydrostatic correction; one mass for every kind, no walls.particles.
   void attach_walls(const External& e) override {
