@@ -25,7 +25,7 @@ using Real = std::conditional_t<std::is_same_v<T, double>, double, float>;
 // one square root, one division, ~38 flops (with shifting's sums 4 more products).
 template <bool kKinds, bool kLaminar, bool kShifting = false>
 struct PairKernel {
-  enum Input : int { kPressure, kDensity, kVx, kVy, kVz, kFluid };  // kPressure: p / rho^2
+  enum Input : int { kPressureTerm, kDensity, kVx, kVy, kVz, kFluid };  // kPressureTerm: p / rho^2
   // With shifting, 4 more: rho0 grad C and rho0 div r (the spacing's volume taken as M / rho0).
   static constexpr int kInputs = kKinds ? 6 : 5, kOutputs = kShifting ? 9 : 5;
   static constexpr auto kShare = [] {
@@ -57,7 +57,7 @@ struct PairKernel {
     const V gs = g / ((p.i[kDensity] + p.j[kDensity]) * (p.r2 + eta2));
     // x_j - x_i times this is i's acceleration over -M 105 / (16 pi h^5): pressure, and the artificial
     // viscosity where they approach
-    const V s = MulAdd(g, p.i[kPressure] + p.j[kPressure], minus_viscosity * Min(vdx, 0.0f) * gs);
+    const V s = MulAdd(g, p.i[kPressureTerm] + p.j[kPressureTerm], minus_viscosity * Min(vdx, 0.0f) * gs);
     out[0] = s * p.dx, out[1] = s * p.dy, out[2] = s * p.dz;
     const V gsr2 = gs * p.r2;
     if constexpr (kLaminar) {
